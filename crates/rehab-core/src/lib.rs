@@ -1,0 +1,14 @@
+//! `rehab-core`: the controller of patient-driven walking on a self-balanced
+//! lower-limb exoskeleton (Brunet, Pétriaux, Di Meglio, Petit, *Enabling safe
+//! walking rehabilitation on the exoskeleton Atalante*, 2023).
+//!
+//! `#![no_std]`, no allocation, no `unsafe`, no panics: every call does
+//! bounded work and reports bad input as a typed error. Time and data come in
+//! as arguments; the crate never sees a clock, a file or a socket.
+#![no_std]
+#![forbid(unsafe_code)]
+#![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+pub mod lip;
+pub mod polygon;
+pub mod planner;

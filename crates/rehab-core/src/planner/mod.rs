@@ -1,0 +1,1 @@
+//! Problem 1 of the seed paper (section III-B).
