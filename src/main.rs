@@ -4,7 +4,11 @@ use clap::{Parser, Subcommand};
 mod cli;
 
 #[derive(Parser)]
-#[command(name = "rehab", version, about = "Patient-driven walking on a self-balanced exoskeleton")]
+#[command(
+    name = "rehab",
+    version,
+    about = "Patient-driven walking on a self-balanced exoskeleton"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -10,5 +10,5 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 pub mod lip;
-pub mod polygon;
 pub mod planner;
+pub mod polygon;

@@ -81,7 +81,12 @@ impl LipState {
 
     /// As `(c_x, c_y, v_x, v_y)` in m and m/s.
     pub const fn to_array(&self) -> [f64; 4] {
-        [self.axes[0].c, self.axes[1].c, self.axes[0].v, self.axes[1].v]
+        [
+            self.axes[0].c,
+            self.axes[1].c,
+            self.axes[0].v,
+            self.axes[1].v,
+        ]
     }
 
     /// CoM position `(c_x, c_y)` (m).

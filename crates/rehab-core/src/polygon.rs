@@ -20,7 +20,9 @@ impl SupportPolygon {
 
     /// Finite corners with `min < max` on both axes.
     pub fn is_valid(&self) -> bool {
-        (0..2).all(|i| self.min[i].is_finite() && self.max[i].is_finite() && self.min[i] < self.max[i])
+        (0..2).all(|i| {
+            self.min[i].is_finite() && self.max[i].is_finite() && self.min[i] < self.max[i]
+        })
     }
 
     /// Width along axis `i` (m).
@@ -33,7 +35,10 @@ impl SupportPolygon {
 
     /// Centre `(x, y)` (m).
     pub fn centre(&self) -> [f64; 2] {
-        [0.5 * (self.min[0] + self.max[0]), 0.5 * (self.min[1] + self.max[1])]
+        [
+            0.5 * (self.min[0] + self.max[0]),
+            0.5 * (self.min[1] + self.max[1]),
+        ]
     }
 
     /// The rectangle shrunk by `margin_m` on every side; `None` if that empties it.
