@@ -105,6 +105,13 @@ pub enum PlanError {
     },
     /// `omega <= 0`.
     NonPositiveOmega,
+    /// A number beyond the physical range the planner accepts: positions,
+    /// velocities and CoP bounds within `LIMIT` (m, m/s), `omega` up to
+    /// `LIMIT` rad/s, durations up to `LIMIT` s.
+    OutOfRange {
+        /// The input at fault.
+        field: Field,
+    },
     /// The polygon is empty on some axis (`cop_min >= cop_max`).
     EmptyPolygon,
     /// `target_duration < 0`.
@@ -125,9 +132,12 @@ impl core::fmt::Display for PlanError {
         match self {
             PlanError::NonFinite { field } => write!(f, "{} must be finite", field.name()),
             PlanError::NonPositiveOmega => write!(f, "omega must be > 0"),
+            PlanError::OutOfRange { field } => {
+                write!(f, "{} is out of range (|value| must be <= {LIMIT})", field.name())
+            }
             PlanError::EmptyPolygon => write!(f, "cop_min/cop_max: the support polygon is empty (need cop_min < cop_max on both axes)"),
             PlanError::NegativeTargetDuration => write!(f, "target_duration must be >= 0"),
-            PlanError::InvalidDurationBounds => write!(f, "duration_bounds must satisfy 0 <= T_min <= T_max with T_min finite"),
+            PlanError::InvalidDurationBounds => write!(f, "duration_bounds must satisfy 0 <= T_min <= T_max with T_min <= {LIMIT} s"),
             PlanError::Infeasible { least_infeasible_duration } => write!(
                 f,
                 "no feasible step duration within the bounds (least infeasible: {least_infeasible_duration} s)"
@@ -235,7 +245,12 @@ impl StepPlan {
     }
 }
 
+/// Largest magnitude accepted for any input (m, m/s, rad/s, s): far beyond
+/// any robot, small enough that no intermediate overflows.
+pub const LIMIT: f64 = 1e3;
+
 fn check(problem: &StepProblem) -> Result<(), PlanError> {
+    let within = |v: f64| v.abs() <= LIMIT;
     let finite = |x: &LipState| x.is_finite();
     if !finite(&problem.initial) {
         return Err(PlanError::NonFinite {
@@ -264,6 +279,15 @@ fn check(problem: &StepProblem) -> Result<(), PlanError> {
     if !p.is_valid() {
         return Err(PlanError::EmptyPolygon);
     }
+    let ranges = [
+        (Field::Initial, problem.initial.to_array().iter().all(|v| within(*v))),
+        (Field::Terminal, problem.terminal.to_array().iter().all(|v| within(*v))),
+        (Field::Omega, within(problem.omega)),
+        (Field::Polygon, p.min.iter().chain(&p.max).all(|v| within(*v))),
+    ];
+    if let Some((field, _)) = ranges.iter().find(|(_, ok)| !ok) {
+        return Err(PlanError::OutOfRange { field: *field });
+    }
     if !problem.target_duration.is_finite() {
         return Err(PlanError::NonFinite {
             field: Field::TargetDuration,
@@ -272,13 +296,16 @@ fn check(problem: &StepProblem) -> Result<(), PlanError> {
     if problem.target_duration < 0.0 {
         return Err(PlanError::NegativeTargetDuration);
     }
+    if !within(problem.target_duration) {
+        return Err(PlanError::OutOfRange { field: Field::TargetDuration });
+    }
     let [lo, hi] = problem.duration_bounds;
     if lo.is_nan() || hi.is_nan() {
         return Err(PlanError::NonFinite {
             field: Field::DurationBounds,
         });
     }
-    if !(lo >= 0.0 && lo.is_finite() && lo <= hi) {
+    if !(lo >= 0.0 && lo <= LIMIT && lo <= hi) {
         return Err(PlanError::InvalidDurationBounds);
     }
     Ok(())
