@@ -10,5 +10,6 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 pub mod lip;
+pub mod path;
 pub mod polygon;
 pub mod planner;
