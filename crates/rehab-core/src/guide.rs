@@ -170,4 +170,5 @@ fn at(v: &[f64; JOINTS], j: usize) -> f64 {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 mod tests;
