@@ -40,7 +40,9 @@ fn step(target: f64) -> StepProblem {
 
 #[test]
 fn planner_allocates_nothing() {
-    let problems: Vec<StepProblem> = (0..10_000).map(|k| step(0.1 + 1.5 * (k % 97) as f64 / 97.0)).collect();
+    let problems: Vec<StepProblem> = (0..10_000)
+        .map(|k| step(0.1 + 1.5 * (k % 97) as f64 / 97.0))
+        .collect();
     let mut planner = Planner::new();
     let mut sink = 0.0;
     let before = ALLOCATIONS.load(Ordering::SeqCst);
@@ -66,5 +68,10 @@ fn planner_allocates_nothing() {
     }
     let after = ALLOCATIONS.load(Ordering::SeqCst);
     assert!(sink.is_finite());
-    assert_eq!(after - before, 0, "the planner allocated {} times", after - before);
+    assert_eq!(
+        after - before,
+        0,
+        "the planner allocated {} times",
+        after - before
+    );
 }

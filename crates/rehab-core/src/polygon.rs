@@ -58,14 +58,16 @@ impl SupportPolygon {
         )
     }
 
-    /// The point clamped into the rectangle (m). NaN coordinates map to the centre.
+    /// The point clamped into the rectangle (m). NaN coordinates map to the
+    /// centre. Never panics, even on an invalid rectangle (then the result is
+    /// only as good as the rectangle).
     pub fn clamp(&self, p: [f64; 2]) -> [f64; 2] {
         let c = self.centre();
         let one = |i: usize| {
             if p[i].is_nan() {
                 c[i]
             } else {
-                p[i].clamp(self.min[i], self.max[i])
+                p[i].max(self.min[i]).min(self.max[i])
             }
         };
         [one(0), one(1)]
@@ -85,6 +87,7 @@ impl SupportPolygon {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 

@@ -23,15 +23,24 @@ fn physical() -> impl Strategy<Value = StepProblem> {
             omega,
             polygon: SupportPolygon::new([-lo[0], -lo[1]], [hi[0], hi[1]]),
             target_duration: target,
-            duration_bounds: if bounds[0] < 1.0 { [0.0, f64::INFINITY] } else { [bounds[1].min(bounds[0]), bounds[0].max(bounds[1])] },
+            duration_bounds: if bounds[0] < 1.0 {
+                [0.0, f64::INFINITY]
+            } else {
+                [bounds[1].min(bounds[0]), bounds[0].max(bounds[1])]
+            },
         })
 }
 
 /// A problem feasible by construction: xf is where a CoP held inside the box
 /// takes the LIP in `t` seconds.
 fn feasible_by_construction() -> impl Strategy<Value = (StepProblem, f64)> {
-    (physical(), prop::array::uniform3(0.0..1.0f64), prop::array::uniform3(0.0..1.0f64), 0.2..2.0f64).prop_map(
-        |(mut p, fx, fy, t)| {
+    (
+        physical(),
+        prop::array::uniform3(0.0..1.0f64),
+        prop::array::uniform3(0.0..1.0f64),
+        0.2..2.0f64,
+    )
+        .prop_map(|(mut p, fx, fy, t)| {
             let box_ = p.polygon;
             let mut x = p.initial;
             for k in 0..3 {
@@ -44,13 +53,12 @@ fn feasible_by_construction() -> impl Strategy<Value = (StepProblem, f64)> {
             p.terminal = x;
             p.duration_bounds = [0.0, f64::INFINITY];
             (p, t)
-        },
-    )
-    // The LIP diverges: keep the end states a step could have.
-    .prop_filter("end state within 1 m, 2 m/s", |(p, _)| {
-        let x = p.terminal.to_array();
-        x[0].abs() < 1.0 && x[1].abs() < 1.0 && x[2].abs() < 2.0 && x[3].abs() < 2.0
-    })
+        })
+        // The LIP diverges: keep the end states a step could have.
+        .prop_filter("end state within 1 m, 2 m/s", |(p, _)| {
+            let x = p.terminal.to_array();
+            x[0].abs() < 1.0 && x[1].abs() < 1.0 && x[2].abs() < 2.0 && x[3].abs() < 2.0
+        })
 }
 
 fn check_plan(p: &StepProblem) -> Result<(), TestCaseError> {
@@ -60,21 +68,36 @@ fn check_plan(p: &StepProblem) -> Result<(), TestCaseError> {
     // T^opt is in the feasible set and nothing in the set is nearer T^t.
     let set = plan.allowed_durations();
     prop_assert!(set.contains(t));
-    let d = (t - p.target_duration.clamp(p.duration_bounds[0], p.duration_bounds[1])).abs();
+    let d = (t - p
+        .target_duration
+        .clamp(p.duration_bounds[0], p.duration_bounds[1]))
+    .abs();
     for i in set.as_slice() {
         prop_assert!(i.distance(p.target_duration) >= d - 1e-12);
     }
     // The CoP stays inside, the reference joins x0 to xf.
     for j in 0..=100 {
         let u = plan.cop(t * j as f64 / 100.0);
-        prop_assert!(p.polygon.excess(u) <= 1e-12, "cop {u:?} outside {:?}", p.polygon);
+        prop_assert!(
+            p.polygon.excess(u) <= 1e-12,
+            "cop {u:?} outside {:?}",
+            p.polygon
+        );
     }
     let scale = 1e-6;
     let (end, xf) = (plan.state(t).to_array(), p.terminal.to_array());
     let (start, x0) = (plan.state(0.0).to_array(), p.initial.to_array());
     for k in 0..4 {
-        prop_assert!((end[k] - xf[k]).abs() < scale, "x*(T) {end:?} vs {xf:?} ({:?})", plan.axis(k % 2).method());
-        prop_assert!((start[k] - x0[k]).abs() < scale, "x*(0) {start:?} vs {x0:?} ({:?})", plan.axis(k % 2).method());
+        prop_assert!(
+            (end[k] - xf[k]).abs() < scale,
+            "x*(T) {end:?} vs {xf:?} ({:?})",
+            plan.axis(k % 2).method()
+        );
+        prop_assert!(
+            (start[k] - x0[k]).abs() < scale,
+            "x*(0) {start:?} vs {x0:?} ({:?})",
+            plan.axis(k % 2).method()
+        );
     }
     prop_assert!(plan.energy().is_finite() && plan.energy() >= 0.0);
     Ok(())

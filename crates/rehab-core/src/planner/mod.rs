@@ -280,10 +280,19 @@ fn check(problem: &StepProblem) -> Result<(), PlanError> {
         return Err(PlanError::EmptyPolygon);
     }
     let ranges = [
-        (Field::Initial, problem.initial.to_array().iter().all(|v| within(*v))),
-        (Field::Terminal, problem.terminal.to_array().iter().all(|v| within(*v))),
+        (
+            Field::Initial,
+            problem.initial.to_array().iter().all(|v| within(*v)),
+        ),
+        (
+            Field::Terminal,
+            problem.terminal.to_array().iter().all(|v| within(*v)),
+        ),
         (Field::Omega, within(problem.omega)),
-        (Field::Polygon, p.min.iter().chain(&p.max).all(|v| within(*v))),
+        (
+            Field::Polygon,
+            p.min.iter().chain(&p.max).all(|v| within(*v)),
+        ),
     ];
     if let Some((field, _)) = ranges.iter().find(|(_, ok)| !ok) {
         return Err(PlanError::OutOfRange { field: *field });
@@ -297,7 +306,9 @@ fn check(problem: &StepProblem) -> Result<(), PlanError> {
         return Err(PlanError::NegativeTargetDuration);
     }
     if !within(problem.target_duration) {
-        return Err(PlanError::OutOfRange { field: Field::TargetDuration });
+        return Err(PlanError::OutOfRange {
+            field: Field::TargetDuration,
+        });
     }
     let [lo, hi] = problem.duration_bounds;
     if lo.is_nan() || hi.is_nan() {
