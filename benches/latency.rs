@@ -1,1 +1,157 @@
-fn main() {}
+//! `cargo bench --bench latency`: worst-case and median latency of the 1 kHz
+//! path, one line per measured function, times in nanoseconds:
+//!
+//! ```text
+//! planner_cold: n=1000000 min=… median=… p99=… p999=… max=…
+//! ```
+//!
+//! Each sample is one call timed with `Instant` (about 20 ns of overhead
+//! included). The machine is named at the top: compare figures only across
+//! runs on the same machine.
+use std::hint::black_box;
+use std::time::Instant;
+
+use rehab_core::lip::LipState;
+use rehab_core::planner::{plan, Planner, StepProblem};
+use rehab_core::polygon::SupportPolygon;
+
+/// Summary of a set of samples (ns).
+struct Stats {
+    n: usize,
+    min: u64,
+    median: u64,
+    p99: u64,
+    p999: u64,
+    max: u64,
+}
+
+fn stats(mut v: Vec<u64>) -> Stats {
+    v.sort_unstable();
+    let q = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
+    Stats { n: v.len(), min: v[0], median: q(0.5), p99: q(0.99), p999: q(0.999), max: v[v.len() - 1] }
+}
+
+fn report(name: &str, s: &Stats) {
+    println!(
+        "{name}: n={} min={} median={} p99={} p999={} max={}",
+        s.n, s.min, s.median, s.p99, s.p999, s.max
+    );
+}
+
+fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    format!("{cpu}, {cores} cores")
+}
+
+/// A single-support step in the support-foot frame (CoP box centred on the
+/// foot, 0.25 m x 0.10 m), the patient asking for `target` seconds.
+fn step(target: f64) -> StepProblem {
+    StepProblem {
+        initial: LipState::from_array([-0.05, 0.06, 0.30, -0.12]),
+        terminal: LipState::from_array([0.10, 0.06, 0.30, 0.12]),
+        omega: 3.3,
+        polygon: SupportPolygon::new([-0.10, -0.05], [0.15, 0.05]),
+        target_duration: target,
+        duration_bounds: [0.0, f64::INFINITY],
+    }
+}
+
+/// Small deterministic generator for the benchmark's inputs.
+struct SplitMix(u64);
+impl SplitMix {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Cold plans over varied problems: perturbed states, targets from 0.1 to 2 s.
+fn cold_problems(count: usize) -> Vec<StepProblem> {
+    let mut rng = SplitMix(7);
+    (0..count)
+        .map(|_| {
+            let mut p = step(0.1 + 1.9 * rng.next());
+            let mut x = p.initial.to_array();
+            for v in &mut x {
+                *v += 0.04 * (rng.next() - 0.5);
+            }
+            p.initial = LipState::from_array(x);
+            p
+        })
+        .collect()
+}
+
+fn bench_cold(n: usize) -> Stats {
+    let problems = cold_problems(4096);
+    let mut samples = Vec::with_capacity(n);
+    for k in 0..n {
+        let p = &problems[k % problems.len()];
+        let t0 = Instant::now();
+        let r = plan(black_box(p));
+        let dt = t0.elapsed();
+        black_box(&r);
+        samples.push(dt.as_nanos() as u64);
+    }
+    stats(samples)
+}
+
+/// 1 kHz replanning over whole steps: the reference state advances exactly
+/// along the previous plan, the patient's velocity follows square waves
+/// between 40 % and 140 % of nominal, `T^t = (L_max - sigma) / sigma_dot^t`.
+fn bench_warm(n: usize) -> Stats {
+    let dt = 0.001;
+    let nominal = 0.9; // s for a whole step at nominal velocity
+    let mut rng = SplitMix(11);
+    let mut samples = Vec::with_capacity(n);
+    let mut planner = Planner::new();
+    let (mut p, mut sigma, mut level, mut switch_at) = (step(nominal), 0.0, 1.0, 0.3);
+    let mut t = 0.0;
+    while samples.len() < n {
+        if t >= switch_at {
+            level = 0.4 + rng.next();
+            switch_at = t + 0.1 + 0.5 * rng.next();
+        }
+        let velocity = level / nominal; // path length normalised to 1
+        p.target_duration = (1.0 - sigma) / velocity;
+        let t0 = Instant::now();
+        let r = planner.plan(black_box(&p), dt);
+        let el = t0.elapsed();
+        samples.push(el.as_nanos() as u64);
+        match r {
+            Ok(plan) if plan.duration() > dt => {
+                sigma += (1.0 - sigma) / plan.duration() * dt;
+                p.initial = plan.state(dt);
+                t += dt;
+            }
+            _ => {
+                // End of the step: start the next one.
+                planner.reset();
+                p = step(nominal);
+                sigma = 0.0;
+                t = 0.0;
+                switch_at = 0.3;
+            }
+        }
+    }
+    stats(samples)
+}
+
+fn main() {
+    // `cargo bench` passes `--bench`; a filter argument selects lines.
+    let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with('-'));
+    let on = |name: &str| filter.as_deref().map_or(true, |f| name.contains(f));
+    println!("machine: {}", machine());
+    if on("planner_cold") {
+        report("planner_cold", &bench_cold(1_000_000));
+    }
+    if on("planner_warm") {
+        report("planner_warm", &bench_warm(1_000_000));
+    }
+}
