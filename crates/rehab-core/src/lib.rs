@@ -9,6 +9,7 @@
 #![forbid(unsafe_code)]
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+pub mod kinematics;
 pub mod lip;
-pub mod polygon;
 pub mod planner;
+pub mod polygon;
