@@ -14,12 +14,15 @@ struct Cli {
 enum Command {
     /// Replan one single-support step at 1 kHz while the target velocity drops.
     Plan(cli::plan::PlanArgs),
+    /// Write the URDF of the exoskeleton with a patient (height, mass).
+    Model(cli::model::ModelArgs),
 }
 
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Plan(a) => cli::plan::run(&a),
+        Command::Model(a) => cli::model::run(&a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

@@ -1,0 +1,9 @@
+//! `rehab-hal`: the std side of the controller, everything that touches the
+//! OS. For now: the exoskeleton + patient model (URDF generation and
+//! loading into [`rehab_core::kinematics::Model`]).
+
+pub mod model;
+pub mod urdf_gen;
+
+pub use model::{load_model_file, load_model_str, ModelError};
+pub use urdf_gen::{generate_urdf, Patient, PatientError};
