@@ -26,8 +26,8 @@
 //! The exoskeleton parts' CoMs are not in the note: they are placed at the
 //! centres of their structures, except the pelvis part, derived from the
 //! note's combined pelvis CoM `(-0.040, 0, 0.284)` m, and the thigh and
-//! shank structures, placed 0.04 m behind the leg line: that one choice
-//! puts the reference patient's standing CoM 0.035 m behind the ankles as
+//! shank structures, placed [`EXO_LEG_STRUCTURE_X_M`] = 0.052 m behind the
+//! leg line: that one tuned value puts the reference patient's standing CoM 0.035 m behind the ankles as
 //! in the note (the standing CoM height, 0.917 m above the soles against the
 //! note's 0.918 m, is not tuned). Exoskeleton inertias are those of uniform
 //! boxes of the structures' sizes.
@@ -272,6 +272,11 @@ fn patient_parts(p: &Patient) -> [Option<Part>; 7] {
 const KNEE_Y_M: f64 = 0.0028;
 const SHANK_M: f64 = 0.418;
 
+/// Fore-aft position (m, thigh and shank frames) of the exoskeleton's thigh
+/// and shank structures' CoMs: the one value tuned so that the reference
+/// patient's standing CoM is 0.035 m behind the ankles, as in the note.
+pub const EXO_LEG_STRUCTURE_X_M: f64 = -0.052;
+
 /// The fixed exoskeleton parts (pelvis first, then the left leg), derived
 /// from the note at the reference patient (see the module docs).
 fn exoskeleton_parts() -> [Part; 7] {
@@ -288,8 +293,8 @@ fn exoskeleton_parts() -> [Part; 7] {
         Part::solid_box(exo_mass(0), pelvis_com.into(), [0.25, 0.45, 0.35]),
         Part::solid_box(exo_mass(1), [-0.0675, 0.0845, 0.0], [0.18, 0.20, 0.12]),
         Part::solid_box(exo_mass(2), [0.0675, 0.0, -0.03], [0.18, 0.10, 0.12]),
-        Part::solid_box(exo_mass(3), [-0.04, 0.0, -0.2215], [0.10, 0.08, 0.443]),
-        Part::solid_box(exo_mass(4), [-0.04, -0.03, -0.209], [0.10, 0.08, 0.418]),
+        Part::solid_box(exo_mass(3), [EXO_LEG_STRUCTURE_X_M, 0.0, -0.2215], [0.10, 0.08, 0.443]),
+        Part::solid_box(exo_mass(4), [EXO_LEG_STRUCTURE_X_M, -0.03, -0.209], [0.10, 0.08, 0.418]),
         Part::solid_box(exo_mass(5), [0.0, 0.0, 0.0], [0.10, 0.10, 0.10]),
         Part::solid_box(exo_mass(6), [0.05, 0.0, -0.11], [0.30, 0.072, 0.09]),
     ]
@@ -587,6 +592,20 @@ mod tests {
         for (k, m) in NOTE_LEG_MASSES_KG.iter().enumerate() {
             assert!((b[1 + k].mass_kg - m).abs() < 1e-6 && (b[7 + k].mass_kg - m).abs() < 1e-6);
         }
+    }
+
+    #[test]
+    fn reference_patient_stands_as_in_the_note() {
+        // Standing (q = 0): CoM 0.918 m above the soles, 0.035 m behind the
+        // ankles (note); the module docs say 0.917 m and 0.035 m.
+        let model = crate::load_model_str(&generate_urdf(&REFERENCE_PATIENT).unwrap()).unwrap();
+        let kin = model.forward(&nalgebra::Isometry3::identity(), &[0.0; 12]).unwrap();
+        let com = kin.com();
+        let height = com.z + 0.443 + SHANK_M + ANKLE_TO_SOLE_M;
+        let ankle_x = kin.bodies()[6].translation.x;
+        println!("reference standing CoM {height:.4} m above the soles, {:.4} m behind the ankles", ankle_x - com.x);
+        assert!((height - 0.918).abs() < 0.002, "{height}");
+        assert!((ankle_x - com.x - 0.035).abs() < 0.002, "{}", ankle_x - com.x);
     }
 
     #[test]
