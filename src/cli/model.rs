@@ -29,7 +29,9 @@ pub fn run(a: &ModelArgs) -> Result<(), String> {
     // The generated text must load back: fail here rather than downstream.
     rehab_hal::load_model_str(&urdf).map_err(|e| format!("generated URDF does not load: {e}"))?;
     match &a.out {
-        Some(path) => std::fs::write(path, urdf).map_err(|e| format!("cannot write {}: {e}", path.display())),
+        Some(path) => {
+            std::fs::write(path, urdf).map_err(|e| format!("cannot write {}: {e}", path.display()))
+        }
         None => {
             print!("{urdf}");
             Ok(())

@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 use rehab_core::kinematics::{
-    BodyInertia, JointModel, Model, ModelValidationError, Side, BODY_COUNT, JOINT_COUNT, JOINT_NAMES,
-    LEG_JOINTS, SOLE_NAMES,
+    BodyInertia, JointModel, Model, ModelValidationError, Side, BODY_COUNT, JOINT_COUNT,
+    JOINT_NAMES, LEG_JOINTS, SOLE_NAMES,
 };
 use urdf_rs::{JointType, Robot};
 
@@ -171,14 +171,22 @@ fn pose(xyz: &[f64; 3], rpy: &[f64; 3]) -> Isometry3<f64> {
 /// Converts a parsed URDF into a validated [`Model`].
 pub fn model_from_robot(robot: &Robot) -> Result<Model, ModelError> {
     let find_joint = |name: &str| {
-        robot.joints.iter().find(|j| j.name == name).ok_or_else(|| ModelError::MissingJoint {
-            name: name.to_string(),
-        })
+        robot
+            .joints
+            .iter()
+            .find(|j| j.name == name)
+            .ok_or_else(|| ModelError::MissingJoint {
+                name: name.to_string(),
+            })
     };
     let find_link = |name: &str| {
-        robot.links.iter().find(|l| l.name == name).ok_or_else(|| ModelError::MissingLink {
-            name: name.to_string(),
-        })
+        robot
+            .links
+            .iter()
+            .find(|l| l.name == name)
+            .ok_or_else(|| ModelError::MissingLink {
+                name: name.to_string(),
+            })
     };
     // The root (floating pelvis) is the left hip's parent, a child of no joint.
     let root = find_joint(JOINT_NAMES[0])?.parent.link.clone();
@@ -194,9 +202,15 @@ pub fn model_from_robot(robot: &Robot) -> Result<Model, ModelError> {
     for (j, name) in JOINT_NAMES.iter().enumerate() {
         let joint = find_joint(name)?;
         if joint.joint_type != JointType::Revolute {
-            return Err(ModelError::NotRevolute { joint: name.to_string() });
+            return Err(ModelError::NotRevolute {
+                joint: name.to_string(),
+            });
         }
-        let expected_parent = if j % LEG_JOINTS == 0 { &root } else { &body_links[j] };
+        let expected_parent = if j % LEG_JOINTS == 0 {
+            &root
+        } else {
+            &body_links[j]
+        };
         if &joint.parent.link != expected_parent {
             return Err(ModelError::WrongOrder {
                 joint: name.to_string(),
@@ -204,19 +218,26 @@ pub fn model_from_robot(robot: &Robot) -> Result<Model, ModelError> {
                 found_parent: joint.parent.link.clone(),
             });
         }
-        finite(&[&joint.origin.xyz[..], &joint.origin.rpy[..]].concat(), || {
-            format!("joint {name} origin")
-        })?;
+        finite(
+            &[&joint.origin.xyz[..], &joint.origin.rpy[..]].concat(),
+            || format!("joint {name} origin"),
+        )?;
         finite(&joint.axis.xyz[..], || format!("joint {name} axis"))?;
         let l = &joint.limit;
-        finite(&[l.lower, l.upper, l.effort, l.velocity], || format!("joint {name} limit"))?;
+        finite(&[l.lower, l.upper, l.effort, l.velocity], || {
+            format!("joint {name} limit")
+        })?;
         let axis = Vector3::from(*joint.axis.xyz);
         let norm = axis.norm();
         if norm < MIN_AXIS_NORM {
-            return Err(ModelError::ZeroAxis { joint: name.to_string() });
+            return Err(ModelError::ZeroAxis {
+                joint: name.to_string(),
+            });
         }
         if l.lower > l.upper || l.effort <= 0.0 || l.velocity <= 0.0 {
-            return Err(ModelError::InvalidLimits { joint: name.to_string() });
+            return Err(ModelError::InvalidLimits {
+                joint: name.to_string(),
+            });
         }
         joints.push(JointModel {
             origin: pose(&joint.origin.xyz, &joint.origin.rpy),
@@ -240,13 +261,18 @@ pub fn model_from_robot(robot: &Robot) -> Result<Model, ModelError> {
         let joint = robot
             .joints
             .iter()
-            .find(|j| j.child.link == sole_name && &j.parent.link == foot && j.joint_type == JointType::Fixed)
+            .find(|j| {
+                j.child.link == sole_name
+                    && &j.parent.link == foot
+                    && j.joint_type == JointType::Fixed
+            })
             .ok_or_else(|| ModelError::MissingSole {
                 link: sole_name.to_string(),
             })?;
-        finite(&[&joint.origin.xyz[..], &joint.origin.rpy[..]].concat(), || {
-            format!("joint {} origin", joint.name)
-        })?;
+        finite(
+            &[&joint.origin.xyz[..], &joint.origin.rpy[..]].concat(),
+            || format!("joint {} origin", joint.name),
+        )?;
         soles.push(pose(&joint.origin.xyz, &joint.origin.rpy));
     }
     for link in &robot.links {
@@ -256,9 +282,15 @@ pub fn model_from_robot(robot: &Robot) -> Result<Model, ModelError> {
             });
         }
     }
-    let joints: [JointModel; JOINT_COUNT] = joints.try_into().map_err(|_| ModelError::Parse("joint count".into()))?;
-    let bodies: [BodyInertia; BODY_COUNT] = bodies.try_into().map_err(|_| ModelError::Parse("body count".into()))?;
-    let soles: [Isometry3<f64>; 2] = soles.try_into().map_err(|_| ModelError::Parse("sole count".into()))?;
+    let joints: [JointModel; JOINT_COUNT] = joints
+        .try_into()
+        .map_err(|_| ModelError::Parse("joint count".into()))?;
+    let bodies: [BodyInertia; BODY_COUNT] = bodies
+        .try_into()
+        .map_err(|_| ModelError::Parse("body count".into()))?;
+    let soles: [Isometry3<f64>; 2] = soles
+        .try_into()
+        .map_err(|_| ModelError::Parse("sole count".into()))?;
     Model::new(joints, bodies, soles).map_err(|error| {
         let element = match error {
             ModelValidationError::NonFiniteJoint { joint }
@@ -290,7 +322,15 @@ fn body_inertia(link: &urdf_rs::Link) -> Result<BodyInertia, ModelError> {
         &[
             &inertial.origin.xyz[..],
             &inertial.origin.rpy[..],
-            &[inertial.mass.value, i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz][..],
+            &[
+                inertial.mass.value,
+                i.ixx,
+                i.ixy,
+                i.ixz,
+                i.iyy,
+                i.iyz,
+                i.izz,
+            ][..],
         ]
         .concat(),
         || format!("link {name} inertial"),
@@ -299,7 +339,9 @@ fn body_inertia(link: &urdf_rs::Link) -> Result<BodyInertia, ModelError> {
         return Err(ModelError::NonPositiveMass { link: name.clone() });
     }
     let frame = pose(&inertial.origin.xyz, &inertial.origin.rpy);
-    let local = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+    let local = Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    );
     let r = frame.rotation.to_rotation_matrix().into_inner();
     Ok(BodyInertia {
         mass_kg: inertial.mass.value,
@@ -321,7 +363,7 @@ mod tests {
     /// replaced by `to`.
     fn edit(anchor: &str, from: &str, to: &str) -> String {
         let text = urdf();
-        let start = text.find(anchor).expect("anchor") ;
+        let start = text.find(anchor).expect("anchor");
         let at = start + text[start..].find(from).expect("from");
         format!("{}{}{}", &text[..at], to, &text[at + from.len()..])
     }
@@ -355,11 +397,25 @@ mod tests {
     #[test]
     fn wrong_order_is_named() {
         // The knee hung on the hip rotation link instead of the thigh.
-        let text = edit("name=\"left_knee\"", "<parent link=\"left_thigh\"/>", "<parent link=\"left_hip_rotation_link\"/>");
+        let text = edit(
+            "name=\"left_knee\"",
+            "<parent link=\"left_thigh\"/>",
+            "<parent link=\"left_hip_rotation_link\"/>",
+        );
         match load_model_str(&text) {
             Err(e @ ModelError::WrongOrder { .. }) => {
-                let ModelError::WrongOrder { joint, expected_parent, found_parent } = &e else { unreachable!() };
-                assert_eq!((joint.as_str(), expected_parent.as_str()), ("left_knee", "left_thigh"));
+                let ModelError::WrongOrder {
+                    joint,
+                    expected_parent,
+                    found_parent,
+                } = &e
+                else {
+                    unreachable!()
+                };
+                assert_eq!(
+                    (joint.as_str(), expected_parent.as_str()),
+                    ("left_knee", "left_thigh")
+                );
                 assert_eq!(found_parent, "left_hip_rotation_link");
                 assert!(e.to_string().contains("left_knee"));
             }
@@ -369,7 +425,11 @@ mod tests {
 
     #[test]
     fn zero_axis_is_named() {
-        let text = edit("name=\"left_ankle_flexion\"", "<axis xyz=\"0.000000000 1.000000000 0.000000000\"/>", "<axis xyz=\"0 0 0\"/>");
+        let text = edit(
+            "name=\"left_ankle_flexion\"",
+            "<axis xyz=\"0.000000000 1.000000000 0.000000000\"/>",
+            "<axis xyz=\"0 0 0\"/>",
+        );
         match load_model_str(&text) {
             Err(ModelError::ZeroAxis { joint }) => assert_eq!(joint, "left_ankle_flexion"),
             other => panic!("{other:?}"),
@@ -378,7 +438,11 @@ mod tests {
 
     #[test]
     fn negative_mass_is_named() {
-        let text = edit("<link name=\"right_shank\">", "<mass value=\"", "<mass value=\"-");
+        let text = edit(
+            "<link name=\"right_shank\">",
+            "<mass value=\"",
+            "<mass value=\"-",
+        );
         match load_model_str(&text) {
             Err(ModelError::NonPositiveMass { link }) => assert_eq!(link, "right_shank"),
             other => panic!("{other:?}"),
@@ -387,27 +451,51 @@ mod tests {
 
     #[test]
     fn nan_is_named() {
-        let text = edit("name=\"left_hip_rotation\"", "<origin xyz=\"-0.135000000", "<origin xyz=\"NaN");
+        let text = edit(
+            "name=\"left_hip_rotation\"",
+            "<origin xyz=\"-0.135000000",
+            "<origin xyz=\"NaN",
+        );
         match load_model_str(&text) {
-            Err(ModelError::NonFinite { element }) => assert_eq!(element, "joint left_hip_rotation origin"),
+            Err(ModelError::NonFinite { element }) => {
+                assert_eq!(element, "joint left_hip_rotation origin")
+            }
             other => panic!("{other:?}"),
         }
         let text = set_attr("<link name=\"left_thigh\">", "ixx", "inf");
         match load_model_str(&text) {
-            Err(ModelError::NonFinite { element }) => assert_eq!(element, "link left_thigh inertial"),
+            Err(ModelError::NonFinite { element }) => {
+                assert_eq!(element, "link left_thigh inertial")
+            }
             other => panic!("{other:?}"),
         }
     }
 
     #[test]
     fn other_defects_are_named() {
-        let text = edit("name=\"right_hip_flexion\"", "type=\"revolute\"", "type=\"continuous\"");
-        assert!(matches!(load_model_str(&text), Err(ModelError::NotRevolute { joint }) if joint == "right_hip_flexion"));
+        let text = edit(
+            "name=\"right_hip_flexion\"",
+            "type=\"revolute\"",
+            "type=\"continuous\"",
+        );
+        assert!(
+            matches!(load_model_str(&text), Err(ModelError::NotRevolute { joint }) if joint == "right_hip_flexion")
+        );
         let text = urdf().replace("<child link=\"left_sole\"/>", "<child link=\"left_toe\"/>");
-        assert!(matches!(load_model_str(&text), Err(ModelError::MissingSole { link }) if link == "left_sole"));
+        assert!(
+            matches!(load_model_str(&text), Err(ModelError::MissingSole { link }) if link == "left_sole")
+        );
         let text = set_attr("<link name=\"pelvis\">", "ixx", "9");
-        assert!(matches!(load_model_str(&text), Err(ModelError::Invalid { element, .. }) if element == "link pelvis"));
-        assert!(matches!(load_model_str("<robot"), Err(ModelError::Parse(_))));
-        assert!(matches!(load_model_file("/nonexistent/x.urdf"), Err(ModelError::Io { .. })));
+        assert!(
+            matches!(load_model_str(&text), Err(ModelError::Invalid { element, .. }) if element == "link pelvis")
+        );
+        assert!(matches!(
+            load_model_str("<robot"),
+            Err(ModelError::Parse(_))
+        ));
+        assert!(matches!(
+            load_model_file("/nonexistent/x.urdf"),
+            Err(ModelError::Io { .. })
+        ));
     }
 }

@@ -155,7 +155,13 @@ impl Part {
 
     /// A Winter segment: mass, CoM, long axis (unit), length and radius of
     /// gyration (fraction of the length) about the transverse axes.
-    fn segment(mass: f64, com: Vector3<f64>, long_axis: Vector3<f64>, length: f64, rho: f64) -> Self {
+    fn segment(
+        mass: f64,
+        com: Vector3<f64>,
+        long_axis: Vector3<f64>,
+        length: f64,
+        rho: f64,
+    ) -> Self {
         let transverse = mass * (rho * length).powi(2);
         let long = mass * (LONG_AXIS_GYRATION * rho * length).powi(2);
         let uu = long_axis * long_axis.transpose();
@@ -203,10 +209,30 @@ struct Winter {
     rho: f64,
     length: f64,
 }
-const WINTER_FOOT: Winter = Winter { mass: 0.0145, com: 0.50, rho: 0.475, length: 0.152 };
-const WINTER_SHANK: Winter = Winter { mass: 0.0465, com: 0.433, rho: 0.302, length: 0.246 };
-const WINTER_THIGH: Winter = Winter { mass: 0.100, com: 0.433, rho: 0.323, length: 0.245 };
-const WINTER_HAT: Winter = Winter { mass: 0.678, com: 0.626, rho: 0.496, length: 0.288 };
+const WINTER_FOOT: Winter = Winter {
+    mass: 0.0145,
+    com: 0.50,
+    rho: 0.475,
+    length: 0.152,
+};
+const WINTER_SHANK: Winter = Winter {
+    mass: 0.0465,
+    com: 0.433,
+    rho: 0.302,
+    length: 0.246,
+};
+const WINTER_THIGH: Winter = Winter {
+    mass: 0.100,
+    com: 0.433,
+    rho: 0.323,
+    length: 0.245,
+};
+const WINTER_HAT: Winter = Winter {
+    mass: 0.678,
+    com: 0.626,
+    rho: 0.496,
+    length: 0.288,
+};
 /// Winter's ankle height (fraction of height).
 const WINTER_ANKLE_HEIGHT: f64 = 0.039;
 
@@ -265,7 +291,15 @@ fn patient_parts(p: &Patient) -> [Option<Part>; 7] {
         foot_len,
         WINTER_FOOT.rho,
     );
-    [Some(hat), None, None, Some(thigh), Some(shank), None, Some(foot)]
+    [
+        Some(hat),
+        None,
+        None,
+        Some(thigh),
+        Some(shank),
+        None,
+        Some(foot),
+    ]
 }
 
 /// Knee origin `y` in the thigh frame (m) and shank length (m), from the note.
@@ -293,8 +327,16 @@ fn exoskeleton_parts() -> [Part; 7] {
         Part::solid_box(exo_mass(0), pelvis_com.into(), [0.25, 0.45, 0.35]),
         Part::solid_box(exo_mass(1), [-0.0675, 0.0845, 0.0], [0.18, 0.20, 0.12]),
         Part::solid_box(exo_mass(2), [0.0675, 0.0, -0.03], [0.18, 0.10, 0.12]),
-        Part::solid_box(exo_mass(3), [EXO_LEG_STRUCTURE_X_M, 0.0, -0.2215], [0.10, 0.08, 0.443]),
-        Part::solid_box(exo_mass(4), [EXO_LEG_STRUCTURE_X_M, -0.03, -0.209], [0.10, 0.08, 0.418]),
+        Part::solid_box(
+            exo_mass(3),
+            [EXO_LEG_STRUCTURE_X_M, 0.0, -0.2215],
+            [0.10, 0.08, 0.443],
+        ),
+        Part::solid_box(
+            exo_mass(4),
+            [EXO_LEG_STRUCTURE_X_M, -0.03, -0.209],
+            [0.10, 0.08, 0.418],
+        ),
         Part::solid_box(exo_mass(5), [0.0, 0.0, 0.0], [0.10, 0.10, 0.10]),
         Part::solid_box(exo_mass(6), [0.05, 0.0, -0.11], [0.30, 0.072, 0.09]),
     ]
@@ -322,9 +364,19 @@ struct JointSpec {
     mirrored_sign: bool,
 }
 
+/// (3.14 rad/s is the note's ankle-flexion speed limit, not pi.)
+#[allow(clippy::approx_constant)]
 fn joint_specs() -> [JointSpec; 6] {
     let incline = Vector3::new(0.788, 0.0, 0.616).normalize();
-    let js = |suffix, xyz, yaw_rad, axis, lower_deg, upper_deg, effort_nm, velocity_rad_s, mirrored_sign| JointSpec {
+    let js = |suffix,
+              xyz,
+              yaw_rad,
+              axis,
+              lower_deg,
+              upper_deg,
+              effort_nm,
+              velocity_rad_s,
+              mirrored_sign| JointSpec {
         suffix,
         xyz,
         yaw_rad,
@@ -336,12 +388,72 @@ fn joint_specs() -> [JointSpec; 6] {
         mirrored_sign,
     };
     [
-        js("hip_abduction", [0.0, 0.089, 0.0], 0.0, [1.0, 0.0, 0.0], -10.0, 17.0, 350.0, 2.62, true),
-        js("hip_rotation", [-0.135, 0.169, 0.0], 0.0, [0.0, 0.0, 1.0], -10.0, 20.0, 180.0, 4.19, true),
-        js("hip_flexion", [0.135, 0.0, 0.0], 0.0, [0.0, 1.0, 0.0], -115.0, 5.0, 219.0, 4.19, false),
-        js("knee", [0.0, KNEE_Y_M, -0.443], 0.0, [0.0, 1.0, 0.0], 0.0, 110.0, 219.0, 4.19, false),
-        js("ankle_flexion", [0.0, -0.169, -SHANK_M], 8.0 * DEG, [0.0, 1.0, 0.0], -16.0, 9.0, 184.0, 3.14, false),
-        js("ankle_inversion", [0.0; 3], 0.0, [incline.x, incline.y, incline.z], -18.0, 18.0, 82.0, 5.24, true),
+        js(
+            "hip_abduction",
+            [0.0, 0.089, 0.0],
+            0.0,
+            [1.0, 0.0, 0.0],
+            -10.0,
+            17.0,
+            350.0,
+            2.62,
+            true,
+        ),
+        js(
+            "hip_rotation",
+            [-0.135, 0.169, 0.0],
+            0.0,
+            [0.0, 0.0, 1.0],
+            -10.0,
+            20.0,
+            180.0,
+            4.19,
+            true,
+        ),
+        js(
+            "hip_flexion",
+            [0.135, 0.0, 0.0],
+            0.0,
+            [0.0, 1.0, 0.0],
+            -115.0,
+            5.0,
+            219.0,
+            4.19,
+            false,
+        ),
+        js(
+            "knee",
+            [0.0, KNEE_Y_M, -0.443],
+            0.0,
+            [0.0, 1.0, 0.0],
+            0.0,
+            110.0,
+            219.0,
+            4.19,
+            false,
+        ),
+        js(
+            "ankle_flexion",
+            [0.0, -0.169, -SHANK_M],
+            8.0 * DEG,
+            [0.0, 1.0, 0.0],
+            -16.0,
+            9.0,
+            184.0,
+            3.14,
+            false,
+        ),
+        js(
+            "ankle_inversion",
+            [0.0; 3],
+            0.0,
+            [incline.x, incline.y, incline.z],
+            -18.0,
+            18.0,
+            82.0,
+            5.24,
+            true,
+        ),
     ]
 }
 
@@ -358,7 +470,10 @@ const LEG_LINKS: [&str; 6] = [
 /// Fixed 9-decimal formatting without negative zeros.
 fn num(x: f64) -> String {
     let s = format!("{x:.9}");
-    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
         s.trim_start_matches('-').to_string()
     } else {
         s
@@ -374,7 +489,11 @@ fn write_link(out: &mut String, name: &str, part: &Part, shapes: &[Shape]) {
     let i = &part.inertia;
     let _ = writeln!(out, "  <link name=\"{name}\">");
     let _ = writeln!(out, "    <inertial>");
-    let _ = writeln!(out, "      <origin xyz=\"{}\" rpy=\"0 0 0\"/>", vec3(part.com.into()));
+    let _ = writeln!(
+        out,
+        "      <origin xyz=\"{}\" rpy=\"0 0 0\"/>",
+        vec3(part.com.into())
+    );
     let _ = writeln!(out, "      <mass value=\"{}\"/>", num(part.mass));
     let _ = writeln!(
         out,
@@ -388,10 +507,18 @@ fn write_link(out: &mut String, name: &str, part: &Part, shapes: &[Shape]) {
     );
     let _ = writeln!(out, "    </inertial>");
     for shape in shapes {
-        let tags: &[&str] = if shape.collision { &["visual", "collision"] } else { &["visual"] };
+        let tags: &[&str] = if shape.collision {
+            &["visual", "collision"]
+        } else {
+            &["visual"]
+        };
         for tag in tags {
             let _ = writeln!(out, "    <{tag}>");
-            let _ = writeln!(out, "      <origin xyz=\"{}\" rpy=\"0 0 0\"/>", vec3(shape.xyz));
+            let _ = writeln!(
+                out,
+                "      <origin xyz=\"{}\" rpy=\"0 0 0\"/>",
+                vec3(shape.xyz)
+            );
             let _ = writeln!(out, "      <geometry>");
             match shape.geometry {
                 Geometry::Box(s) => {
@@ -417,7 +544,10 @@ fn write_link(out: &mut String, name: &str, part: &Part, shapes: &[Shape]) {
 enum Geometry {
     Box([f64; 3]),
     /// Along the link's z axis.
-    Cylinder { radius: f64, length: f64 },
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
 }
 
 #[derive(Clone, Copy)]
@@ -431,10 +561,18 @@ struct Shape {
 /// them); the foot box, bottom face on the sole plane, is the only collision.
 fn shapes(p: &Patient) -> [Vec<Shape>; 7] {
     let h = p.height_m;
-    let visual = |xyz, geometry| Shape { xyz, geometry, collision: false };
+    let visual = |xyz, geometry| Shape {
+        xyz,
+        geometry,
+        collision: false,
+    };
     let (x0, x1) = FOOT_CONTACT_X_M;
     let foot_box = Shape {
-        xyz: [0.5 * (x0 + x1), 0.0, -ANKLE_TO_SOLE_M + 0.5 * FOOT_BOX_HEIGHT_M],
+        xyz: [
+            0.5 * (x0 + x1),
+            0.0,
+            -ANKLE_TO_SOLE_M + 0.5 * FOOT_BOX_HEIGHT_M,
+        ],
         geometry: Geometry::Box([x1 - x0, 2.0 * FOOT_CONTACT_HALF_WIDTH_M, FOOT_BOX_HEIGHT_M]),
         collision: true,
     };
@@ -442,17 +580,44 @@ fn shapes(p: &Patient) -> [Vec<Shape>; 7] {
     [
         vec![
             visual([-0.05, 0.0, 0.1], Geometry::Box([0.25, 0.45, 0.2])),
-            visual([0.0, 0.0, 0.5 * hat_len], Geometry::Cylinder { radius: 0.15, length: hat_len }),
+            visual(
+                [0.0, 0.0, 0.5 * hat_len],
+                Geometry::Cylinder {
+                    radius: 0.15,
+                    length: hat_len,
+                },
+            ),
         ],
-        vec![visual([-0.0675, 0.0845, 0.0], Geometry::Box([0.18, 0.08, 0.08]))],
-        vec![visual([0.0, 0.0, 0.0], Geometry::Cylinder { radius: 0.05, length: 0.1 })],
+        vec![visual(
+            [-0.0675, 0.0845, 0.0],
+            Geometry::Box([0.18, 0.08, 0.08]),
+        )],
+        vec![visual(
+            [0.0, 0.0, 0.0],
+            Geometry::Cylinder {
+                radius: 0.05,
+                length: 0.1,
+            },
+        )],
         vec![
             visual([0.0, 0.0, -0.2215], Geometry::Box([0.06, 0.04, 0.443])),
-            visual([0.0, LEG_LINE_Y_M, -0.2215], Geometry::Cylinder { radius: 0.07, length: 0.443 }),
+            visual(
+                [0.0, LEG_LINE_Y_M, -0.2215],
+                Geometry::Cylinder {
+                    radius: 0.07,
+                    length: 0.443,
+                },
+            ),
         ],
         vec![
             visual([0.0, 0.0, -0.209], Geometry::Box([0.06, 0.04, 0.418])),
-            visual([0.0, LEG_LINE_Y_M, -0.209], Geometry::Cylinder { radius: 0.05, length: 0.418 }),
+            visual(
+                [0.0, LEG_LINE_Y_M, -0.209],
+                Geometry::Cylinder {
+                    radius: 0.05,
+                    length: 0.418,
+                },
+            ),
         ],
         vec![visual([0.0, 0.0, 0.0], Geometry::Box([0.08, 0.08, 0.08]))],
         vec![foot_box],
@@ -503,7 +668,11 @@ pub fn generate_urdf(patient: &Patient) -> Result<String, PatientError> {
         let right = side == "right";
         for (k, spec) in joint_specs().iter().enumerate() {
             let link = format!("{side}_{}", LEG_LINKS[k]);
-            let parent = if k == 0 { "pelvis".to_string() } else { format!("{side}_{}", LEG_LINKS[k - 1]) };
+            let parent = if k == 0 {
+                "pelvis".to_string()
+            } else {
+                format!("{side}_{}", LEG_LINKS[k - 1])
+            };
             let (mut lower, mut upper) = (spec.lower_deg * DEG, spec.upper_deg * DEG);
             let (mut xyz, mut yaw) = (spec.xyz, spec.yaw_rad);
             let mut part = links[k + 1];
@@ -517,8 +686,17 @@ pub fn generate_urdf(patient: &Patient) -> Result<String, PatientError> {
                     (lower, upper) = (-upper, -lower);
                 }
             }
-            let _ = writeln!(out, "  <joint name=\"{side}_{}\" type=\"revolute\">", spec.suffix);
-            let _ = writeln!(out, "    <origin xyz=\"{}\" rpy=\"0 0 {}\"/>", vec3(xyz), num(yaw));
+            let _ = writeln!(
+                out,
+                "  <joint name=\"{side}_{}\" type=\"revolute\">",
+                spec.suffix
+            );
+            let _ = writeln!(
+                out,
+                "    <origin xyz=\"{}\" rpy=\"0 0 {}\"/>",
+                vec3(xyz),
+                num(yaw)
+            );
             let _ = writeln!(out, "    <parent link=\"{parent}\"/>");
             let _ = writeln!(out, "    <child link=\"{link}\"/>");
             let _ = writeln!(out, "    <axis xyz=\"{}\"/>", vec3(spec.axis));
@@ -534,7 +712,11 @@ pub fn generate_urdf(patient: &Patient) -> Result<String, PatientError> {
             write_link(&mut out, &link, &part, &link_shapes);
         }
         let _ = writeln!(out, "  <joint name=\"{side}_sole_joint\" type=\"fixed\">");
-        let _ = writeln!(out, "    <origin xyz=\"0 0 {}\" rpy=\"0 0 0\"/>", num(-ANKLE_TO_SOLE_M));
+        let _ = writeln!(
+            out,
+            "    <origin xyz=\"0 0 {}\" rpy=\"0 0 0\"/>",
+            num(-ANKLE_TO_SOLE_M)
+        );
         let _ = writeln!(out, "    <parent link=\"{side}_foot\"/>");
         let _ = writeln!(out, "    <child link=\"{side}_sole\"/>");
         let _ = writeln!(out, "  </joint>");
@@ -577,7 +759,10 @@ mod tests {
         // minus Winter's segments of the 75 kg reference patient = 74.8 kg.
         assert!((exoskeleton_mass_kg() - 74.8).abs() < 1e-9);
         for (h, m) in [(1.75, 75.0), (1.60, 55.0), (1.95, 110.0)] {
-            let p = Patient { height_m: h, mass_kg: m };
+            let p = Patient {
+                height_m: h,
+                mass_kg: m,
+            };
             let model = crate::load_model_str(&generate_urdf(&p).unwrap()).unwrap();
             assert!((model.total_mass_kg() - (74.8 + m)).abs() < 1e-6, "{h} {m}");
         }
@@ -599,21 +784,36 @@ mod tests {
         // Standing (q = 0): CoM 0.918 m above the soles, 0.035 m behind the
         // ankles (note); the module docs say 0.917 m and 0.035 m.
         let model = crate::load_model_str(&generate_urdf(&REFERENCE_PATIENT).unwrap()).unwrap();
-        let kin = model.forward(&nalgebra::Isometry3::identity(), &[0.0; 12]).unwrap();
+        let kin = model
+            .forward(&nalgebra::Isometry3::identity(), &[0.0; 12])
+            .unwrap();
         let com = kin.com();
         let height = com.z + 0.443 + SHANK_M + ANKLE_TO_SOLE_M;
         let ankle_x = kin.bodies()[6].translation.x;
-        println!("reference standing CoM {height:.4} m above the soles, {:.4} m behind the ankles", ankle_x - com.x);
+        println!(
+            "reference standing CoM {height:.4} m above the soles, {:.4} m behind the ankles",
+            ankle_x - com.x
+        );
         assert!((height - 0.918).abs() < 0.002, "{height}");
-        assert!((ankle_x - com.x - 0.035).abs() < 0.002, "{}", ankle_x - com.x);
+        assert!(
+            (ankle_x - com.x - 0.035).abs() < 0.002,
+            "{}",
+            ankle_x - com.x
+        );
     }
 
     #[test]
     fn implausible_patients_are_refused() {
         let p = |height_m, mass_kg| generate_urdf(&Patient { height_m, mass_kg });
         assert_eq!(p(f64::NAN, 75.0), Err(PatientError::NonFinite));
-        assert_eq!(p(0.5, 75.0), Err(PatientError::HeightOutOfRange { height_m: 0.5 }));
-        assert_eq!(p(1.75, -3.0), Err(PatientError::MassOutOfRange { mass_kg: -3.0 }));
+        assert_eq!(
+            p(0.5, 75.0),
+            Err(PatientError::HeightOutOfRange { height_m: 0.5 })
+        );
+        assert_eq!(
+            p(1.75, -3.0),
+            Err(PatientError::MassOutOfRange { mass_kg: -3.0 })
+        );
         assert!(p(1.75, 400.0).is_err());
     }
 

@@ -1,5 +1,6 @@
 //! Test fixture: the note's kinematics (joint table of
 //! `notes/exoskeleton.md`) with simple mass properties, mirrored left to right.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
@@ -9,6 +10,7 @@ const DEG: f64 = core::f64::consts::PI / 180.0;
 
 /// Joint origin, rotation (yaw, rad), axis, limits (deg), effort, velocity of
 /// the left leg, from the note.
+#[allow(clippy::approx_constant, clippy::type_complexity)]
 fn left_leg() -> [(Vector3<f64>, f64, Vector3<f64>, f64, f64, f64, f64); LEG_JOINTS] {
     let incline = Vector3::new(0.788, 0.0, 0.616).normalize();
     [

@@ -18,6 +18,9 @@
 //!   proximal to distal (hip abduction, hip rotation, hip flexion, knee,
 //!   ankle flexion, ankle inversion). Joint `j` moves body `j + 1`; body 0
 //!   is the pelvis (see [`BODY_NAMES`]).
+//! - The pelvis frame (the note's "hip frame") lies midway between the two
+//!   hip-abduction joints, at the height of the hip axes, x forward, z up.
+//!   Each sole frame lies 0.1545 m below its ankle, yawed with the foot.
 //! - Angles in rad, lengths in m, masses in kg, inertias in kg m^2.
 //! - Generalized velocity `nu` (18): pelvis origin linear velocity in the
 //!   world frame (3), pelvis angular velocity in the world frame (3), then
@@ -130,10 +133,9 @@ impl Side {
 /// Parent body of joint `j`: the pelvis for the hip-abduction joints, else
 /// the body of the previous joint (which is body `j`).
 pub const fn parent_body(joint: usize) -> usize {
-    if joint % LEG_JOINTS == 0 {
-        0
-    } else {
-        joint
+    match joint {
+        0 | LEG_JOINTS => 0,
+        j => j,
     }
 }
 

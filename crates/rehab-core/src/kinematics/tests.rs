@@ -1,4 +1,5 @@
 //! Unit tests of the kinematics on the note's joint table (fixture model).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use nalgebra::{Isometry3, Matrix3, SMatrix, Translation3, UnitQuaternion, Vector3};
 
