@@ -28,7 +28,14 @@ struct Stats {
 fn stats(mut v: Vec<u64>) -> Stats {
     v.sort_unstable();
     let q = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
-    Stats { n: v.len(), min: v[0], median: q(0.5), p99: q(0.99), p999: q(0.999), max: v[v.len() - 1] }
+    Stats {
+        n: v.len(),
+        min: v[0],
+        median: q(0.5),
+        p99: q(0.99),
+        p999: q(0.999),
+        max: v[v.len() - 1],
+    }
 }
 
 fn report(name: &str, s: &Stats) {
@@ -41,9 +48,15 @@ fn report(name: &str, s: &Stats) {
 fn machine() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
         .unwrap_or_else(|| "unknown CPU".into());
-    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
     format!("{cpu}, {cores} cores")
 }
 

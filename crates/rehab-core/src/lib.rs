@@ -11,6 +11,7 @@
 
 pub mod admittance;
 pub mod guide;
+pub mod kinematics;
 pub mod lip;
 pub mod path;
 pub mod planner;
