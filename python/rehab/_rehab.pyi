@@ -1,16 +1,17 @@
 """Type stubs of the compiled module ``rehab._rehab`` (pyo3, abi3)."""
 
-from typing import Sequence, Tuple, Union
+from typing import Sequence, Tuple, Union, final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __version__: str
+__all__ = ["plan_step", "feasible_durations", "StepPlan", "InfeasibleStepError", "__version__"]
 
-Vector = Union[Sequence[float], NDArray[np.floating]]
+_Vector = Union[Sequence[float], NDArray[np.floating]]
 """A fixed-length vector: a sequence of numbers or a 1-D NumPy array."""
 
-Interval = Tuple[float, float]
+_Interval = Tuple[float, float]
 """A closed interval of durations ``(lo, hi)`` in s; ``hi`` may be ``inf``."""
 
 class InfeasibleStepError(ValueError):
@@ -21,6 +22,7 @@ class InfeasibleStepError(ValueError):
     """Duration (s, within the bounds) where the constraints are least
     violated: a fallback for a controller."""
 
+@final
 class StepPlan:
     """A planned step: the duration ``T^opt`` nearest the target, the feasible
     durations, and the minimum-energy CoP of each axis over ``[0, T^opt]``.
@@ -37,11 +39,11 @@ class StepPlan:
     def grants_target(self) -> bool:
         """Whether ``duration == target_duration``."""
     @property
-    def feasible_durations(self) -> list[Interval]:
+    def feasible_durations(self) -> list[_Interval]:
         """All feasible durations, ignoring ``duration_bounds``: sorted,
         disjoint ``(lo, hi)`` intervals (s), ``hi`` possibly ``inf``."""
     @property
-    def allowed_durations(self) -> list[Interval]:
+    def allowed_durations(self) -> list[_Interval]:
         """The feasible durations within ``duration_bounds`` (s)."""
     @property
     def energy(self) -> float:
@@ -78,11 +80,11 @@ class StepPlan:
         the CoP is ``mu1 exp(-omega t) + mu2 exp(-omega (T - t))``."""
 
 def plan_step(
-    x0: Vector,
-    xf: Vector,
+    x0: _Vector,
+    xf: _Vector,
     target_duration: float,
-    cop_min: Vector,
-    cop_max: Vector,
+    cop_min: _Vector,
+    cop_max: _Vector,
     omega: float,
     duration_bounds: Tuple[float, float] = ...,
 ) -> StepPlan:
@@ -102,12 +104,12 @@ def plan_step(
     """
 
 def feasible_durations(
-    x0: Vector,
-    xf: Vector,
-    cop_min: Vector,
-    cop_max: Vector,
+    x0: _Vector,
+    xf: _Vector,
+    cop_min: _Vector,
+    cop_max: _Vector,
     omega: float,
-) -> list[Interval]:
+) -> list[_Interval]:
     """All durations (s) for which a CoP inside ``[cop_min, cop_max]`` drives
     the LIP from ``x0`` to ``xf``: sorted, disjoint ``(lo, hi)`` intervals,
     ``hi`` possibly ``inf``, possibly empty. Closed form. Raises ``ValueError``
