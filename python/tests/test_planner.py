@@ -364,3 +364,10 @@ def test_invalid_method_arguments(tv3_plan):
         tv3_plan.multipliers(-1)
     with pytest.raises(ValueError, match="t must be"):
         tv3_plan.cop("soon")
+
+
+def test_module_docstring_example():
+    import doctest
+
+    result = doctest.testmod(rehab)
+    assert result.attempted > 0 and result.failed == 0
