@@ -174,8 +174,9 @@ def test_tv7_empty_set_raises_infeasible_step_error():
     err = info.value
     assert isinstance(err, ValueError)
     # The DCM starts beyond the front edge: the violation shrinks as T grows,
-    # so with T_max = inf the least infeasible duration is inf itself.
-    assert err.least_infeasible_duration == math.inf
+    # so the fallback is the longest duration searched: finite, t_min + 50/omega.
+    assert math.isfinite(err.least_infeasible_duration)
+    assert err.least_infeasible_duration == pytest.approx(50.0 / 3.3, rel=1e-6)
     assert "feasible" in str(err)
     with pytest.raises(rehab.InfeasibleStepError) as info:
         plan(TV7_EMPTY, 0.5, duration_bounds=(1.0, 2.0))

@@ -10,6 +10,7 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 pub mod admittance;
+pub mod gait;
 pub mod guide;
 pub mod kinematics;
 pub mod lip;

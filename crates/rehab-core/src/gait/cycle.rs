@@ -68,10 +68,17 @@ pub enum GaitError {
 impl core::fmt::Display for GaitError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
-            GaitError::InvalidParameter(p) => write!(f, "gait parameter {p} must be finite and > 0"),
+            GaitError::InvalidParameter(p) => {
+                write!(f, "gait parameter {p} must be finite and > 0")
+            }
             GaitError::MarginTooLarge => write!(f, "the CoP margin empties the foot rectangle"),
-            GaitError::StepTooLong => write!(f, "the step is longer than a foot: no double-support rectangle"),
-            GaitError::NoPeriodicCycle => write!(f, "no periodic cycle keeps the CoP inside the support"),
+            GaitError::StepTooLong => write!(
+                f,
+                "the step is longer than a foot: no double-support rectangle"
+            ),
+            GaitError::NoPeriodicCycle => {
+                write!(f, "no periodic cycle keeps the CoP inside the support")
+            }
         }
     }
 }
@@ -156,14 +163,20 @@ struct Geometry {
 }
 
 fn geometry(p: &GaitParams) -> Result<Geometry, GaitError> {
-    let shrunk = p.foot.shrunk(p.cop_margin_m).ok_or(GaitError::MarginTooLarge)?;
+    let shrunk = p
+        .foot
+        .shrunk(p.cop_margin_m)
+        .ok_or(GaitError::MarginTooLarge)?;
     let c = shrunk.centre();
     let single = shrunk.translated([-c[0], -c[1]]);
     let front_centre = [p.step_length_m, -p.step_width_m];
     let front = single.translated(front_centre);
     // Largest axis-aligned rectangle inside the hull of two offset feet: the
     // overlap along x, the whole span along y.
-    let (x_lo, x_hi) = (single.min[0].max(front.min[0]), single.max[0].min(front.max[0]));
+    let (x_lo, x_hi) = (
+        single.min[0].max(front.min[0]),
+        single.max[0].min(front.max[0]),
+    );
     if !(x_hi > x_lo) {
         return Err(GaitError::StepTooLong);
     }
@@ -173,11 +186,29 @@ fn geometry(p: &GaitParams) -> Result<Geometry, GaitError> {
         [x_lo - double_centre[0], y_lo - double_centre[1]],
         [x_hi - double_centre[0], y_hi - double_centre[1]],
     );
-    Ok(Geometry { single, double, double_centre, front_centre })
+    Ok(Geometry {
+        single,
+        double,
+        double_centre,
+        front_centre,
+    })
 }
 
-fn fixed(initial: LipState, terminal: LipState, omega: f64, polygon: SupportPolygon, t: f64) -> StepProblem {
-    StepProblem { initial, terminal, omega, polygon, target_duration: t, duration_bounds: [t, t] }
+fn fixed(
+    initial: LipState,
+    terminal: LipState,
+    omega: f64,
+    polygon: SupportPolygon,
+    t: f64,
+) -> StepProblem {
+    StepProblem {
+        initial,
+        terminal,
+        omega,
+        polygon,
+        target_duration: t,
+        duration_bounds: [t, t],
+    }
 }
 
 /// The single- and double-support problems of boundary parameters `z = (a, b, v, s)`.
@@ -225,7 +256,12 @@ fn cost(z: &[f64; 4], g: &Geometry, p: &GaitParams, omega: f64) -> f64 {
 }
 
 /// Bounded Nelder-Mead minimisation in 4-D (`iterations` steps).
-fn nelder_mead(f: impl Fn(&[f64; 4]) -> f64, start: [f64; 4], step: [f64; 4], iterations: usize) -> [f64; 4] {
+fn nelder_mead(
+    f: impl Fn(&[f64; 4]) -> f64,
+    start: [f64; 4],
+    step: [f64; 4],
+    iterations: usize,
+) -> [f64; 4] {
     let mut simplex = [start; 5];
     for (k, v) in simplex.iter_mut().skip(1).enumerate() {
         if let (Some(x), Some(d)) = (v.get_mut(k), step.get(k)) {
@@ -233,7 +269,9 @@ fn nelder_mead(f: impl Fn(&[f64; 4]) -> f64, start: [f64; 4], step: [f64; 4], it
         }
     }
     let mut values = simplex.map(|v| f(&v));
-    let lerp = |a: &[f64; 4], b: &[f64; 4], t: f64| -> [f64; 4] { core::array::from_fn(|i| a[i] + t * (b[i] - a[i])) };
+    let lerp = |a: &[f64; 4], b: &[f64; 4], t: f64| -> [f64; 4] {
+        core::array::from_fn(|i| a[i] + t * (b[i] - a[i]))
+    };
     for _ in 0..iterations {
         // Order the vertices by value (insertion sort of 5).
         for i in 1..5 {
@@ -244,7 +282,8 @@ fn nelder_mead(f: impl Fn(&[f64; 4]) -> f64, start: [f64; 4], step: [f64; 4], it
                 j -= 1;
             }
         }
-        let centroid: [f64; 4] = core::array::from_fn(|i| simplex[..4].iter().map(|v| v[i]).sum::<f64>() / 4.0);
+        let centroid: [f64; 4] =
+            core::array::from_fn(|i| simplex[..4].iter().map(|v| v[i]).sum::<f64>() / 4.0);
         let worst = simplex[4];
         let reflected = lerp(&centroid, &worst, -1.0);
         let fr = f(&reflected);
@@ -293,13 +332,19 @@ pub fn periodic_cycle(params: &GaitParams) -> Result<LipCycle, GaitError> {
     let omega = omega_from_height(params.com_height_m);
     let speed = params.step_length_m / (params.single_support_s + params.double_support_s);
     let f = |z: &[f64; 4]| cost(z, &g, params, omega);
-    let start = [0.25 * params.step_length_m, 0.5 * params.step_width_m * 0.6, speed, 0.1];
+    let start = [
+        0.25 * params.step_length_m,
+        0.5 * params.step_width_m * 0.6,
+        speed,
+        0.1,
+    ];
     let scale = [0.02, 0.01, 0.05, 0.05];
     let mut z = nelder_mead(f, start, scale, 400);
     // Restart once from the optimum: Nelder-Mead stalls on ridges.
     z = nelder_mead(f, z, [0.005, 0.003, 0.01, 0.01], 300);
     let (single, double) = problems(&z, &g, params, omega);
-    let (Ok(single_plan), Ok(double_plan)) = (planner::plan(&single), planner::plan(&double)) else {
+    let (Ok(single_plan), Ok(double_plan)) = (planner::plan(&single), planner::plan(&double))
+    else {
         return Err(GaitError::NoPeriodicCycle);
     };
     Ok(LipCycle {
@@ -327,8 +372,12 @@ mod tests {
         assert_eq!(c.single_plan.duration(), 0.95);
         assert_eq!(c.double_plan.duration(), 0.2);
         for k in 0..=100 {
-            assert!(c.single_polygon.contains(c.single_plan.cop(0.95 * k as f64 / 100.0)));
-            assert!(c.double_polygon.contains(c.double_plan.cop(0.2 * k as f64 / 100.0)));
+            assert!(c
+                .single_polygon
+                .contains(c.single_plan.cop(0.95 * k as f64 / 100.0)));
+            assert!(c
+                .double_polygon
+                .contains(c.double_plan.cop(0.2 * k as f64 / 100.0)));
         }
         // Symmetric step: the CoM crosses the middle of the foot at mid-stance.
         let mid = c.single_plan.state(0.475).to_array();
@@ -336,7 +385,10 @@ mod tests {
         assert!(mid[3].abs() < 1e-6, "{mid:?}");
         // The end of the double support, mirrored, is the start of the next single support.
         let g = geometry(&c.params).unwrap();
-        let end = shifted(&c.double_plan.state(0.2), [-c.double_centre[0], -c.double_centre[1]]);
+        let end = shifted(
+            &c.double_plan.state(0.2),
+            [-c.double_centre[0], -c.double_centre[1]],
+        );
         let next = mirrored(&shifted(&end, g.front_centre));
         for (x, y) in next.to_array().iter().zip(c.single_start.to_array()) {
             assert!((x - y).abs() < 1e-6, "{next:?} vs {:?}", c.single_start);
@@ -348,11 +400,23 @@ mod tests {
 
     #[test]
     fn bad_parameters_are_named() {
-        let p = GaitParams { single_support_s: -1.0, ..GaitParams::default() };
-        assert_eq!(periodic_cycle(&p), Err(GaitError::InvalidParameter("single_support_s")));
-        let p = GaitParams { step_length_m: 0.5, ..GaitParams::default() };
+        let p = GaitParams {
+            single_support_s: -1.0,
+            ..GaitParams::default()
+        };
+        assert_eq!(
+            periodic_cycle(&p),
+            Err(GaitError::InvalidParameter("single_support_s"))
+        );
+        let p = GaitParams {
+            step_length_m: 0.5,
+            ..GaitParams::default()
+        };
         assert_eq!(periodic_cycle(&p), Err(GaitError::StepTooLong));
-        let p = GaitParams { cop_margin_m: 0.05, ..GaitParams::default() };
+        let p = GaitParams {
+            cop_margin_m: 0.05,
+            ..GaitParams::default()
+        };
         assert_eq!(periodic_cycle(&p), Err(GaitError::MarginTooLarge));
     }
 }

@@ -12,4 +12,4 @@ pub mod cycle;
 pub mod sequence;
 
 pub use cycle::{periodic_cycle, GaitError, GaitParams, LipCycle};
-pub use sequence::{Phase, PhaseKind, WalkSchedule, MAX_STEPS};
+pub use sequence::{Phase, PhaseKind, ScheduleError, WalkSchedule, MAX_STEPS};

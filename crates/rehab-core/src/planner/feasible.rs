@@ -34,6 +34,8 @@ const ROUNDING: f64 = 4.0 * f64::EPSILON;
 pub const MAX_INTERVALS: usize = 9;
 /// Breakpoints: 2 axes x 4 polynomials x 2 roots, plus `E = 0` and `E = 1`.
 const MAX_BREAKPOINTS: usize = 18;
+/// Longest fallback searched, in units of `1 / omega` (dimensionless).
+pub const HORIZON: f64 = 50.0;
 
 /// A closed interval of durations `[lo, hi]` (s); `hi` may be infinite.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -333,7 +335,8 @@ pub(crate) fn duration_set(axes: &[AxisFeasibility; 2], omega: f64) -> DurationS
 
 /// The duration in `[t_min, t_max]` (s) where the worst normalised constraint
 /// violation of both axes is smallest: what the controller falls back on
-/// when no duration is feasible. Bounded work: the breakpoints, a 48-point
+/// when no duration is feasible. Always finite: at most `t_min + HORIZON /
+/// omega`. Bounded work: the breakpoints, a 48-point
 /// grid in `E` and 40 golden-section steps.
 pub(crate) fn least_infeasible(
     axes: &[AxisFeasibility; 2],
@@ -346,12 +349,11 @@ pub(crate) fn least_infeasible(
         axes.iter()
             .fold(0.0_f64, |acc, a| acc.max(a.violation(e, m)))
     };
+    // A fallback must be a usable duration: beyond `HORIZON / omega` the
+    // LIP has forgotten its initial state (e^{-50}), so search no further.
+    let t_max = t_max.min(t_min + HORIZON / omega);
     let e_hi = decay(omega, t_min).0; // shortest duration, largest E
-    let e_lo = if t_max.is_finite() {
-        decay(omega, t_max).0
-    } else {
-        0.0
-    };
+    let e_lo = decay(omega, t_max).0;
     let (mut best_e, mut best_v) = (e_hi, worst(e_hi));
     let mut consider = |e: f64| {
         if e >= e_lo && e <= e_hi {

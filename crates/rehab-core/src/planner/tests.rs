@@ -271,7 +271,7 @@ fn tv7_edges() {
     match plan(&none) {
         Err(PlanError::Infeasible {
             least_infeasible_duration,
-        }) => assert!(least_infeasible_duration >= 0.0),
+        }) => assert!(least_infeasible_duration.is_finite() && least_infeasible_duration >= 0.0),
         other => panic!("{other:?}"),
     }
     let tiny = one_axis(0, (0.0, 0.3), (3e-5, 0.3), -0.10, 0.15, 1.0);

@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Every test of the project, Rust and Python, from a fresh checkout.
+# Installs what it needs: a virtual environment in .venv with maturin, numpy,
+# pytest, mcap and matplotlib, and the rehab wheel built from this tree.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+echo "== Rust: cargo test --workspace"
+cargo test --workspace --locked
+
+echo "== Python: wheel and pytest"
+if [ ! -x .venv/bin/python ]; then
+  python3 -m venv .venv
+fi
+.venv/bin/pip install --quiet --disable-pip-version-check -r python/requirements-test.txt
+.venv/bin/pip install --quiet --disable-pip-version-check --force-reinstall --no-deps .
+.venv/bin/python -m pytest -q python/tests
