@@ -1,0 +1,3 @@
+//! Helpers shared by the integration tests: the Clarabel QP oracle of
+//! Problem 1 (seed paper, section III-B) and its random test cases.
+pub mod qp;
