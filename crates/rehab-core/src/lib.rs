@@ -9,6 +9,9 @@
 #![forbid(unsafe_code)]
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+pub mod admittance;
+pub mod guide;
 pub mod lip;
-pub mod polygon;
+pub mod path;
 pub mod planner;
+pub mod polygon;

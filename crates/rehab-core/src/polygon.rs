@@ -20,7 +20,9 @@ impl SupportPolygon {
 
     /// Finite corners with `min < max` on both axes.
     pub fn is_valid(&self) -> bool {
-        (0..2).all(|i| self.min[i].is_finite() && self.max[i].is_finite() && self.min[i] < self.max[i])
+        (0..2).all(|i| {
+            self.min[i].is_finite() && self.max[i].is_finite() && self.min[i] < self.max[i]
+        })
     }
 
     /// Width along axis `i` (m).
@@ -33,7 +35,10 @@ impl SupportPolygon {
 
     /// Centre `(x, y)` (m).
     pub fn centre(&self) -> [f64; 2] {
-        [0.5 * (self.min[0] + self.max[0]), 0.5 * (self.min[1] + self.max[1])]
+        [
+            0.5 * (self.min[0] + self.max[0]),
+            0.5 * (self.min[1] + self.max[1]),
+        ]
     }
 
     /// The rectangle shrunk by `margin_m` on every side; `None` if that empties it.
@@ -53,14 +58,16 @@ impl SupportPolygon {
         )
     }
 
-    /// The point clamped into the rectangle (m). NaN coordinates map to the centre.
+    /// The point clamped into the rectangle (m). NaN coordinates map to the
+    /// centre. Never panics, even on an invalid rectangle (then the result is
+    /// only as good as the rectangle).
     pub fn clamp(&self, p: [f64; 2]) -> [f64; 2] {
         let c = self.centre();
         let one = |i: usize| {
             if p[i].is_nan() {
                 c[i]
             } else {
-                p[i].clamp(self.min[i], self.max[i])
+                p[i].max(self.min[i]).min(self.max[i])
             }
         };
         [one(0), one(1)]
@@ -80,6 +87,7 @@ impl SupportPolygon {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 
