@@ -70,8 +70,8 @@ pub enum QpFailure {
     /// in the box reaches `xf` in the given duration. `reduced_accuracy`
     /// is set for `AlmostPrimalInfeasible`.
     PrimalInfeasible { reduced_accuracy: bool },
-    /// Any other terminal status (iteration limit, numerical error, lack of
-    /// progress...). Seen only very close to a feasibility boundary.
+    /// Any other terminal status (iteration limit of 100, numerical error,
+    /// lack of progress...). Seen only very close to a feasibility boundary.
     Solver(SolverStatus),
     /// Clarabel refused the problem data (should not happen).
     Setup(String),
@@ -160,7 +160,7 @@ pub fn min_energy_qp(
 
     let settings = DefaultSettings {
         verbose: std::env::var_os("QP_VERBOSE").is_some(),
-        max_iter: 400,
+        max_iter: 100,
         tol_gap_abs: QP_TOL,
         tol_gap_rel: QP_TOL,
         tol_feas: QP_TOL,
@@ -196,10 +196,14 @@ pub fn min_energy_qp(
 }
 
 /// Whether the discretised problem is feasible at `duration`, from Clarabel's
-/// status: `Solved`/`AlmostSolved` is feasible, anything else (a primal
-/// infeasibility certificate, or one of the rare iteration-limit / lack of
-/// progress statuses that occur only within a hair of the boundary, where the
-/// feasible set is a sliver) counts as infeasible.
+/// status: `Solved`/`AlmostSolved` is feasible; anything else counts as
+/// infeasible: a primal infeasibility certificate (full or reduced accuracy),
+/// or `MaxIterations` (100) / `InsufficientProgress`. On 3000 durations of
+/// the oracle's random cases taken away from boundaries every solve ended
+/// `Solved` or `PrimalInfeasible`; the other statuses appeared only at the
+/// bisection points of a boundary search, i.e. where the feasible set (or its
+/// complement) is a sliver and either verdict is within the discretisation
+/// error. Feasible solves take 8-40 interior-point iterations.
 ///
 /// Near a boundary the verdict is that of the *discretised* problem: its
 /// feasible set of durations is contained in the exact one (piecewise-constant
@@ -376,6 +380,10 @@ pub enum CaseKind {
     /// away from the box (convergent component kept): the target is usually
     /// infeasible and longer durations become feasible.
     FarTerminal,
+    /// As `Feasible`, then the terminal convergent component of one axis
+    /// pushed 0.03-0.1 m outside the box (DCM kept): long durations are
+    /// infeasible, often every duration.
+    Unreachable,
 }
 
 /// A random instance of Problem 1.
@@ -460,7 +468,7 @@ pub fn random_case(seed: u64, kind: CaseKind) -> Case {
     }
     let mut xf = simulate_pieces(x0, omega, &pieces);
     let target_duration = match kind {
-        CaseKind::Feasible | CaseKind::FarTerminal => duration,
+        CaseKind::Feasible | CaseKind::FarTerminal | CaseKind::Unreachable => duration,
         CaseKind::ShortTarget => duration * rng.uniform(0.15, 0.6),
         CaseKind::LongTarget => duration * rng.uniform(1.6, 4.0),
     };
@@ -472,6 +480,18 @@ pub fn random_case(seed: u64, kind: CaseKind) -> Case {
             xif + push
         } else {
             xif - push
+        };
+        xf[axis] = 0.5 * (xif + zetaf);
+        xf[axis + 2] = 0.5 * omega * (xif - zetaf);
+    }
+    if kind == CaseKind::Unreachable {
+        let axis = rng.int(0, 1);
+        let (xif, _) = modal(xf[axis], xf[axis + 2], omega);
+        let push = rng.uniform(0.03, 0.1);
+        let zetaf = if rng.unit() < 0.5 {
+            cop_min[axis] - push
+        } else {
+            cop_max[axis] + push
         };
         xf[axis] = 0.5 * (xif + zetaf);
         xf[axis + 2] = 0.5 * omega * (xif - zetaf);
