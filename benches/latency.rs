@@ -15,6 +15,10 @@ use rehab_core::lip::LipState;
 use rehab_core::planner::{plan, Planner, StepProblem};
 use rehab_core::polygon::SupportPolygon;
 
+#[path = "../tests/common/qp.rs"]
+#[allow(dead_code)]
+mod qp;
+
 /// Summary of a set of samples (ns).
 struct Stats {
     n: usize,
@@ -118,7 +122,7 @@ fn bench_cold(n: usize) -> Stats {
 /// 1 kHz replanning over whole steps: the reference state advances exactly
 /// along the previous plan, the patient's velocity follows square waves
 /// between 40 % and 140 % of nominal, `T^t = (L_max - sigma) / sigma_dot^t`.
-fn bench_warm(n: usize) -> Stats {
+fn bench_warm(n: usize, keep_every: usize) -> (Stats, Vec<StepProblem>) {
     let dt = 0.001;
     let nominal = 0.9; // s for a whole step at nominal velocity
     let mut rng = SplitMix(11);
@@ -126,7 +130,11 @@ fn bench_warm(n: usize) -> Stats {
     let mut planner = Planner::new();
     let (mut p, mut sigma, mut level, mut switch_at) = (step(nominal), 0.0, 1.0, 0.3);
     let mut t = 0.0;
+    let mut kept = Vec::new();
     while samples.len() < n {
+        if samples.len() % keep_every == 0 {
+            kept.push(p);
+        }
         if t >= switch_at {
             level = 0.4 + rng.next();
             switch_at = t + 0.1 + 0.5 * rng.next();
@@ -153,6 +161,30 @@ fn bench_warm(n: usize) -> Stats {
             }
         }
     }
+    (stats(samples), kept)
+}
+
+/// The same problems the generic way: the discretised minimum-energy QP
+/// (N = 300, exact zero-order hold) solved by Clarabel at the target, and a
+/// scan plus bisection on the QP's feasibility when the target is not
+/// feasible (`tests/common/qp.rs::generic_plan`).
+fn bench_clarabel(problems: &[StepProblem]) -> Stats {
+    let mut samples = Vec::with_capacity(problems.len());
+    for p in problems {
+        let t0 = Instant::now();
+        let r = qp::generic_plan(
+            p.initial.to_array(),
+            p.terminal.to_array(),
+            p.omega,
+            p.polygon.min,
+            p.polygon.max,
+            p.target_duration.max(0.01),
+            (0.01, 3.0),
+            300,
+        );
+        samples.push(t0.elapsed().as_nanos() as u64);
+        black_box(r);
+    }
     stats(samples)
 }
 
@@ -164,7 +196,16 @@ fn main() {
     if on("planner_cold") {
         report("planner_cold", &bench_cold(1_000_000));
     }
-    if on("planner_warm") {
-        report("planner_warm", &bench_warm(1_000_000));
+    if on("planner_warm") || on("planner_clarabel") {
+        let (warm, problems) = bench_warm(1_000_000, 2_000);
+        report("planner_warm", &warm);
+        if on("planner_clarabel") {
+            let generic = bench_clarabel(&problems);
+            report("planner_clarabel", &generic);
+            println!(
+                "planner_clarabel / planner_warm (medians): {:.0}",
+                generic.median as f64 / warm.median.max(1) as f64
+            );
+        }
     }
 }
