@@ -10,6 +10,7 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 pub mod admittance;
+pub mod controller;
 pub mod gait;
 pub mod guide;
 pub mod kinematics;
@@ -17,3 +18,4 @@ pub mod lip;
 pub mod path;
 pub mod planner;
 pub mod polygon;
+pub mod reference;

@@ -1,0 +1,120 @@
+//! Parameters of the controller, in one typed struct validated once at
+//! construction (never in the loop).
+//!
+//! | parameter | unit | default | effect |
+//! |---|---|---|---|
+//! | `strategy` | | OP | TR (Eqs. 9-10) or OP (Problem 1) |
+//! | `dt_s` | s | 0.001 | tick period |
+//! | `guide.kp`, `guide.kd` | N m/rad, N m s/rad | device PD gains | stiffness across the swing path (Eq. 3); higher keeps the leg closer to the path and makes Eq. (5) more sensitive to the patient's push |
+//! | `rate_bounds` | 1 | [0.3, 2.0] | saturation of the patient's normalised velocity (Eq. 11 needs > 0) |
+//! | `admittance` | | kp 3 /s, ki 1 /s^2, kd 0 | DCM feedback (Eq. 7), see `admittance` |
+//! | `double_support_bounds` | 1 | [0.5, 3.0] | range of a double support's duration, times its nominal |
+
+use crate::admittance::{AdmittanceError, AdmittanceGains};
+use crate::gait::ScheduleError;
+use crate::guide::{GuideError, VirtualGuide};
+use crate::path::PathError;
+use crate::reference::Strategy;
+
+/// Device PD gains per leg joint (hip abduction, rotation, flexion, knee,
+/// ankle flexion, inversion), from `notes/exoskeleton.md`.
+pub const DEVICE_KP: [f64; 6] = [41000.0, 16000.0, 16000.0, 32000.0, 4500.0, 3500.0];
+/// See [`DEVICE_KP`] (N m s/rad).
+pub const DEVICE_KD: [f64; 6] = [500.0, 160.0, 120.0, 270.0, 15.0, 20.0];
+
+/// Everything the controller can be tuned with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerParams {
+    /// TR or OP.
+    pub strategy: Strategy,
+    /// Tick period (s).
+    pub dt_s: f64,
+    /// Virtual-Guide gains (its velocity bounds are not used: the rate is
+    /// saturated in normalised units, `rate_bounds`).
+    pub guide: VirtualGuide,
+    /// Saturation `[min, max]` of the patient's normalised velocity.
+    pub rate_bounds: [f64; 2],
+    /// DCM admittance gains (Eq. 7).
+    pub admittance: AdmittanceGains,
+    /// Allowed double-support durations, as multiples of the nominal.
+    pub double_support_bounds: [f64; 2],
+}
+
+impl Default for ControllerParams {
+    fn default() -> Self {
+        Self {
+            strategy: Strategy::OnlinePlanning,
+            dt_s: 0.001,
+            guide: VirtualGuide { kp: DEVICE_KP, kd: DEVICE_KD, velocity_min: 1e-6, velocity_max: 1e6 },
+            rate_bounds: [0.3, 2.0],
+            admittance: AdmittanceGains { kp: [3.0; 2], ki: [1.0; 2], kd: [0.0; 2], integral_limit_m_s: 0.05 },
+            double_support_bounds: [0.5, 3.0],
+        }
+    }
+}
+
+/// Why a controller could not be built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ControllerError {
+    /// `dt_s` not finite or not > 0.
+    InvalidTimeStep,
+    /// `rate_bounds` not finite or not `0 < min <= max`.
+    InvalidRateBounds,
+    /// `double_support_bounds` not finite or not `0 < min <= 1 <= max`.
+    InvalidDoubleSupportBounds,
+    /// The Virtual-Guide gains are invalid.
+    Guide(GuideError),
+    /// The admittance gains are invalid.
+    Admittance(AdmittanceError),
+    /// The swing trajectory does not make a path.
+    Path(PathError),
+    /// The swing trajectory does not last the nominal single support.
+    SwingDuration {
+        /// Its duration (s).
+        swing_s: f64,
+        /// The single support's (s).
+        single_support_s: f64,
+    },
+    /// The walk could not be scheduled.
+    Schedule(ScheduleError),
+}
+
+impl core::fmt::Display for ControllerError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::InvalidTimeStep => write!(f, "dt_s must be finite and > 0"),
+            Self::InvalidRateBounds => write!(f, "rate_bounds must satisfy 0 < min <= max"),
+            Self::InvalidDoubleSupportBounds => write!(f, "double_support_bounds must satisfy 0 < min <= 1 <= max"),
+            Self::Guide(e) => write!(f, "virtual guide: {e}"),
+            Self::Admittance(e) => write!(f, "admittance: {e}"),
+            Self::Path(e) => write!(f, "swing path: {e}"),
+            Self::SwingDuration { swing_s, single_support_s } => write!(
+                f,
+                "the swing trajectory lasts {swing_s} s, the single support {single_support_s} s"
+            ),
+            Self::Schedule(e) => write!(f, "schedule: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for ControllerError {}
+
+impl ControllerParams {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), ControllerError> {
+        if !(self.dt_s.is_finite() && self.dt_s > 0.0) {
+            return Err(ControllerError::InvalidTimeStep);
+        }
+        let [a, b] = self.rate_bounds;
+        if !(a.is_finite() && b.is_finite() && a > 0.0 && a <= b) {
+            return Err(ControllerError::InvalidRateBounds);
+        }
+        let [c, d] = self.double_support_bounds;
+        if !(c.is_finite() && d.is_finite() && c > 0.0 && c <= 1.0 && d >= 1.0) {
+            return Err(ControllerError::InvalidDoubleSupportBounds);
+        }
+        self.guide.validate().map_err(ControllerError::Guide)?;
+        self.admittance.validate().map_err(ControllerError::Admittance)?;
+        Ok(())
+    }
+}

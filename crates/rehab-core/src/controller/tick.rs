@@ -1,0 +1,448 @@
+//! `Controller::tick`: one period of the controller (see the module doc).
+
+use super::{flags, Commands, ControllerError, ControllerParams, Mode, Sensors, Telemetry};
+use crate::admittance::{AdmittanceInput, DcmAdmittance};
+use crate::gait::cycle::mirrored;
+use crate::gait::{LipCycle, Phase, PhaseKind, WalkSchedule};
+use crate::kinematics::{mirror_leg, Side, LEG_JOINTS};
+use crate::lip::LipState;
+use crate::path::Path;
+use crate::planner::{self, Planner, StepPlan};
+use crate::polygon::SupportPolygon;
+use crate::reference::{self, Reference, Strategy};
+
+/// Most samples of the nominal swing trajectory. The path is a C1 cubic
+/// Hermite interpolant: 100 Hz samples (about 100 per single support) are
+/// plenty, and keep the controller small enough for a thread's stack.
+pub const MAX_SWING_SAMPLES: usize = 512;
+
+/// The controller: built once, then `tick` at `dt_s`.
+#[derive(Clone, Debug)]
+pub struct Controller {
+    params: ControllerParams,
+    cycle: LipCycle,
+    schedule: WalkSchedule,
+    /// Swing path of the left leg (the right leg's is its mirror).
+    path: Path<MAX_SWING_SAMPLES>,
+    planner: Planner,
+    admittance: DcmAdmittance,
+    /// Index of the current phase; `len` once the walk is over.
+    phase: usize,
+    phase_time: f64,
+    /// Nominal time reached in the single support (s).
+    tau: f64,
+    /// Reference state for the next tick, planning frame of the phase.
+    next_reference: LipState,
+    /// The double support's plan (made once at its start), or the last
+    /// feasible single-support plan with the time elapsed since it.
+    phase_plan: Option<(StepPlan, f64)>,
+    /// Rate of the previous tick, and the mean rate of the last single support.
+    rate: f64,
+    previous_step_rate: f64,
+    time: f64,
+    telemetry: Telemetry,
+}
+
+fn other(side: Side) -> Side {
+    match side {
+        Side::Left => Side::Right,
+        Side::Right => Side::Left,
+    }
+}
+
+fn leg(q: &[f64; 12], side: Side) -> [f64; LEG_JOINTS] {
+    let o = side.index() * LEG_JOINTS;
+    core::array::from_fn(|j| q.get(o + j).copied().unwrap_or(0.0))
+}
+
+fn all_finite(s: &Sensors) -> bool {
+    s.q.iter().chain(&s.q_dot).chain(&s.com).chain(&s.com_velocity).all(|v| v.is_finite())
+}
+
+fn grow(p: &SupportPolygon, m: f64) -> SupportPolygon {
+    SupportPolygon::new([p.min[0] - m, p.min[1] - m], [p.max[0] + m, p.max[1] + m])
+}
+
+impl Controller {
+    /// A controller for `steps` steps of `cycle`, with the nominal swing
+    /// trajectory of the left leg sampled every `swing_dt_s` seconds over
+    /// the single support.
+    pub fn new(
+        cycle: &LipCycle,
+        steps: usize,
+        swing: &[[f64; LEG_JOINTS]],
+        swing_dt_s: f64,
+        params: ControllerParams,
+    ) -> Result<Self, ControllerError> {
+        params.validate()?;
+        let path = Path::from_slice(swing, swing_dt_s).map_err(ControllerError::Path)?;
+        let ss = cycle.params.single_support_s;
+        if (path.duration() - ss).abs() > 0.5 * swing_dt_s.max(params.dt_s) {
+            return Err(ControllerError::SwingDuration { swing_s: path.duration(), single_support_s: ss });
+        }
+        let schedule = WalkSchedule::new(cycle, steps).map_err(ControllerError::Schedule)?;
+        let admittance = DcmAdmittance::new(params.admittance).map_err(ControllerError::Admittance)?;
+        let first = schedule.phases().first().map(|p| p.initial).unwrap_or_default();
+        Ok(Self {
+            params,
+            cycle: *cycle,
+            schedule,
+            path,
+            planner: Planner::new(),
+            admittance,
+            phase: 0,
+            phase_time: 0.0,
+            tau: 0.0,
+            next_reference: first,
+            phase_plan: None,
+            rate: 1.0,
+            previous_step_rate: 1.0,
+            time: 0.0,
+            telemetry: Telemetry::default(),
+        })
+    }
+
+    /// The schedule of the walk.
+    pub fn schedule(&self) -> &WalkSchedule {
+        &self.schedule
+    }
+
+    /// The nominal cycle.
+    pub fn cycle(&self) -> &LipCycle {
+        &self.cycle
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &ControllerParams {
+        &self.params
+    }
+
+    /// The swing path (left leg).
+    pub fn path(&self) -> &Path<MAX_SWING_SAMPLES> {
+        &self.path
+    }
+
+    /// The record of the last tick.
+    pub fn telemetry(&self) -> &Telemetry {
+        &self.telemetry
+    }
+
+    /// The current phase, `None` once the walk is over.
+    pub fn current_phase(&self) -> Option<&Phase> {
+        self.schedule.phases().get(self.phase)
+    }
+
+    /// Whether the walk is over.
+    pub fn is_done(&self) -> bool {
+        self.current_phase().is_none()
+    }
+
+    /// Switches strategy (takes effect at the next tick).
+    pub fn set_strategy(&mut self, strategy: Strategy) {
+        self.params.strategy = strategy;
+    }
+
+    /// One tick: reads `sensors`, writes `out`, records the telemetry.
+    pub fn tick(&mut self, sensors: &Sensors, out: &mut Commands) {
+        let dt = self.params.dt_s;
+        let mut t = Telemetry { time_s: self.time, ..Telemetry::default() };
+        let sensors_ok = all_finite(sensors);
+        if !sensors_ok {
+            t.flags |= flags::SENSOR_FAULT;
+        }
+        out.torque = [0.0; 12];
+        out.swing = None;
+        out.mode = if sensors_ok { Mode::Run } else { Mode::Hold };
+        let Some(phase) = self.current_phase().copied() else {
+            // The walk is over: stand over the last stance.
+            let last = self.schedule.phases().last().copied();
+            let centre = last.map_or([0.0; 2], |p| p.origin);
+            out.mode = Mode::Stand;
+            out.desired_cop = centre;
+            t.desired_cop = centre;
+            t.reference_cop = centre;
+            t.reference_state = [centre[0], centre[1], 0.0, 0.0];
+            self.telemetry = t;
+            self.time += dt;
+            return;
+        };
+        t.phase = Some(phase.kind);
+        t.step = phase.step;
+        t.support = phase.support;
+        t.phase_time_s = self.phase_time;
+        let finished;
+        let reference = match phase.kind {
+            PhaseKind::Single => {
+                let (r, done) = self.single_support(&phase, sensors, sensors_ok, out, &mut t);
+                finished = done;
+                r
+            }
+            _ => {
+                let (r, done) = self.double_support(&phase, &mut t);
+                finished = done;
+                r
+            }
+        };
+        self.support_leg(&phase, &reference, sensors, sensors_ok, out, &mut t);
+        self.telemetry = t;
+        self.time += dt;
+        if finished {
+            self.next_phase();
+        }
+    }
+
+    /// Single support: the swing leg and the reference of the support leg.
+    fn single_support(
+        &mut self,
+        phase: &Phase,
+        s: &Sensors,
+        sensors_ok: bool,
+        out: &mut Commands,
+        t: &mut Telemetry,
+    ) -> (Reference, bool) {
+        let dt = self.params.dt_s;
+        let nominal = self.cycle.params.single_support_s;
+        let swing = other(phase.support);
+        let mirror = swing == Side::Right;
+        let oriented = |q: [f64; LEG_JOINTS]| if mirror { mirror_leg(&q) } else { q };
+        let (q, q_dot) = (oriented(leg(&s.q, swing)), oriented(leg(&s.q_dot, swing)));
+        let tau = self.tau.min(nominal);
+        let here = self.path.evaluate(self.path.sigma_at(tau));
+        let speed = norm(&self.path.nominal_velocity(tau)).max(1e-9);
+        // The patient's rate: injected, or Eq. (5) divided by the nominal path speed.
+        let raw_rate = if !sensors_ok {
+            t.target_velocity = self.rate * speed;
+            self.rate
+        } else if s.injected_rate.is_finite() {
+            t.target_velocity = s.injected_rate * speed;
+            s.injected_rate
+        } else {
+            match self.params.guide.raw_target_velocity(&here.point, &here.tangent, &q, &q_dot) {
+                Ok(v) => {
+                    t.target_velocity = v;
+                    v / speed
+                }
+                Err(_) => {
+                    t.flags |= flags::GUIDE_FAULT;
+                    t.target_velocity = self.rate * speed;
+                    self.rate
+                }
+            }
+        };
+        let [lo, hi] = self.params.rate_bounds;
+        let target_rate = raw_rate.max(lo).min(hi);
+        if target_rate != raw_rate {
+            t.flags |= flags::TARGET_SATURATED;
+        }
+        t.target_rate = target_rate;
+        let remaining = (nominal - tau).max(0.0);
+        let (reference, rate, finished) = match self.params.strategy {
+            Strategy::TimeRescaling => {
+                let nominal_plan = &self.cycle.single_plan;
+                let r = reference::time_rescaled(nominal_plan, tau, target_rate);
+                let r = if phase.support == Side::Left { r } else { mirror_reference(&r) };
+                t.duration_s = reference::target_duration(remaining, target_rate);
+                t.target_duration_s = t.duration_s;
+                (r, target_rate, remaining <= target_rate * dt * 0.5)
+            }
+            Strategy::OnlinePlanning => self.online_planning(phase, remaining, target_rate, t),
+        };
+        self.rate = rate;
+        t.planned_rate = rate;
+        t.planned_velocity = rate * speed;
+        t.tau_s = tau;
+        t.path_length = self.path.length();
+        // Advance the schedule sigma* and drive the swing leg along P(sigma*), Eq. (3).
+        self.tau = (tau + rate * dt).min(nominal);
+        let sigma = self.path.sigma_at(self.tau);
+        t.sigma = sigma;
+        let at = self.path.evaluate(sigma);
+        let sigma_dot = rate * norm(&self.path.nominal_velocity(self.tau));
+        if sensors_ok {
+            if let Ok(torque) = self.params.guide.torque(&at.point, &at.tangent, sigma_dot, &q, &q_dot) {
+                let torque = oriented(torque);
+                let o = swing.index() * LEG_JOINTS;
+                for (j, v) in torque.iter().enumerate() {
+                    if let Some(slot) = out.torque.get_mut(o + j) {
+                        *slot = *v;
+                    }
+                }
+            } else {
+                t.flags |= flags::GUIDE_FAULT;
+            }
+        }
+        out.swing = Some(swing);
+        self.phase_time += dt;
+        (reference, finished || self.tau >= nominal)
+    }
+
+    /// OP: Problem 1 from the previous reference state, with its fallback.
+    fn online_planning(&mut self, phase: &Phase, remaining: f64, target_rate: f64, t: &mut Telemetry) -> (Reference, f64, bool) {
+        let dt = self.params.dt_s;
+        let target = reference::target_duration(remaining, target_rate);
+        t.target_duration_s = target;
+        let problem = phase.problem(self.next_reference, self.cycle.omega, target.min(planner::LIMIT), [0.0, f64::INFINITY]);
+        match self.planner.plan(&problem, dt) {
+            Ok(plan) => {
+                let duration = plan.duration();
+                let (vlo, vhi) = plan.velocity_bounds(remaining);
+                t.rate_bounds = [vlo, vhi];
+                t.duration_s = duration;
+                if !plan.grants_target() {
+                    t.flags |= flags::TARGET_OVERRIDDEN;
+                }
+                let rate = reference::planned_rate(remaining, duration);
+                self.next_reference = plan.state(dt);
+                self.phase_plan = Some((plan, dt));
+                (reference::planned(&plan), rate, duration <= 0.5 * dt)
+            }
+            Err(_) => {
+                t.flags |= flags::PLANNER_FALLBACK;
+                match self.phase_plan {
+                    Some((plan, elapsed)) if elapsed < plan.duration() => {
+                        let left = plan.duration() - elapsed;
+                        t.duration_s = left;
+                        let r = Reference { state: plan.state(elapsed), cop: plan.cop(elapsed) };
+                        self.next_reference = plan.state(elapsed + dt);
+                        self.phase_plan = Some((plan, elapsed + dt));
+                        (r, reference::planned_rate(remaining, left), left <= 0.5 * dt)
+                    }
+                    _ => {
+                        let nominal_plan = &self.cycle.single_plan;
+                        let tau = self.cycle.params.single_support_s - remaining;
+                        let r = reference::time_rescaled(nominal_plan, tau, target_rate);
+                        let mut r = if phase.support == Side::Left { r } else { mirror_reference(&r) };
+                        r.cop = phase.polygon.clamp(r.cop);
+                        let next_tau = tau + target_rate * dt;
+                        let n = reference::time_rescaled(nominal_plan, next_tau, target_rate);
+                        self.next_reference = if phase.support == Side::Left { n.state } else { mirrored(&n.state) };
+                        t.duration_s = reference::target_duration(remaining, target_rate);
+                        (r, target_rate, remaining <= target_rate * dt * 0.5)
+                    }
+                }
+            }
+        }
+    }
+
+    /// Double support: the reference planned once at the start of the phase.
+    fn double_support(&mut self, phase: &Phase, t: &mut Telemetry) -> (Reference, bool) {
+        let dt = self.params.dt_s;
+        if self.phase_plan.is_none() {
+            let rate = if phase.kind == PhaseKind::Double { self.previous_step_rate } else { 1.0 };
+            let [lo, hi] = self.params.double_support_bounds;
+            let nominal = phase.duration;
+            let target = reference::target_duration(nominal, rate).min(hi * nominal).max(lo * nominal);
+            let problem = phase.problem(self.next_reference, self.cycle.omega, target, [lo * nominal, hi * nominal]);
+            let plan = match planner::plan(&problem) {
+                Ok(p) => Some(p),
+                Err(_) => {
+                    t.flags |= flags::DOUBLE_SUPPORT_FALLBACK;
+                    planner::plan(&phase.problem(phase.initial, self.cycle.omega, nominal, [nominal, nominal])).ok()
+                }
+            };
+            self.phase_plan = plan.map(|p| (p, 0.0));
+            t.target_duration_s = target;
+        }
+        let Some((plan, elapsed)) = self.phase_plan else {
+            // Not even the nominal phase plans: hold the nominal end state.
+            t.flags |= flags::DOUBLE_SUPPORT_FALLBACK;
+            self.next_reference = phase.terminal;
+            self.phase_time += dt;
+            return (Reference { state: phase.terminal, cop: phase.polygon.clamp(phase.terminal.com()) }, self.phase_time >= phase.duration);
+        };
+        let r = Reference { state: plan.state(elapsed), cop: plan.cop(elapsed) };
+        t.duration_s = (plan.duration() - elapsed).max(0.0);
+        t.planned_rate = if plan.duration() > 0.0 { phase.duration / plan.duration() } else { 0.0 };
+        self.phase_plan = Some((plan, elapsed + dt));
+        self.next_reference = plan.state(elapsed + dt);
+        self.phase_time += dt;
+        (r, elapsed + dt >= plan.duration() - 0.5 * dt)
+    }
+
+    /// The support leg: Eq. (7) around the reference, and the telemetry of it.
+    fn support_leg(
+        &mut self,
+        phase: &Phase,
+        r: &Reference,
+        s: &Sensors,
+        sensors_ok: bool,
+        out: &mut Commands,
+        t: &mut Telemetry,
+    ) {
+        let w = self.cycle.omega;
+        let margin = self.cycle.params.cop_margin_m;
+        // The admittance may use the whole foot; the references keep the margin.
+        let polygon = grow(&phase.polygon, margin);
+        let local = |p: [f64; 2]| phase.to_local(p);
+        let com = local(s.com);
+        let xi = [com[0] + s.com_velocity[0] / w, com[1] + s.com_velocity[1] / w];
+        let cop_local = if s.cop[0].is_finite() && s.cop[1].is_finite() { local(s.cop) } else { r.cop };
+        let xi_rate = [w * (xi[0] - cop_local[0]), w * (xi[1] - cop_local[1])];
+        let input = AdmittanceInput {
+            reference_dcm: r.dcm(w),
+            reference_dcm_rate: r.dcm_rate(w),
+            reference_cop: r.cop,
+            dcm: xi,
+            dcm_rate: xi_rate,
+            omega: w,
+            support_polygon: polygon,
+        };
+        let desired = if sensors_ok {
+            let o = self.admittance.update(&input, self.params.dt_s);
+            if o.fault.is_some() {
+                t.flags |= flags::ADMITTANCE_FAULT;
+            }
+            if o.is_saturated() {
+                t.flags |= flags::COP_SATURATED;
+            }
+            o.desired_cop
+        } else {
+            polygon.clamp(r.cop)
+        };
+        out.desired_cop = phase.to_world(desired);
+        let x = r.state.to_array();
+        let pos = phase.to_world([x[0], x[1]]);
+        t.reference_state = [pos[0], pos[1], x[2], x[3]];
+        t.reference_cop = phase.to_world(r.cop);
+        t.reference_cop_excess_m = phase.polygon.excess(r.cop);
+        t.desired_cop = out.desired_cop;
+        t.dcm = phase.to_world(xi);
+        t.reference_dcm = phase.to_world(r.dcm(w));
+    }
+
+    /// Moves to the next phase, carrying the reference state across frames.
+    fn next_phase(&mut self) {
+        let (Some(from), next) = (self.current_phase().copied(), self.schedule.phases().get(self.phase + 1).copied()) else {
+            return;
+        };
+        if from.kind == PhaseKind::Single {
+            let ss = self.cycle.params.single_support_s;
+            self.previous_step_rate = if self.phase_time > 0.0 { ss / self.phase_time } else { 1.0 };
+        }
+        // The reference at the end of the phase, in the world.
+        let end = match (from.kind, self.params.strategy) {
+            (PhaseKind::Single, Strategy::TimeRescaling) => from.terminal,
+            _ => self.next_reference,
+        };
+        let x = end.to_array();
+        let world = from.to_world([x[0], x[1]]);
+        self.phase += 1;
+        self.phase_time = 0.0;
+        self.tau = 0.0;
+        self.phase_plan = None;
+        self.planner.reset();
+        self.admittance.reset();
+        if let Some(n) = next {
+            let l = n.to_local(world);
+            self.next_reference = LipState::from_array([l[0], l[1], x[2], x[3]]);
+        }
+    }
+}
+
+fn mirror_reference(r: &Reference) -> Reference {
+    Reference { state: mirrored(&r.state), cop: [r.cop[0], -r.cop[1]] }
+}
+
+fn norm(v: &[f64; LEG_JOINTS]) -> f64 {
+    libm::sqrt(v.iter().map(|x| x * x).sum::<f64>())
+}

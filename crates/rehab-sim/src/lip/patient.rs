@@ -1,0 +1,131 @@
+//! Patient models of the reduced plant.
+//!
+//! - [`SquareWave`]: the seed's stability protocol (section IV-A): a
+//!   pre-recorded target rate, `level` during `[start, start + length)` of
+//!   every single support and nominal (1) elsewhere, injected in place of
+//!   Eq. (5).
+//! - [`Patient::Torque`]: a patient who pushes the swing leg along its path
+//!   towards an intended rate, `tau_p = b T (r_i ds/dtau - T^T q_dot)`, so
+//!   that Eq. (5) is exercised for real. The patient reads the path tangent
+//!   at the guide's set point `sigma*` (the guide is stiff: the leg is there).
+//!
+//! Rates are normalised velocities (1 = nominal); times in s; torques N m.
+
+/// A square wave of the target rate inside each single support.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SquareWave {
+    /// Rate during the wave (1 = nominal).
+    pub level: f64,
+    /// Start of the wave after the start of the single support (s).
+    pub start_s: f64,
+    /// Length of the wave (s).
+    pub length_s: f64,
+}
+
+impl SquareWave {
+    /// The rate `t` seconds into a single support.
+    pub fn rate(&self, t: f64) -> f64 {
+        if t >= self.start_s && t < self.start_s + self.length_s {
+            self.level
+        } else {
+            1.0
+        }
+    }
+
+    /// Parses `level=0.6,start=0.3,length=0.5` (any order; missing fields
+    /// default to level 1, start 0, length 10 s).
+    pub fn parse(spec: &str) -> Result<Self, String> {
+        let mut w = SquareWave { level: 1.0, start_s: 0.0, length_s: 10.0 };
+        for part in spec.split(',').filter(|p| !p.is_empty()) {
+            let (k, v) = part.split_once('=').ok_or_else(|| format!("'{part}': expected key=value"))?;
+            let x: f64 = v.trim().parse().map_err(|_| format!("'{v}' is not a number (in '{part}')"))?;
+            if !x.is_finite() {
+                return Err(format!("'{part}': must be finite"));
+            }
+            match k.trim() {
+                "level" if x > 0.0 => w.level = x,
+                "level" => return Err(format!("level must be > 0, got {x}")),
+                "start" if x >= 0.0 => w.start_s = x,
+                "length" if x >= 0.0 => w.length_s = x,
+                "start" | "length" => return Err(format!("{k} must be >= 0, got {x}")),
+                other => return Err(format!("unknown square-wave field '{other}' (level, start, length)")),
+            }
+        }
+        Ok(w)
+    }
+}
+
+/// Who drives the swing leg.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Patient {
+    /// Passive leg, nominal target (rate 1 injected).
+    Nominal,
+    /// The seed's protocol: an injected square wave of the target rate.
+    Injected(SquareWave),
+    /// A patient pushing along the path towards an intended rate per step
+    /// (the last value repeats), with a gain `b` (N m s/rad).
+    Torque {
+        /// Intended rate of each step, in order.
+        rates: Vec<f64>,
+        /// Gain of the push along the path (N m s/rad).
+        gain: f64,
+    },
+}
+
+impl Patient {
+    /// The injected rate `t` s into step `step` (NaN: none, Eq. 5 is used).
+    pub fn injected_rate(&self, t: f64) -> f64 {
+        match self {
+            Patient::Nominal => 1.0,
+            Patient::Injected(w) => w.rate(t),
+            Patient::Torque { .. } => f64::NAN,
+        }
+    }
+
+    /// Intended rate at step `step` (1-based), for the torque model.
+    pub fn intended_rate(&self, step: usize) -> f64 {
+        match self {
+            Patient::Torque { rates, .. } => rates
+                .get(step.saturating_sub(1))
+                .or(rates.last())
+                .copied()
+                .unwrap_or(1.0),
+            _ => 1.0,
+        }
+    }
+
+    /// The patient's torque on the swing leg (N m).
+    pub fn torque(&self, step: usize, tangent: &[f64; 6], path_speed: f64, q_dot: &[f64; 6]) -> [f64; 6] {
+        let Patient::Torque { gain, .. } = self else { return [0.0; 6] };
+        let along: f64 = tangent.iter().zip(q_dot).map(|(t, v)| t * v).sum();
+        let push = gain * (self.intended_rate(step) * path_speed - along);
+        std::array::from_fn(|j| push * tangent[j])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn square_wave_and_parse() {
+        let w = SquareWave::parse("level=0.6,start=0.3,length=0.5").unwrap();
+        assert_eq!(w, SquareWave { level: 0.6, start_s: 0.3, length_s: 0.5 });
+        assert_eq!(w.rate(0.29), 1.0);
+        assert_eq!(w.rate(0.3), 0.6);
+        assert_eq!(w.rate(0.79), 0.6);
+        assert_eq!(w.rate(0.8), 1.0);
+        assert!(SquareWave::parse("level=0").is_err());
+        assert!(SquareWave::parse("speed=2").unwrap_err().contains("unknown"));
+        assert!(SquareWave::parse("level=x").unwrap_err().contains("not a number"));
+    }
+
+    #[test]
+    fn torque_pushes_along_the_tangent() {
+        let p = Patient::Torque { rates: vec![0.5, 1.5], gain: 10.0 };
+        let t = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let tau = p.torque(2, &t, 1.0, &[1.0, 5.0, 0.0, 0.0, 0.0, 0.0]);
+        assert!((tau[0] - 5.0).abs() < 1e-12 && tau[1] == 0.0);
+        assert_eq!(p.intended_rate(7), 1.5);
+    }
+}

@@ -1,0 +1,212 @@
+//! A whole walk of the controller on the reduced plant, with the figures the
+//! checks and the command line report.
+
+use std::time::Instant;
+
+use rehab_core::controller::{Commands, Controller, ControllerParams, Sensors, Telemetry};
+use rehab_core::gait::{periodic_cycle, GaitParams, PhaseKind};
+use rehab_core::kinematics::{mirror_leg, Side};
+use rehab_core::reference::Strategy;
+
+use super::patient::Patient;
+use super::plant::{FallReason, LipPlant, LipPlantConfig};
+use super::swing::synthetic_swing;
+
+/// What to run.
+#[derive(Clone, Debug)]
+pub struct WalkConfig {
+    /// Number of steps.
+    pub steps: usize,
+    /// TR or OP.
+    pub strategy: Strategy,
+    /// Who drives the swing leg.
+    pub patient: Patient,
+    /// Nominal gait.
+    pub gait: GaitParams,
+    /// Controller parameters (the strategy field is overridden by `strategy`).
+    pub controller: ControllerParams,
+    /// Reachable CoP loss per side of the plant's feet (m).
+    pub reachable_loss_m: f64,
+    /// Keep every tick's telemetry and plant state in the report.
+    pub record: bool,
+}
+
+impl Default for WalkConfig {
+    fn default() -> Self {
+        Self {
+            steps: 10,
+            strategy: Strategy::OnlinePlanning,
+            patient: Patient::Nominal,
+            gait: GaitParams::default(),
+            controller: ControllerParams::default(),
+            reachable_loss_m: 0.0,
+            record: false,
+        }
+    }
+}
+
+/// One single support, as it happened.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepRecord {
+    /// Step number (1-based).
+    pub step: usize,
+    /// Support foot.
+    pub support: Side,
+    /// Duration (s).
+    pub duration_s: f64,
+    /// Largest difference between the measured CoM state at the end of the
+    /// single support and its nominal end state (m, m/s).
+    pub end_state_error: f64,
+    /// Largest excess of the reference CoP beyond the polygon during it (m).
+    pub max_cop_excess_m: f64,
+}
+
+/// The plant's side of one tick, for figures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantSample {
+    /// CoM state (m, m/s, world).
+    pub com: [f64; 4],
+    /// Applied CoP (m, world).
+    pub cop: [f64; 2],
+}
+
+/// The outcome of a walk.
+#[derive(Clone, Debug)]
+pub struct WalkReport {
+    /// Single supports completed.
+    pub steps_completed: usize,
+    /// Whether the walk fell, and why.
+    pub fall: Option<FallReason>,
+    /// Per single support.
+    pub steps: Vec<StepRecord>,
+    /// Largest excess of the reference CoP beyond the polygon (m).
+    pub max_cop_excess_m: f64,
+    /// Ticks run.
+    pub ticks: usize,
+    /// Controller tick times (ns): median and maximum.
+    pub tick_median_ns: u64,
+    /// See `tick_median_ns`.
+    pub tick_max_ns: u64,
+    /// Ticks whose telemetry had a fallback flag.
+    pub fallback_ticks: usize,
+    /// Every tick's telemetry and plant sample, if `record`.
+    pub telemetry: Vec<(Telemetry, PlantSample)>,
+}
+
+impl WalkReport {
+    /// Whether the walk fell.
+    pub fn fell(&self) -> bool {
+        self.fall.is_some()
+    }
+}
+
+/// Runs a walk from standing to standing (or to the fall).
+pub fn run_walk(cfg: &WalkConfig) -> Result<WalkReport, String> {
+    let cycle = periodic_cycle(&cfg.gait).map_err(|e| e.to_string())?;
+    let params = ControllerParams { strategy: cfg.strategy, ..cfg.controller };
+    let dt = params.dt_s;
+    let swing_dt = 0.01;
+    let swing = synthetic_swing(cfg.gait.single_support_s, swing_dt);
+    let mut ctrl = Controller::new(&cycle, cfg.steps, &swing, swing_dt, params).map_err(|e| e.to_string())?;
+    let plant_cfg = LipPlantConfig {
+        omega: cycle.omega,
+        dt_s: dt,
+        foot: cfg.gait.foot,
+        reachable_loss_m: cfg.reachable_loss_m,
+        ..LipPlantConfig::default()
+    };
+    let mut plant = LipPlant::new(plant_cfg, ctrl.schedule().footsteps());
+    let swing_start = ctrl.path().point(0.0);
+    let mut cmd = Commands::default();
+    let mut sensors = Sensors::default();
+    let mut report = WalkReport {
+        steps_completed: 0,
+        fall: None,
+        steps: Vec::new(),
+        max_cop_excess_m: 0.0,
+        ticks: 0,
+        tick_median_ns: 0,
+        tick_max_ns: 0,
+        fallback_ticks: 0,
+        telemetry: Vec::new(),
+    };
+    let mut times = Vec::new();
+    let (mut ss_time, mut ss_excess) = (0.0_f64, 0.0_f64);
+    let limit = 4.0 * ctrl.schedule().duration() + 10.0;
+    while !ctrl.is_done() && plant.fall.is_none() && plant.time_s < limit {
+        let phase = ctrl.current_phase().copied();
+        let in_single = phase.map(|p| p.kind) == Some(PhaseKind::Single);
+        // Sensors from the plant.
+        let x = plant.state.to_array();
+        sensors.com = [x[0], x[1]];
+        sensors.com_velocity = [x[2], x[3]];
+        sensors.cop = plant.cop;
+        sensors.q = [0.0; 12];
+        sensors.q_dot = [0.0; 12];
+        if let Some(side) = plant.swing {
+            let (q, qd) = if side == Side::Right { (mirror_leg(&plant.q), mirror_leg(&plant.q_dot)) } else { (plant.q, plant.q_dot) };
+            let o = side.index() * 6;
+            sensors.q[o..o + 6].copy_from_slice(&q);
+            sensors.q_dot[o..o + 6].copy_from_slice(&qd);
+        }
+        sensors.injected_rate = cfg.patient.injected_rate(ss_time);
+        let t0 = Instant::now();
+        ctrl.tick(&sensors, &mut cmd);
+        times.push(t0.elapsed().as_nanos() as u64);
+        let tel = *ctrl.telemetry();
+        if tel.flags & (rehab_core::controller::flags::PLANNER_FALLBACK | rehab_core::controller::flags::DOUBLE_SUPPORT_FALLBACK) != 0 {
+            report.fallback_ticks += 1;
+        }
+        report.max_cop_excess_m = report.max_cop_excess_m.max(tel.reference_cop_excess_m);
+        // The swing leg's torques in the left-leg convention, and the patient's.
+        let (torque, patient) = match cmd.swing {
+            Some(side) => {
+                let o = side.index() * 6;
+                let mut t = [0.0; 6];
+                t.copy_from_slice(&cmd.torque[o..o + 6]);
+                let t = if side == Side::Right { mirror_leg(&t) } else { t };
+                let at = ctrl.path().evaluate(tel.sigma);
+                let speed = norm(&ctrl.path().nominal_velocity(at.time_s));
+                let p = cfg.patient.torque(tel.step, &at.tangent, speed, &plant.q_dot);
+                (t, p)
+            }
+            None => ([0.0; 6], [0.0; 6]),
+        };
+        plant.step(cmd.desired_cop, cmd.swing, &torque, &patient, &swing_start);
+        if cfg.record {
+            let x = plant.state.to_array();
+            report.telemetry.push((tel, PlantSample { com: x, cop: plant.cop }));
+        }
+        if in_single {
+            ss_time += dt;
+            ss_excess = ss_excess.max(tel.reference_cop_excess_m);
+        }
+        // End of a single support: compare with the nominal end state.
+        if in_single && ctrl.current_phase().map(|p| p.kind) != Some(PhaseKind::Single) {
+            if let Some(p) = phase {
+                let nominal = p.terminal.to_array();
+                let pos = p.to_world([nominal[0], nominal[1]]);
+                let want = [pos[0], pos[1], nominal[2], nominal[3]];
+                let got = plant.state.to_array();
+                let err = got.iter().zip(want).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+                report.steps.push(StepRecord { step: p.step, support: p.support, duration_s: ss_time, end_state_error: err, max_cop_excess_m: ss_excess });
+                report.steps_completed += 1;
+            }
+            ss_time = 0.0;
+            ss_excess = 0.0;
+        }
+    }
+    if plant.fall.is_none() {
+        plant.check_capture(true);
+    }
+    report.fall = plant.fall;
+    report.ticks = times.len();
+    report.tick_max_ns = times.iter().copied().max().unwrap_or(0);
+    times.sort_unstable();
+    report.tick_median_ns = times.get(times.len() / 2).copied().unwrap_or(0);
+    Ok(report)
+}
+
+fn norm(v: &[f64; 6]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
