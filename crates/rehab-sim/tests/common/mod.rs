@@ -1,0 +1,54 @@
+//! Shared helpers of the plant tests.
+#![allow(dead_code)]
+
+use rehab_core::kinematics::{Model, JOINT_COUNT};
+use rehab_sim::rapier::{
+    joint_pd, standing_posture, FullBodyPlant, PlantConfig, PlantState, DEVICE_KD, DEVICE_KP,
+    STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M,
+};
+
+/// The project's model.
+pub fn model() -> Model {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/atalante.urdf");
+    rehab_hal::load_model_file(path).expect("assets/atalante.urdf loads")
+}
+
+/// The default flat-foot standing posture (rad).
+pub fn standing_q(model: &Model) -> [f64; JOINT_COUNT] {
+    standing_posture(model, STANDING_PELVIS_LOWERING_M, STANDING_PELVIS_FORWARD_M)
+        .expect("standing posture")
+}
+
+/// The default config standing in [`standing_q`].
+pub fn standing_config(model: &Model) -> PlantConfig {
+    PlantConfig {
+        initial_q_rad: standing_q(model),
+        ..PlantConfig::default()
+    }
+}
+
+/// A plant standing in [`standing_q`].
+pub fn standing_plant(model: &Model) -> FullBodyPlant {
+    FullBodyPlant::new(model, &standing_config(model)).expect("plant builds")
+}
+
+/// One tick of the device PD holding `q_target`; the new true state.
+pub fn pd_step(plant: &mut FullBodyPlant, q_target: &[f64; JOINT_COUNT]) -> PlantState {
+    let s = plant.state();
+    let tau = joint_pd(&DEVICE_KP, &DEVICE_KD, q_target, &[0.0; JOINT_COUNT], &s);
+    plant.step(&tau);
+    plant.true_state().clone()
+}
+
+/// One tick of the device PD on the true state (no noise, no delay).
+pub fn pd_step_true(plant: &mut FullBodyPlant, q_target: &[f64; JOINT_COUNT]) -> PlantState {
+    let tau = joint_pd(
+        &DEVICE_KP,
+        &DEVICE_KD,
+        q_target,
+        &[0.0; JOINT_COUNT],
+        plant.true_state(),
+    );
+    plant.step(&tau);
+    plant.true_state().clone()
+}
