@@ -74,5 +74,38 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "fallen: {}, pelvis z {:.4} m",
         s.fallen, s.pelvis_position_m[2]
     );
+
+    // A 50 N x 0.3 s forward push, then 3 s of recovery: force
+    // fluctuation around a 21-tick moving average (high-frequency noise).
+    plant.apply_push([50.0, 0.0, 0.0], 0.3)?;
+    let mut forces = Vec::new();
+    let mut worst_pen: f64 = 0.0;
+    for _ in 0..3000 {
+        let st = plant.state();
+        let tau = joint_pd(&DEVICE_KP, &DEVICE_KD, &q_stand, &[0.0; JOINT_COUNT], &st);
+        plant.step(&tau);
+        forces.push(plant.true_state().total_normal_force_n());
+        let p = plant.foot_penetration_m();
+        worst_pen = worst_pen.max(p[0]).max(p[1]);
+    }
+    let mut hf2 = 0.0;
+    let mut count = 0.0;
+    for w in forces.windows(21) {
+        let avg = w.iter().sum::<f64>() / 21.0;
+        hf2 += (w[10] - avg).powi(2);
+        count += 1.0;
+    }
+    let (fmin, fmax) = forces
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), f| (a.min(*f), b.max(*f)));
+    println!(
+        "push 15 N s: fallen {}, total force {:.1}..{:.1} N (m g {:.1}), high-frequency rms {:.3} N, max penetration {:.3} mm",
+        plant.true_state().fallen,
+        fmin,
+        fmax,
+        weight,
+        (hf2 / count).sqrt(),
+        worst_pen * 1e3
+    );
     Ok(())
 }

@@ -89,15 +89,15 @@ fn torques_are_clamped_to_the_model_efforts() {
     tau[11] = 10.0;
     plant.step(&tau);
     let applied = plant.true_state().applied_torques_nm;
-    for j in 0..JOINT_COUNT {
-        let e = model.joints()[j].effort_nm;
+    for (j, (a, joint)) in applied.iter().zip(model.joints().iter()).enumerate() {
+        let e = joint.effort_nm;
         let expected = match j {
             5 => 0.0,
             11 => 10.0,
             _ if j % 2 == 0 => e,
             _ => -e,
         };
-        assert_eq!(applied[j], expected, "joint {j}");
+        assert_eq!(*a, expected, "joint {j}");
     }
 }
 

@@ -187,10 +187,12 @@ impl PlantConfig {
             return bad("friction");
         }
         let f = &self.foot;
-        if !(f.x_min_m.is_finite() && f.x_max_m.is_finite() && f.x_max_m > f.x_min_m)
-            || !positive(f.half_width_m)
-            || !positive(f.height_m)
-        {
+        let foot_ok = f.x_min_m.is_finite()
+            && f.x_max_m.is_finite()
+            && f.x_max_m > f.x_min_m
+            && positive(f.half_width_m)
+            && positive(f.height_m);
+        if !foot_ok {
             return bad("foot");
         }
         if self.initial_q_rad.iter().any(|q| !q.is_finite()) {
