@@ -72,6 +72,14 @@ fn stands_eight_seconds_with_the_device_pd() {
             assert!(f.in_contact && f.normal_force_n > 0.2 * weight);
         }
     }
+    // Standing still, the pelvis IMU reads +g up and no rotation.
+    for axis in 0..3 {
+        let (acc, _) = mean(last_second.iter().map(|s| s.imu.accelerometer_m_s2[axis]));
+        let expected = if axis == 2 { GRAVITY_M_S2 } else { 0.0 };
+        assert!((acc - expected).abs() < 0.05, "accelerometer {axis}: {acc}");
+        let (gyro, _) = mean(last_second.iter().map(|s| s.imu.gyro_rad_s[axis]));
+        assert!(gyro.abs() < 1e-3, "gyro {axis}: {gyro}");
+    }
     let (tilt, _) = mean(last_second.iter().map(|s| s.pelvis_tilt_rad()));
     println!(
         "standing: drift {:.2} mm, force {:.2} N (m g {:.2} N, std {:.2} N), CoP-CoM ({:.2}, {:.2}) mm, tilt {:.3} deg",
