@@ -1,7 +1,9 @@
 //! `rehab-hal`: the std side of the controller, everything that touches the
 //! OS. For now: the exoskeleton + patient model (URDF generation and
-//! loading into [`rehab_core::kinematics::Model`]).
+//! loading into [`rehab_core::kinematics::Model`]) and the MCAP run logger
+//! ([`log`]).
 
+pub mod log;
 pub mod model;
 pub mod urdf_gen;
 
