@@ -92,7 +92,10 @@ fn try_log_does_not_allocate() {
     assert_eq!(summary.written(), ok);
     assert_eq!(summary.dropped(), refused);
     // A closed logger refuses without allocating either.
-    assert_eq!(allocations_in(|| {
-        let _ = tel.try_log(&Telemetry::at(0));
-    }), 0);
+    assert_eq!(
+        allocations_in(|| {
+            let _ = tel.try_log(&Telemetry::at(0));
+        }),
+        0
+    );
 }

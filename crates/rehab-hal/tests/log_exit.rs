@@ -52,7 +52,10 @@ fn child() {
         "interrupt" => {
             let flag = install_interrupt_flag().unwrap();
             // Same flag on a second call.
-            assert!(std::sync::Arc::ptr_eq(&flag, &install_interrupt_flag().unwrap()));
+            assert!(std::sync::Arc::ptr_eq(
+                &flag,
+                &install_interrupt_flag().unwrap()
+            ));
             let mut events = logger.channel::<Event>().unwrap();
             println!("READY");
             let mut k = 0;
@@ -100,7 +103,11 @@ fn crashed_run_is_readable_up_to_its_last_chunk() {
         let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
         ticks.push(v["tick"].as_u64().unwrap());
     }
-    assert_eq!(ticks, (0..ticks.len() as u64).collect::<Vec<_>>(), "in order, no gap");
+    assert_eq!(
+        ticks,
+        (0..ticks.len() as u64).collect::<Vec<_>>(),
+        "in order, no gap"
+    );
     // A record is ~90 bytes of JSON + 31 of header: a 4 KiB chunk holds
     // fewer than 50, so at most that many are lost with the open chunk.
     let lost = CRASH_RECORDS - ticks.len() as u64;

@@ -235,7 +235,10 @@ fn drop_finishes_the_file() {
         }
     }
     let bytes = std::fs::read(&path).unwrap();
-    assert!(mcap::Summary::read(&bytes).unwrap().is_some(), "index written");
+    assert!(
+        mcap::Summary::read(&bytes).unwrap().is_some(),
+        "index written"
+    );
     assert_eq!(read_messages(&bytes).len(), 50);
 }
 
@@ -315,7 +318,9 @@ fn invalid_config_is_refused() {
             other => panic!("expected InvalidConfig({field}), got {:?}", other.err()),
         }
     }
-    let err = Logger::create("/nonexistent-dir/x.mcap", &config()).err().unwrap();
+    let err = Logger::create("/nonexistent-dir/x.mcap", &config())
+        .err()
+        .unwrap();
     assert!(matches!(err, LogError::Io(_)));
     assert!(!err.to_string().is_empty());
 }
