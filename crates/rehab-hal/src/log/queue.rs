@@ -127,3 +127,62 @@ impl<R: Record> Drain for QueueDrain<R> {
         self.channel.dropped.load(Ordering::Relaxed)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::record::{Event, EventKind};
+    use super::*;
+
+    fn producer(capacity: usize) -> Producer<Event> {
+        Producer {
+            channel: Arc::new(ChannelQueue {
+                queue: ArrayQueue::new(capacity),
+                dropped: AtomicU64::new(0),
+            }),
+            shared: Arc::new(Shared {
+                tickets: AtomicU64::new(0),
+                closed: AtomicBool::new(false),
+            }),
+        }
+    }
+
+    #[test]
+    fn refused_records_take_no_ticket() {
+        let mut p = producer(2);
+        let e = Event::new(0, EventKind::Info, "x");
+        assert_eq!(p.try_log(&e), Ok(()));
+        assert_eq!(p.try_log(&e), Ok(()));
+        assert_eq!(p.try_log(&e), Err(Dropped::QueueFull));
+        // Two tickets for two accepted records: the writer never waits for
+        // a ticket that no record carries.
+        assert_eq!(p.shared.tickets.load(Ordering::SeqCst), 2);
+        assert_eq!(p.dropped(), 1);
+        p.shared.closed.store(true, Ordering::SeqCst);
+        assert_eq!(p.try_log(&e), Err(Dropped::Closed));
+        assert_eq!(p.shared.tickets.load(Ordering::SeqCst), 2);
+        assert_eq!(p.dropped(), 2);
+    }
+
+    #[test]
+    fn drain_yields_tickets_in_order_and_encodes_json() {
+        let mut p = producer(4);
+        p.try_log(&Event::new(7, EventKind::Fall, "a")).unwrap();
+        p.try_log(&Event::new(9, EventKind::Fall, "b")).unwrap();
+        let mut d = QueueDrain {
+            channel: Arc::clone(&p.channel),
+            staged: None,
+        };
+        let mut buf = Vec::new();
+        assert_eq!(d.head_ticket(), Some(0));
+        assert_eq!(d.head_ticket(), Some(0), "peeking does not pop");
+        assert_eq!(d.take_head(&mut buf).unwrap().unwrap(), 7);
+        assert_eq!(
+            std::str::from_utf8(&buf).unwrap(),
+            r#"{"time_ns":7,"kind":"fall","message":"a"}"#
+        );
+        assert_eq!(d.head_ticket(), Some(1));
+        assert_eq!(d.take_head(&mut buf).unwrap().unwrap(), 9);
+        assert_eq!(d.head_ticket(), None);
+        assert!(d.take_head(&mut buf).is_none());
+    }
+}
