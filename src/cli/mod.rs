@@ -1,3 +1,4 @@
 //! One module per subcommand.
+pub mod gait;
 pub mod model;
 pub mod plan;
