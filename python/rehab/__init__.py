@@ -24,9 +24,16 @@ from ._rehab import (
     feasible_durations,
     plan_step,
 )
+from .gait import JOINT_NAMES, load_gait
+from .log import read_events, read_log, read_metadata
 
 __all__ = [
     "InfeasibleStepError",
+    "JOINT_NAMES",
+    "load_gait",
+    "read_events",
+    "read_log",
+    "read_metadata",
     "StepPlan",
     "feasible_durations",
     "plan_step",
