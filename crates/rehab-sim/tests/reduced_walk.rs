@@ -37,3 +37,38 @@ fn sixty_percent_tr_leaves_the_polygon_op_does_not() {
     let mid = &op.steps[4];
     assert!(mid.duration_s > 1.3 * 0.95, "{}", mid.duration_s);
 }
+
+#[test]
+fn patient_torque_is_read_by_eq5() {
+    // A patient pushing along the path towards 60 % and then 130 % of the
+    // nominal velocity: Eq. (5), divided by the nominal path speed, reads the
+    // intended rate back while the planner grants it.
+    for intended in [0.6, 1.3] {
+        let r = run_walk(&WalkConfig {
+            steps: 4,
+            strategy: Strategy::OnlinePlanning,
+            patient: Patient::Torque { rates: vec![intended], gain: 400.0 },
+            record: true,
+            ..WalkConfig::default()
+        })
+        .unwrap();
+        assert!(!r.fell(), "{intended}: {:?}", r.fall);
+        // Single-support ticks past the first 0.2 s (the leg starts at rest),
+        // where the plan grants the target.
+        let samples: Vec<f64> = r
+            .telemetry
+            .iter()
+            .filter(|(t, _)| t.phase == Some(rehab_core::gait::PhaseKind::Single) && t.phase_time_s > 0.2)
+            .filter(|(t, _)| t.flags & rehab_core::controller::flags::TARGET_OVERRIDDEN == 0 && t.tau_s < 0.9)
+            .map(|(t, _)| t.target_rate)
+            .collect();
+        assert!(samples.len() > 500, "{intended}: {} samples", samples.len());
+        let mean = samples.iter().sum::<f64>() / samples.len() as f64;
+        let worst = samples.iter().fold(0.0_f64, |m, s| m.max((s - intended).abs() / intended));
+        println!("intended {intended}: mean read {mean:.4}, worst relative error {worst:.4}");
+        assert!((mean - intended).abs() / intended < 0.05, "{intended}: mean {mean}");
+        // The steps last about nominal / intended.
+        let d = r.steps[2].duration_s;
+        assert!((d * intended / 0.95 - 1.0).abs() < 0.1, "{intended}: step lasted {d}");
+    }
+}

@@ -207,7 +207,13 @@ impl Controller {
         let oriented = |q: [f64; LEG_JOINTS]| if mirror { mirror_leg(&q) } else { q };
         let (q, q_dot) = (oriented(leg(&s.q, swing)), oriented(leg(&s.q_dot, swing)));
         let tau = self.tau.min(nominal);
-        let here = self.path.evaluate(self.path.sigma_at(tau));
+        // The set point is held over a tick while the leg moves along it: at
+        // the end of the tick the leg is on average half a tick ahead of it.
+        // Eq. (5) compares the leg with the set point advanced by half a tick;
+        // without this it reads the velocity high by Kp dt / (2 Kd), 6 % with
+        // the device gains.
+        let held = (tau + 0.5 * self.rate * dt).min(nominal);
+        let here = self.path.evaluate(self.path.sigma_at(held));
         let speed = norm(&self.path.nominal_velocity(tau)).max(1e-9);
         // The patient's rate: injected, or Eq. (5) divided by the nominal path speed.
         let raw_rate = if !sensors_ok {
