@@ -188,6 +188,39 @@ fn bench_clarabel(problems: &[StepProblem]) -> Stats {
     stats(samples)
 }
 
+/// The whole controller tick (OP) on the reduced plant's inputs: walks of
+/// 10 steps, the target rate in square waves inside each single support.
+fn bench_tick(n: usize) -> Stats {
+    use rehab_core::controller::{Commands, Controller, ControllerParams, Sensors};
+    use rehab_core::gait::{periodic_cycle, GaitParams};
+    use rehab_sim::lip::{synthetic_swing, LipPlant, LipPlantConfig, SquareWave};
+
+    let cycle = periodic_cycle(&GaitParams::default()).expect("nominal cycle");
+    let swing = synthetic_swing(cycle.params.single_support_s, 0.01);
+    let mut rng = SplitMix(5);
+    let mut samples = Vec::with_capacity(n);
+    while samples.len() < n {
+        let mut ctrl = Controller::new(&cycle, 10, &swing, 0.01, ControllerParams::default()).expect("controller");
+        let mut plant = LipPlant::new(LipPlantConfig { omega: cycle.omega, ..LipPlantConfig::default() }, ctrl.schedule().footsteps());
+        let wave = SquareWave { level: 0.5 + 0.8 * rng.next(), start_s: 0.5 * rng.next(), length_s: 0.1 + 0.6 * rng.next() };
+        let start = ctrl.path().point(0.0);
+        let (mut cmd, mut sensors, mut ss_time) = (Commands::default(), Sensors::default(), 0.0);
+        while !ctrl.is_done() && samples.len() < n {
+            let x = plant.state.to_array();
+            sensors.com = [x[0], x[1]];
+            sensors.com_velocity = [x[2], x[3]];
+            sensors.cop = plant.cop;
+            sensors.injected_rate = wave.rate(ss_time);
+            let t0 = Instant::now();
+            ctrl.tick(black_box(&sensors), &mut cmd);
+            samples.push(t0.elapsed().as_nanos() as u64);
+            ss_time = if cmd.swing.is_some() { ss_time + 0.001 } else { 0.0 };
+            plant.step(cmd.desired_cop, cmd.swing, &[0.0; 6], &[0.0; 6], &start);
+        }
+    }
+    stats(samples)
+}
+
 fn main() {
     // `cargo bench` passes `--bench`; a filter argument selects lines.
     let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with('-'));
@@ -195,6 +228,9 @@ fn main() {
     println!("machine: {}", machine());
     if on("planner_cold") {
         report("planner_cold", &bench_cold(1_000_000));
+    }
+    if on("tick") {
+        report("tick", &bench_tick(300_000));
     }
     if on("planner_warm") || on("planner_clarabel") {
         let (warm, problems) = bench_warm(1_000_000, 2_000);
