@@ -1,12 +1,12 @@
 //! `rehab gait`: generates the nominal gait (one step, see
 //! `rehab_hal::gait_gen`), checks it and writes it as CSV. The committed
-//! `assets/gait/nominal.csv` is meant to be this command's output with its
-//! defaults.
+//! `assets/gait/nominal.csv` is this command's output with its defaults
+//! (the test `committed_nominal_gait_is_regenerated` compares them).
 use std::path::PathBuf;
 
 use clap::Args;
 use rehab_core::gait::GaitParams;
-use rehab_hal::gait_gen::{check_gait, generate_with_shape, GaitShape};
+use rehab_hal::gait_gen::{self, check_gait, generate_with_shape, GaitShape};
 
 #[derive(Args)]
 pub struct GaitArgs {
@@ -20,22 +20,26 @@ pub struct GaitArgs {
     #[arg(long, default_value_t = 0.2)]
     pub double_support: f64,
     /// CoM height of the LIP and of the model (m).
-    #[arg(long, default_value_t = 0.90)]
+    #[arg(long, default_value_t = gait_gen::NOMINAL_COM_HEIGHT_M)]
     pub com_height: f64,
+    /// CoP cost origin of the LIP cycle along x in the sole frame (m, ahead
+    /// of the ankle); default: `GaitParams::default().cop_origin_x_m`.
+    #[arg(long)]
+    pub cop_origin_x: Option<f64>,
     /// Sample rate (Hz).
-    #[arg(long, default_value_t = 1000.0)]
+    #[arg(long, default_value_t = gait_gen::NOMINAL_RATE_HZ)]
     pub rate: f64,
     /// Swing-foot clearance (m).
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = gait_gen::NOMINAL_SWING_CLEARANCE_M)]
     pub clearance: f64,
     /// Fraction of the single support at which the swing foot is highest.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = gait_gen::NOMINAL_SWING_PEAK)]
     pub swing_peak: f64,
     /// Forward lead of the swing foot (2 = minimum jerk).
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = gait_gen::NOMINAL_SWING_LEAD)]
     pub swing_lead: u32,
     /// Constant forward pitch of the pelvis (deg).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = gait_gen::NOMINAL_PELVIS_PITCH_DEG, allow_negative_numbers = true)]
     pub pelvis_pitch: f64,
     /// The model.
     #[arg(long, default_value = "assets/atalante.urdf")]
@@ -52,6 +56,9 @@ pub fn run(a: &GaitArgs) -> Result<(), String> {
         single_support_s: a.single_support,
         double_support_s: a.double_support,
         com_height_m: a.com_height,
+        cop_origin_x_m: a
+            .cop_origin_x
+            .unwrap_or(GaitParams::default().cop_origin_x_m),
         ..GaitParams::default()
     };
     let shape = GaitShape {

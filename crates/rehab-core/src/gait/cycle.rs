@@ -6,9 +6,17 @@
 //! the four numbers a symmetric step leaves free:
 //!
 //! ```text
-//! single-support start  x_a = (-a, -b, v,  s)     (left support, centred frame)
+//! single-support start  x_a = (-a, -b, v,  s)     (left support, cost frame)
 //! single-support end    x_b = ( a, -b, v, -s)     (time-reversal symmetry)
 //! ```
+//!
+//! The cost frame of a foot has its origin at the CoP cost origin
+//! ([`GaitParams::cop_origin`]): `x = cop_origin_x_m` in the sole frame
+//! (near the ankle, where the standing CoM is), `y` the rectangle's centre.
+//! The cost `int u^2` is measured from that point, so the CoM swings about
+//! it; the support rectangle, seen from it, need not be symmetric in `x`.
+//! The double support's cost frame has its origin midway between the two
+//! feet's cost origins.
 //!
 //! Units: m, m/s, s, rad/s.
 
@@ -35,6 +43,26 @@ pub struct GaitParams {
     /// Margin removed from every side of the rectangles the references
     /// assume (m): the CoP a real foot reaches is smaller than its sole.
     pub cop_margin_m: f64,
+    /// CoP cost origin along `x` in the sole frame (m, `x` forward from the
+    /// ankle): the point the cost `int u^2` is measured from, about which
+    /// the CoM swings (its `y` is the rectangle's centre). It must lie
+    /// strictly inside the shrunk rectangle. The rectangle's centre
+    /// (0.077 m ahead of the ankle for Atalante) puts the CoM so far
+    /// forward that the rear leg cannot reach its foot; the default
+    /// 0.021 m puts it 5.6 cm further back, 2.1 cm ahead of the ankle (the
+    /// standing CoM is 0.035 m behind the ankle). Below about 0.012 m the
+    /// double-support rectangle (front heel to rear toe) no longer holds
+    /// its own cost origin and no periodic cycle is found.
+    pub cop_origin_x_m: f64,
+}
+
+impl GaitParams {
+    /// The CoP cost origin in a left foot's sole frame (m): `x` is
+    /// `cop_origin_x_m`, `y` the centre of the foot rectangle (mirror `y`
+    /// for the right foot).
+    pub fn cop_origin(&self) -> [f64; 2] {
+        [self.cop_origin_x_m, self.foot.centre()[1]]
+    }
 }
 
 impl Default for GaitParams {
@@ -47,6 +75,7 @@ impl Default for GaitParams {
             com_height_m: 0.90,
             foot: SupportPolygon::new([-0.073, -0.0358], [0.2275, 0.0358]),
             cop_margin_m: 0.005,
+            cop_origin_x_m: 0.021,
         }
     }
 }
@@ -58,6 +87,9 @@ pub enum GaitError {
     InvalidParameter(&'static str),
     /// The margin empties the foot rectangle.
     MarginTooLarge,
+    /// `cop_origin_x_m` is not finite or not strictly inside the shrunk
+    /// foot rectangle along `x`.
+    CopOriginOutsideFoot,
     /// The feet do not overlap along `x`: no rectangle fits the double
     /// support hull.
     StepTooLong,
@@ -72,6 +104,10 @@ impl core::fmt::Display for GaitError {
                 write!(f, "gait parameter {p} must be finite and > 0")
             }
             GaitError::MarginTooLarge => write!(f, "the CoP margin empties the foot rectangle"),
+            GaitError::CopOriginOutsideFoot => write!(
+                f,
+                "cop_origin_x_m must lie strictly inside the shrunk foot rectangle"
+            ),
             GaitError::StepTooLong => write!(
                 f,
                 "the step is longer than a foot: no double-support rectangle"
@@ -92,28 +128,31 @@ pub struct LipCycle {
     pub params: GaitParams,
     /// LIP frequency (rad/s).
     pub omega: f64,
-    /// Single-support rectangle, centred frame of the support foot (m).
+    /// Single-support rectangle (shrunk by the margin), cost frame of the
+    /// support foot (m).
     pub single_polygon: SupportPolygon,
     /// Single-support start and end states, same frame (m, m/s).
     pub single_start: LipState,
     /// See `single_start`.
     pub single_end: LipState,
-    /// Double-support rectangle in the frame centred on it (m).
+    /// Double-support rectangle in the double support's cost frame (m).
     pub double_polygon: SupportPolygon,
-    /// Centre of the double-support rectangle in the centred frame of the
-    /// rear (previous support) foot (m).
-    pub double_centre: [f64; 2],
+    /// Origin of the double support's cost frame (midway between the two
+    /// feet's cost origins) in the cost frame of the rear (previous
+    /// support) foot (m).
+    pub double_origin: [f64; 2],
     /// Nominal single-support plan (at `single_support_s`).
     pub single_plan: StepPlan,
-    /// Nominal double-support plan (at `double_support_s`), in the frame
-    /// centred on the double-support rectangle.
+    /// Nominal double-support plan (at `double_support_s`), in the double
+    /// support's cost frame.
     pub double_plan: StepPlan,
 }
 
 impl LipCycle {
-    /// Centre of a foot's support rectangle relative to its sole frame (m).
-    pub fn foot_centre_offset(&self) -> [f64; 2] {
-        self.params.foot.centre()
+    /// The CoP cost origin of a left foot relative to its sole frame (m):
+    /// [`GaitParams::cop_origin`].
+    pub fn cop_origin_offset(&self) -> [f64; 2] {
+        self.params.cop_origin()
     }
 }
 
@@ -152,25 +191,38 @@ fn check(p: &GaitParams) -> Result<(), GaitError> {
     Ok(())
 }
 
-/// Geometry of a left single support followed by the double support onto
-/// the right foot `step_length_m` ahead, all in the left foot's centred frame.
-struct Geometry {
-    single: SupportPolygon,
-    double: SupportPolygon,
-    double_centre: [f64; 2],
-    /// Centre of the right (front) foot's rectangle in the left centred frame.
-    front_centre: [f64; 2],
-}
-
-fn geometry(p: &GaitParams) -> Result<Geometry, GaitError> {
+/// The shrunk foot rectangle, and the cost origin checked to lie inside it.
+fn shrunk_foot(p: &GaitParams) -> Result<(SupportPolygon, [f64; 2]), GaitError> {
     let shrunk = p
         .foot
         .shrunk(p.cop_margin_m)
         .ok_or(GaitError::MarginTooLarge)?;
-    let c = shrunk.centre();
-    let single = shrunk.translated([-c[0], -c[1]]);
-    let front_centre = [p.step_length_m, -p.step_width_m];
-    let front = single.translated(front_centre);
+    let o = p.cop_origin();
+    let inside = o[0] > shrunk.min[0] && o[0] < shrunk.max[0];
+    if !(o[0].is_finite() && inside) {
+        return Err(GaitError::CopOriginOutsideFoot);
+    }
+    Ok((shrunk, o))
+}
+
+/// Geometry of a left single support followed by the double support onto
+/// the right foot `step_length_m` ahead, all in the left foot's cost frame.
+struct Geometry {
+    single: SupportPolygon,
+    double: SupportPolygon,
+    double_origin: [f64; 2],
+    /// Cost origin of the right (front) foot in the left cost frame.
+    front_origin: [f64; 2],
+}
+
+fn geometry(p: &GaitParams) -> Result<Geometry, GaitError> {
+    let (shrunk, o) = shrunk_foot(p)?;
+    let single = shrunk.translated([-o[0], -o[1]]);
+    // The cost origin's `y` is the rectangle's centre, so the rectangle is
+    // symmetric in `y` about it and the right foot's (the mirror) has the
+    // same extent in its own cost frame.
+    let front_origin = [p.step_length_m, -p.step_width_m];
+    let front = single.translated(front_origin);
     // Largest axis-aligned rectangle inside the hull of two offset feet: the
     // overlap along x, the whole span along y.
     let (x_lo, x_hi) = (
@@ -181,16 +233,16 @@ fn geometry(p: &GaitParams) -> Result<Geometry, GaitError> {
         return Err(GaitError::StepTooLong);
     }
     let (y_lo, y_hi) = (front.min[1], single.max[1]);
-    let double_centre = [0.5 * (x_lo + x_hi), 0.5 * (y_lo + y_hi)];
+    let double_origin = [0.5 * front_origin[0], 0.5 * front_origin[1]];
     let double = SupportPolygon::new(
-        [x_lo - double_centre[0], y_lo - double_centre[1]],
-        [x_hi - double_centre[0], y_hi - double_centre[1]],
+        [x_lo - double_origin[0], y_lo - double_origin[1]],
+        [x_hi - double_origin[0], y_hi - double_origin[1]],
     );
     Ok(Geometry {
         single,
         double,
-        double_centre,
-        front_centre,
+        double_origin,
+        front_origin,
     })
 }
 
@@ -217,11 +269,11 @@ fn problems(z: &[f64; 4], g: &Geometry, p: &GaitParams, omega: f64) -> (StepProb
     let start = LipState::from_array([-a, -b, v, s]);
     let end = LipState::from_array([a, -b, v, -s]);
     // The next single support starts at the mirror of `start`, around the front foot.
-    let next = shifted(&mirrored(&start), [-g.front_centre[0], -g.front_centre[1]]);
+    let next = shifted(&mirrored(&start), [-g.front_origin[0], -g.front_origin[1]]);
     let single = fixed(start, end, omega, g.single, p.single_support_s);
     let double = fixed(
-        shifted(&end, g.double_centre),
-        shifted(&next, g.double_centre),
+        shifted(&end, g.double_origin),
+        shifted(&next, g.double_origin),
         omega,
         g.double,
         p.double_support_s,
@@ -354,7 +406,7 @@ pub fn periodic_cycle(params: &GaitParams) -> Result<LipCycle, GaitError> {
         single_start: single.initial,
         single_end: single.terminal,
         double_polygon: g.double,
-        double_centre: g.double_centre,
+        double_origin: g.double_origin,
         single_plan,
         double_plan,
     })
@@ -379,7 +431,7 @@ mod tests {
                 .double_polygon
                 .contains(c.double_plan.cop(0.2 * k as f64 / 100.0)));
         }
-        // Symmetric step: the CoM crosses the middle of the foot at mid-stance.
+        // Symmetric step: the CoM crosses the cost origin at mid-stance.
         let mid = c.single_plan.state(0.475).to_array();
         assert!(mid[0].abs() < 1e-6, "{mid:?}");
         assert!(mid[3].abs() < 1e-6, "{mid:?}");
@@ -387,9 +439,9 @@ mod tests {
         let g = geometry(&c.params).unwrap();
         let end = shifted(
             &c.double_plan.state(0.2),
-            [-c.double_centre[0], -c.double_centre[1]],
+            [-c.double_origin[0], -c.double_origin[1]],
         );
-        let next = mirrored(&shifted(&end, g.front_centre));
+        let next = mirrored(&shifted(&end, g.front_origin));
         for (x, y) in next.to_array().iter().zip(c.single_start.to_array()) {
             assert!((x - y).abs() < 1e-6, "{next:?} vs {:?}", c.single_start);
         }
@@ -418,5 +470,54 @@ mod tests {
             ..GaitParams::default()
         };
         assert_eq!(periodic_cycle(&p), Err(GaitError::MarginTooLarge));
+        // The cost origin must lie strictly inside the shrunk rectangle
+        // (x from -0.068 to 0.2225 m with the default foot and margin).
+        for x in [-0.068, 0.2225, 0.3, f64::NAN] {
+            let p = GaitParams {
+                cop_origin_x_m: x,
+                ..GaitParams::default()
+            };
+            assert_eq!(periodic_cycle(&p), Err(GaitError::CopOriginOutsideFoot), "{x}");
+        }
+    }
+
+    #[test]
+    fn rectangles_are_seen_from_the_cost_origin() {
+        let p = GaitParams::default();
+        let c = periodic_cycle(&p).unwrap();
+        let o = p.cop_origin_x_m;
+        // Shrunk sole rectangle (-0.068 .. 0.2225, -0.0308 .. 0.0308) minus the origin.
+        let s = c.single_polygon;
+        assert!((s.min[0] - (-0.068 - o)).abs() < 1e-12, "{s:?}");
+        assert!((s.max[0] - (0.2225 - o)).abs() < 1e-12, "{s:?}");
+        assert!((s.min[1] + 0.0308).abs() < 1e-12 && (s.max[1] - 0.0308).abs() < 1e-12);
+        // Double support: origin midway between the feet's cost origins;
+        // x from the front foot's heel (L - 0.068) to the rear foot's toe
+        // (0.2225), y from the front foot's outer edge to the rear one's.
+        let (l, w) = (p.step_length_m, p.step_width_m);
+        assert_eq!(c.double_origin, [0.5 * l, -0.5 * w]);
+        let d = c.double_polygon;
+        assert!((d.min[0] - (l - 0.068 - o - 0.5 * l)).abs() < 1e-12, "{d:?}");
+        assert!((d.max[0] - (0.2225 - o - 0.5 * l)).abs() < 1e-12, "{d:?}");
+        assert!((d.max[1] - (0.0308 + 0.5 * w)).abs() < 1e-12, "{d:?}");
+        assert!((d.min[1] + (0.0308 + 0.5 * w)).abs() < 1e-12, "{d:?}");
+    }
+
+    #[test]
+    fn moving_the_cost_origin_moves_the_com() {
+        // The CoM crosses the cost origin at mid-stance: in the sole frame
+        // it sits at `cop_origin_x_m`, so moving the origin back by 5 cm
+        // moves the mid-stance CoM back by 5 cm.
+        let mid_in_sole = |x: f64| {
+            let p = GaitParams {
+                cop_origin_x_m: x,
+                ..GaitParams::default()
+            };
+            let c = periodic_cycle(&p).unwrap();
+            c.single_plan.state(0.5 * p.single_support_s).to_array()[0] + x
+        };
+        let (front, back) = (mid_in_sole(0.07), mid_in_sole(0.02));
+        assert!((front - 0.07).abs() < 1e-6, "{front}");
+        assert!((back - 0.02).abs() < 1e-6, "{back}");
     }
 }

@@ -4,13 +4,25 @@
 //! right foot), the last swing landing beside the support foot, and a final
 //! double support back to rest between the feet.
 //!
+//! Launch: from rest, the convergent component `zeta = c - c'/omega` only
+//! relaxes towards the CoP (`zeta' = -omega (zeta - u)`), so it cannot leave
+//! the standing support. When the cycle's single-support start has `zeta`
+//! outside it (the case when the cost origin sits near the heel, the CoM
+//! then starting a step behind the ankle), the first single support starts
+//! instead from the launch state: the same DCM `xi = c + c'/omega` (the same
+//! divergent motion), `zeta` moved to [`LAUNCH_MARGIN_M`] inside the
+//! standing support. It reaches the nominal end state like the others.
+//!
 //! Each phase is one instance of Problem 1, stated in its planning frame: a
-//! world-aligned frame whose origin is the centre of the phase's support
-//! rectangle. Positions in m (world: `x` forward, `y` left), durations in s.
+//! world-aligned frame whose origin is the phase's CoP cost origin (see
+//! `cycle`): the support foot's cost origin in single support, midway
+//! between the two feet's cost origins in double support (standing: between
+//! the feet side by side). Positions in m (world: `x` forward, `y` left),
+//! durations in s.
 
 use super::cycle::{mirrored, shifted, LipCycle};
 use crate::kinematics::Side;
-use crate::lip::LipState;
+use crate::lip::{AxisState, LipState};
 use crate::planner::{self, StepProblem};
 use crate::polygon::SupportPolygon;
 
@@ -22,6 +34,9 @@ const MAX_PHASES: usize = 2 * MAX_STEPS + 1;
 /// range they may be moved within to be feasible.
 const TRANSFER_S: f64 = 1.0;
 const TRANSFER_BOUNDS_S: [f64; 2] = [0.4, 4.0];
+/// How far inside the standing support the launch state's convergent
+/// component is put when the nominal one lies outside (m).
+pub const LAUNCH_MARGIN_M: f64 = 0.01;
 
 /// What the robot stands on during a phase.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -46,7 +61,8 @@ pub struct Phase {
     /// The support foot in single support; the foot taking the weight in
     /// double support.
     pub support: Side,
-    /// World position of the planning frame's origin (m).
+    /// World position of the planning frame's origin, the phase's CoP cost
+    /// origin (m).
     pub origin: [f64; 2],
     /// Support rectangle, planning frame (m).
     pub polygon: SupportPolygon,
@@ -145,7 +161,7 @@ impl WalkSchedule {
         }
         let p = &cycle.params;
         let (l, w) = (p.step_length_m, p.step_width_m);
-        let centre = cycle.foot_centre_offset();
+        let o = cycle.cop_origin_offset();
         let blank = Phase {
             kind: PhaseKind::Single,
             step: 0,
@@ -163,9 +179,12 @@ impl WalkSchedule {
             steps,
         };
         // Standing feet, then the footsteps: the swing foot lands `l` ahead of
-        // the support foot, the last one beside it.
-        s.footsteps[0] = [0.0, 0.5 * w];
-        s.footsteps[1] = [0.0, -0.5 * w];
+        // the support foot, the last one beside it. The feet's cost origins
+        // are `w` apart in `y` (the right foot's origin offset is the
+        // mirror of the left's).
+        let sole_y = |side: Side| side_sign(side) * (0.5 * w - o[1]);
+        s.footsteps[0] = [0.0, sole_y(Side::Left)];
+        s.footsteps[1] = [0.0, sole_y(Side::Right)];
         let mut support = Side::Right;
         for k in 1..=steps {
             let x = if k < steps {
@@ -175,7 +194,7 @@ impl WalkSchedule {
             };
             let swing = other(support);
             if let Some(f) = s.footsteps.get_mut(k + 1) {
-                *f = [x, 0.5 * w * side_sign(swing)];
+                *f = [x, sole_y(swing)];
             }
             support = swing;
         }
@@ -190,15 +209,19 @@ impl WalkSchedule {
             }
         };
         let footsteps = s.footsteps;
-        let foot_centre = |k: usize| -> [f64; 2] {
+        // Cost origin of footstep `k` (world): its sole origin plus the
+        // offset, mirrored in `y` for a right foot (footsteps 1, 3, ...
+        // are right feet: the right foot supports first).
+        let foot_origin = |k: usize| -> [f64; 2] {
             let f = footsteps.get(k).copied().unwrap_or([0.0; 2]);
-            [f[0] + centre[0], f[1] + centre[1]]
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            [f[0] + o[0], f[1] + sign * o[1]]
         };
 
         // Initial double support: from rest between the feet onto the first support.
-        let stance_centre = [centre[0], 0.0];
+        let stance_centre = [o[0], 0.0];
         let first = Side::Right;
-        let first_centre = foot_centre(1);
+        let first_centre = foot_origin(1);
         let start_single = shifted(&oriented(&cycle.single_start, first), [0.0, 0.0]);
         let transfer_polygon = SupportPolygon::new(
             [
@@ -211,13 +234,16 @@ impl WalkSchedule {
             ],
         );
         let rest = LipState::default();
-        let target_in_stance = shifted(
-            &start_single,
-            [
-                stance_centre[0] - first_centre[0],
-                stance_centre[1] - first_centre[1],
-            ],
+        let to_stance = [
+            stance_centre[0] - first_centre[0],
+            stance_centre[1] - first_centre[1],
+        ];
+        let target_in_stance = launch_state(
+            &shifted(&start_single, to_stance),
+            &transfer_polygon,
+            cycle.omega,
         );
+        let launch = shifted(&target_in_stance, [-to_stance[0], -to_stance[1]]);
         let initial = Phase {
             kind: PhaseKind::InitialDouble,
             step: 0,
@@ -236,7 +262,7 @@ impl WalkSchedule {
             let support_centre = if k == 1 {
                 first_centre
             } else {
-                foot_centre(support_index)
+                foot_origin(support_index)
             };
             s.push(Phase {
                 kind: PhaseKind::Single,
@@ -244,15 +270,19 @@ impl WalkSchedule {
                 support,
                 origin: support_centre,
                 polygon: oriented_polygon(&cycle.single_polygon, support),
-                initial: oriented(&cycle.single_start, support),
+                initial: if k == 1 {
+                    launch
+                } else {
+                    oriented(&cycle.single_start, support)
+                },
                 terminal: oriented(&cycle.single_end, support),
                 duration: p.single_support_s,
             });
             let swing = other(support);
-            let landing_centre = foot_centre(k + 1);
+            let landing_centre = foot_origin(k + 1);
             let end_single = oriented(&cycle.single_end, support);
             if k < steps {
-                let dc = cycle.double_centre;
+                let dc = cycle.double_origin;
                 let dc = if support == Side::Left {
                     dc
                 } else {
@@ -328,6 +358,28 @@ impl WalkSchedule {
     }
 }
 
+/// `x` with, on each axis, its convergent component `zeta` moved to at
+/// least [`LAUNCH_MARGIN_M`] inside `polygon` and its DCM kept (see the
+/// module docs); `x` itself when `zeta` is already inside or `omega` is not
+/// positive.
+fn launch_state(x: &LipState, polygon: &SupportPolygon, omega: f64) -> LipState {
+    if !(omega > 0.0) {
+        return *x;
+    }
+    let mut out = *x;
+    for (i, axis) in out.axes.iter_mut().enumerate() {
+        let (lo, hi) = match (polygon.min.get(i), polygon.max.get(i)) {
+            (Some(lo), Some(hi)) => (lo + LAUNCH_MARGIN_M, hi - LAUNCH_MARGIN_M),
+            _ => continue,
+        };
+        let zeta = axis.zeta(omega);
+        if lo < hi && (zeta < lo || zeta > hi) {
+            *axis = AxisState::from_components(axis.dcm(omega), zeta.clamp(lo, hi), omega);
+        }
+    }
+    out
+}
+
 /// The feasible duration nearest [`TRANSFER_S`] for a transfer.
 fn transfer_duration(
     from: &LipState,
@@ -394,6 +446,46 @@ mod tests {
             "last step lands beside"
         );
         assert!((f[11][1] + f[10][1]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn planning_frames_sit_on_the_cost_origins() {
+        let p = GaitParams {
+            cop_origin_x_m: 0.03,
+            ..GaitParams::default()
+        };
+        let cycle = periodic_cycle(&p).unwrap();
+        let s = WalkSchedule::new(&cycle, 3).unwrap();
+        let f = s.footsteps();
+        let phases = s.phases();
+        // Standing: rest between the feet, 0.03 m ahead of the ankles.
+        assert_eq!(phases[0].origin, [0.03, 0.0]);
+        assert_eq!(phases[0].initial, LipState::default());
+        // Single supports: on the support foot's cost origin.
+        let mut singles = phases.iter().filter(|p| p.kind == PhaseKind::Single);
+        let first = *singles.clone().next().unwrap();
+        for (ph, k) in singles.by_ref().zip([1, 2, 3]) {
+            assert_eq!(ph.origin, [f[k][0] + 0.03, f[k][1]], "step {k}");
+        }
+        assert!(singles.next().is_none());
+        // Double supports: midway between the two feet's cost origins.
+        let d = phases.iter().find(|p| p.kind == PhaseKind::Double).unwrap();
+        let mid = [0.5 * (f[1][0] + f[2][0]) + 0.03, 0.5 * (f[1][1] + f[2][1])];
+        for i in 0..2 {
+            assert!((d.origin[i] - mid[i]).abs() < 1e-12, "{:?} vs {mid:?}", d.origin);
+        }
+        // The rectangles, back in the world, are the soles shrunk by the margin.
+        let single = first;
+        let lo = single.to_world(single.polygon.min);
+        let hi = single.to_world(single.polygon.max);
+        assert!((lo[0] - (f[1][0] - 0.068)).abs() < 1e-12);
+        assert!((hi[0] - (f[1][0] + 0.2225)).abs() < 1e-12);
+        assert!((lo[1] - (f[1][1] - 0.0308)).abs() < 1e-12);
+        // The final rest is between the last two feet, on their cost origins.
+        let last = phases.last().unwrap();
+        assert_eq!(last.terminal, LipState::default());
+        assert!((last.origin[0] - (f[4][0] + 0.03)).abs() < 1e-12);
+        assert!((last.origin[1] - 0.5 * (f[3][1] + f[4][1])).abs() < 1e-12);
     }
 
     #[test]

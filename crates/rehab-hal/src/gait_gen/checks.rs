@@ -12,7 +12,8 @@
 //! - forward kinematics of `(pelvis, q)` reproducing the CoM and the feet
 //!   (the IK residuals), contact feet flat and on the ground;
 //! - left/right mirror: the last sample (touchdown) is the first one
-//!   mirrored and shifted by one step length, values and velocities.
+//!   mirrored and shifted by one step length, values and velocities (all
+//!   but the CoP, which jumps at the switch from single to double support).
 
 use std::fmt;
 
@@ -488,7 +489,19 @@ pub fn check_gait(gait: &NominalGait, model: &Model) -> Result<GaitReport, Check
     let step = gait.params.step_length_m;
     let first = mirror_vector(&samples[0], step, true);
     let last = mirror_vector(&samples[n - 1], step, false);
-    r.max_mirror_error = max_abs_diff(&first, &last);
+    // Everything but the CoP: the first sample's CoP is the double
+    // support's, the touchdown's the single support's, and the LIP's CoP
+    // jumps at the switch (the weight moves to the landed foot), so it is
+    // periodic only on each side of the switch. The CoP is checked inside
+    // the footprints and against the CoM's own CoP instead.
+    let skip_cop = |x: &[f64]| -> Vec<f64> {
+        x.iter()
+            .enumerate()
+            .filter(|(i, _)| !(JOINT_COUNT + 6..JOINT_COUNT + 8).contains(i))
+            .map(|(_, v)| *v)
+            .collect()
+    };
+    r.max_mirror_error = max_abs_diff(&skip_cop(&first), &skip_cop(&last));
     // Second-order one-sided velocities on both sides of the junction.
     let v = |a: &[f64], b: &[f64], c: &[f64], sign: f64| -> Vec<f64> {
         (0..a.len())
@@ -508,14 +521,7 @@ pub fn check_gait(gait: &NominalGait, model: &Model) -> Result<GaitReport, Check
         -1.0,
     );
     // Positions and velocities only: the CoP may jump at the switch.
-    let skip_cop = |x: Vec<f64>| -> Vec<f64> {
-        x.into_iter()
-            .enumerate()
-            .filter(|(i, _)| !(JOINT_COUNT + 6..JOINT_COUNT + 8).contains(i))
-            .map(|(_, v)| v)
-            .collect()
-    };
-    r.max_mirror_velocity_error = max_abs_diff(&skip_cop(after), &skip_cop(before));
+    r.max_mirror_velocity_error = max_abs_diff(&skip_cop(&after), &skip_cop(&before));
     Ok(r)
 }
 

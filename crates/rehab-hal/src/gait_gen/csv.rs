@@ -108,7 +108,7 @@ pub fn column_names() -> Vec<String> {
 }
 
 /// Keys of the figures, in the order written.
-const FIGURES: [&str; 15] = [
+const FIGURES: [&str; 16] = [
     "rate_hz",
     "step_length_m",
     "step_width_m",
@@ -116,6 +116,7 @@ const FIGURES: [&str; 15] = [
     "double_support_s",
     "com_height_m",
     "cop_margin_m",
+    "cop_origin_x_m",
     "foot_min_x_m",
     "foot_min_y_m",
     "foot_max_x_m",
@@ -137,7 +138,7 @@ fn number(v: f64) -> String {
 }
 
 impl NominalGait {
-    fn figures(&self) -> [f64; 15] {
+    fn figures(&self) -> [f64; 16] {
         let p = &self.params;
         [
             self.rate_hz,
@@ -147,6 +148,7 @@ impl NominalGait {
             p.double_support_s,
             p.com_height_m,
             p.cop_margin_m,
+            p.cop_origin_x_m,
             p.foot.min[0],
             p.foot.min[1],
             p.foot.max[0],
@@ -172,8 +174,9 @@ impl NominalGait {
             "to the left foot) then single support on the left foot while the right foot swings from",
             "step_length_m behind it to step_length_m ahead; the next step is this one mirrored",
             "(y -> -y, legs swapped) and shifted by step_length_m along x.",
-            "world frame: x forward, y left, z up (m), on the ground; x = 0 at the centre of the rear foot's",
-            "support rectangle, y = 0 midway between the feet. The pelvis is upright.",
+            "world frame: x forward, y left, z up (m), on the ground; x = 0 at the CoP cost origin of the",
+            "rear foot (cop_origin_x_m ahead of its sole origin), y = 0 midway between the feet. The pelvis",
+            "keeps a constant pitch pelvis_pitch_rad (positive leans forward), no roll nor yaw.",
             "columns: t (s), phase (0 = double support, 1 = single support), q0..q11 (rad),",
             "pelvis_x,y,z (m, pelvis frame origin), com_x,y,z (m, whole-body CoM, forward kinematics),",
             "cop_x,y (m, CoP of the LIP cycle), left_foot_x,y,z and right_foot_x,y,z (m, sole frame origins).",
@@ -217,7 +220,7 @@ impl NominalGait {
 
     /// Parses the text of [`NominalGait::to_csv`].
     pub fn from_csv(text: &str) -> Result<Self, CsvError> {
-        let mut figures = [None; 15];
+        let mut figures = [None; 16];
         let mut lines = text.lines().enumerate();
         let expected = column_names().join(",");
         let mut header = None;
@@ -240,7 +243,7 @@ impl NominalGait {
                 found: header.unwrap_or("").to_string(),
             });
         }
-        let mut f = [0.0; 15];
+        let mut f = [0.0; 16];
         for ((v, slot), key) in f.iter_mut().zip(figures).zip(FIGURES) {
             *v = slot.ok_or(CsvError::MissingFigure(key))?;
         }
@@ -291,14 +294,15 @@ impl NominalGait {
                 double_support_s: f[4],
                 com_height_m: f[5],
                 cop_margin_m: f[6],
-                foot: SupportPolygon::new([f[7], f[8]], [f[9], f[10]]),
+                cop_origin_x_m: f[7],
+                foot: SupportPolygon::new([f[8], f[9]], [f[10], f[11]]),
             },
             rate_hz: f[0],
             shape: GaitShape {
-                swing_clearance_m: f[11],
-                swing_peak: f[12],
-                swing_lead: f[13].clamp(0.0, 100.0) as u32,
-                pelvis_pitch_rad: f[14],
+                swing_clearance_m: f[12],
+                swing_peak: f[13],
+                swing_lead: f[14].clamp(0.0, 100.0) as u32,
+                pelvis_pitch_rad: f[15],
             },
             samples,
         })
@@ -332,7 +336,10 @@ mod tests {
             feet_m: [[0.16, 0.09, 0.0], [0.0, -0.09, t]],
         };
         NominalGait {
-            params: GaitParams::default(),
+            params: GaitParams {
+                cop_origin_x_m: 0.0125,
+                ..GaitParams::default()
+            },
             rate_hz: 1000.0,
             shape: GaitShape::default(),
             samples: vec![s(0.0, GaitPhase::Double), s(0.001, GaitPhase::Single)],

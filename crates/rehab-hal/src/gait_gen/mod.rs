@@ -72,15 +72,40 @@ pub struct GaitShape {
 }
 
 impl Default for GaitShape {
+    /// The shape of the committed nominal gait (see the module docs).
     fn default() -> Self {
         Self {
-            swing_clearance_m: 0.05,
-            swing_peak: 0.5,
-            swing_lead: 2,
-            pelvis_pitch_rad: 0.0,
+            swing_clearance_m: NOMINAL_SWING_CLEARANCE_M,
+            swing_peak: NOMINAL_SWING_PEAK,
+            swing_lead: NOMINAL_SWING_LEAD,
+            pelvis_pitch_rad: NOMINAL_PELVIS_PITCH_DEG * core::f64::consts::PI / 180.0,
         }
     }
 }
+
+/// Swing clearance of the nominal gait (m).
+pub const NOMINAL_SWING_CLEARANCE_M: f64 = 0.02;
+/// Peak of the nominal swing bump (fraction of the single support).
+pub const NOMINAL_SWING_PEAK: f64 = 0.65;
+/// Forward lead of the nominal swing foot.
+pub const NOMINAL_SWING_LEAD: u32 = 6;
+/// Forward pitch of the pelvis in the nominal gait (deg).
+pub const NOMINAL_PELVIS_PITCH_DEG: f64 = 11.0;
+/// CoM height of the nominal gait (m): the LIP height the legs of the
+/// model reach best (see the module docs).
+pub const NOMINAL_COM_HEIGHT_M: f64 = 0.9055;
+
+/// The LIP and step figures of the committed nominal gait:
+/// [`GaitParams::default`] with the CoM at [`NOMINAL_COM_HEIGHT_M`].
+pub fn nominal_params() -> GaitParams {
+    GaitParams {
+        com_height_m: NOMINAL_COM_HEIGHT_M,
+        ..GaitParams::default()
+    }
+}
+
+/// Sample rate of the committed nominal gait (Hz).
+pub const NOMINAL_RATE_HZ: f64 = 1000.0;
 /// Iterations of the pelvis fixed point per sample (maximum).
 pub const PELVIS_MAX_ITERATIONS: usize = 60;
 /// CoM tolerance of the pelvis fixed point (m).
@@ -259,11 +284,11 @@ impl Footsteps {
             kin.foot_pose(Side::Left).rotation,
             kin.foot_pose(Side::Right).rotation,
         ];
-        let c = p.foot.centre();
-        // Rectangle centre -> sole origin: subtract the yawed offset.
-        let sole = |centre: [f64; 2], r: &UnitQuaternion<f64>, offset: [f64; 2]| {
+        let c = p.cop_origin();
+        // Cost origin -> sole origin: subtract the yawed offset.
+        let sole = |origin: [f64; 2], r: &UnitQuaternion<f64>, offset: [f64; 2]| {
             let o = r * Vector3::new(offset[0], offset[1], 0.0);
-            [centre[0] - o.x, centre[1] - o.y]
+            [origin[0] - o.x, origin[1] - o.y]
         };
         let (l, w) = (p.step_length_m, p.step_width_m);
         let right_offset = [c[0], -c[1]];
@@ -281,10 +306,10 @@ fn lip_at(cycle: &LipCycle, t: f64, phase: GaitPhase) -> ([f64; 2], [f64; 2]) {
     let p = &cycle.params;
     match phase {
         GaitPhase::Double => {
-            // Cycle frame: centred on the double rectangle, itself given in
-            // the centred frame of a LEFT rear foot. Mirror to a right rear
-            // foot, then move to its centre (0, -w/2).
-            let d = cycle.double_centre;
+            // Cycle frame: the double support's cost frame, its origin given
+            // in the cost frame of a LEFT rear foot. Mirror to a right rear
+            // foot, then move to its cost origin (0, -w/2).
+            let d = cycle.double_origin;
             let c = cycle.double_plan.state(t).com();
             let u = cycle.double_plan.cop(t);
             let world = |a: [f64; 2]| [a[0] + d[0], -(a[1] + d[1]) - 0.5 * p.step_width_m];
