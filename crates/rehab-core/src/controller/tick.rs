@@ -36,6 +36,10 @@ pub struct Controller {
     /// The double support's plan (made once at its start), or the last
     /// feasible single-support plan with the time elapsed since it.
     phase_plan: Option<(StepPlan, f64)>,
+    /// Nominal plan of the first single support when it starts from the
+    /// schedule's launch state rather than the cycle's start (planning
+    /// frame of that phase); the other single supports follow the cycle's.
+    launch_plan: Option<StepPlan>,
     /// Rate of the previous tick, and the mean rate of the last single support.
     rate: f64,
     previous_step_rate: f64,
@@ -83,6 +87,15 @@ impl Controller {
         let schedule = WalkSchedule::new(cycle, steps).map_err(ControllerError::Schedule)?;
         let admittance = DcmAdmittance::new(params.admittance).map_err(ControllerError::Admittance)?;
         let first = schedule.phases().first().map(|p| p.initial).unwrap_or_default();
+        let launch_plan = schedule
+            .phases()
+            .iter()
+            .find(|p| p.kind == PhaseKind::Single)
+            .filter(|p| {
+                let start = if p.support == Side::Left { cycle.single_start } else { mirrored(&cycle.single_start) };
+                p.initial != start
+            })
+            .and_then(|p| planner::plan(&p.problem(p.initial, cycle.omega, ss, [ss, ss])).ok());
         Ok(Self {
             params,
             cycle: *cycle,
@@ -95,6 +108,7 @@ impl Controller {
             tau: 0.0,
             next_reference: first,
             phase_plan: None,
+            launch_plan,
             rate: 1.0,
             previous_step_rate: 1.0,
             time: 0.0,
@@ -238,9 +252,7 @@ impl Controller {
         let remaining = (nominal - tau).max(0.0);
         let (reference, rate, finished) = match self.params.strategy {
             Strategy::TimeRescaling => {
-                let nominal_plan = &self.cycle.single_plan;
-                let r = reference::time_rescaled(nominal_plan, tau, target_rate);
-                let r = if phase.support == Side::Left { r } else { mirror_reference(&r) };
+                let r = self.rescaled_nominal(phase, tau, target_rate);
                 t.duration_s = reference::target_duration(remaining, target_rate);
                 t.target_duration_s = t.duration_s;
                 (r, target_rate, remaining <= target_rate * dt * 0.5)
@@ -308,14 +320,11 @@ impl Controller {
                         (r, reference::planned_rate(remaining, left), left <= 0.5 * dt)
                     }
                     _ => {
-                        let nominal_plan = &self.cycle.single_plan;
                         let tau = self.cycle.params.single_support_s - remaining;
-                        let r = reference::time_rescaled(nominal_plan, tau, target_rate);
-                        let mut r = if phase.support == Side::Left { r } else { mirror_reference(&r) };
+                        let mut r = self.rescaled_nominal(phase, tau, target_rate);
                         r.cop = phase.polygon.clamp(r.cop);
                         let next_tau = tau + target_rate * dt;
-                        let n = reference::time_rescaled(nominal_plan, next_tau, target_rate);
-                        self.next_reference = if phase.support == Side::Left { n.state } else { mirrored(&n.state) };
+                        self.next_reference = self.rescaled_nominal(phase, next_tau, target_rate).state;
                         t.duration_s = reference::target_duration(remaining, target_rate);
                         (r, target_rate, remaining <= target_rate * dt * 0.5)
                     }
@@ -435,6 +444,22 @@ impl Controller {
         if let Some(n) = next {
             let l = n.to_local(world);
             self.next_reference = LipState::from_array([l[0], l[1], x[2], x[3]]);
+        }
+    }
+}
+
+impl Controller {
+    /// The time-rescaled nominal reference of a single support at nominal
+    /// time `tau` (s), planning frame of `phase`: the launch plan on the
+    /// first step when there is one, else the cycle's plan (mirrored for a
+    /// right support).
+    fn rescaled_nominal(&self, phase: &Phase, tau: f64, rate: f64) -> Reference {
+        match self.launch_plan.as_ref().filter(|_| phase.step == 1) {
+            Some(plan) => reference::time_rescaled(plan, tau, rate),
+            None => {
+                let r = reference::time_rescaled(&self.cycle.single_plan, tau, rate);
+                if phase.support == Side::Left { r } else { mirror_reference(&r) }
+            }
         }
     }
 }

@@ -477,7 +477,11 @@ mod tests {
                 cop_origin_x_m: x,
                 ..GaitParams::default()
             };
-            assert_eq!(periodic_cycle(&p), Err(GaitError::CopOriginOutsideFoot), "{x}");
+            assert_eq!(
+                periodic_cycle(&p),
+                Err(GaitError::CopOriginOutsideFoot),
+                "{x}"
+            );
         }
     }
 
@@ -497,7 +501,10 @@ mod tests {
         let (l, w) = (p.step_length_m, p.step_width_m);
         assert_eq!(c.double_origin, [0.5 * l, -0.5 * w]);
         let d = c.double_polygon;
-        assert!((d.min[0] - (l - 0.068 - o - 0.5 * l)).abs() < 1e-12, "{d:?}");
+        assert!(
+            (d.min[0] - (l - 0.068 - o - 0.5 * l)).abs() < 1e-12,
+            "{d:?}"
+        );
         assert!((d.max[0] - (0.2225 - o - 0.5 * l)).abs() < 1e-12, "{d:?}");
         assert!((d.max[1] - (0.0308 + 0.5 * w)).abs() < 1e-12, "{d:?}");
         assert!((d.min[1] + (0.0308 + 0.5 * w)).abs() < 1e-12, "{d:?}");

@@ -472,7 +472,11 @@ mod tests {
         let d = phases.iter().find(|p| p.kind == PhaseKind::Double).unwrap();
         let mid = [0.5 * (f[1][0] + f[2][0]) + 0.03, 0.5 * (f[1][1] + f[2][1])];
         for i in 0..2 {
-            assert!((d.origin[i] - mid[i]).abs() < 1e-12, "{:?} vs {mid:?}", d.origin);
+            assert!(
+                (d.origin[i] - mid[i]).abs() < 1e-12,
+                "{:?} vs {mid:?}",
+                d.origin
+            );
         }
         // The rectangles, back in the world, are the soles shrunk by the margin.
         let single = first;

@@ -21,8 +21,9 @@
 //! # Frames
 //!
 //! World: `x` forward, `y` left, `z` up, on the ground. The origin lies at
-//! the centre of the rear (right) foot's support rectangle along `x`, and
-//! midway between the feet along `y`: the rectangle centres are at
+//! the CoP cost origin of the rear (right) foot along `x`
+//! ([`GaitParams::cop_origin`]: `cop_origin_x_m` ahead of its sole origin),
+//! and midway between the feet along `y`: the feet's cost origins are at
 //! `(0, -w/2)` (right, rear), `(L, w/2)` (left) and `(2L, -w/2)` (right,
 //! landed), with `w = step_width_m`, `L = step_length_m`. The feet keep the
 //! model's yaw (the sole frames of `q = 0`), their soles flat on the ground
@@ -30,7 +31,8 @@
 //!
 //! # Whole body
 //!
-//! The pelvis stays upright (identity orientation). Its position is found
+//! The pelvis keeps a constant pitch ([`GaitShape::pelvis_pitch_rad`]), no
+//! roll nor yaw. Its position is found
 //! per sample by a fixed-point iteration on the whole-body CoM `c(q)` of the
 //! model, with the legs re-solved by IK at every iterate:
 //!
@@ -41,6 +43,38 @@
 //! so that the model's CoM follows the LIP CoM in `x`, `y` and stays at the
 //! LIP height `com_height_m` in `z` (the LIP assumes a constant CoM height;
 //! the pelvis height then varies by millimetres as the swing leg folds).
+//!
+//! # The nominal parameters
+//!
+//! The model's legs leave little room for a 0.16 m step with flat feet:
+//! hip extension stops at +5 deg, ankle flexion at -16 / +9 deg, and the
+//! checks want 0.02 rad from every limit. With the LIP cycle's cost
+//! centred on the foot rectangle (0.077 m ahead of the ankle) the CoM
+//! swings so far forward that the rear leg cannot reach its foot (no gait
+//! was found for pelvis pitches 0 to 26 deg and CoM heights 0.89 to
+//! 0.91 m). The committed gait ([`nominal_params`],
+//! [`GaitShape::default`], [`NOMINAL_RATE_HZ`]) combines:
+//!
+//! - the CoP cost origin `cop_origin_x_m = 0.021` m ahead of the ankle
+//!   (the [`GaitParams`] default; the CoM swings 5.6 cm further back);
+//! - a CoM height of [`NOMINAL_COM_HEIGHT_M`] = 0.9055 m (0.90 m
+//!   bends the knees so much that the rear ankle reaches -16 deg; 0.91 m
+//!   straightens the stance leg before it reaches the CoM);
+//! - a forward pelvis pitch of 11 deg: it moves the trunk's CoM forward
+//!   (so the hips sit further back over the rear foot) and turns the
+//!   hip-extension range backwards;
+//! - a swing clearance of 0.02 m peaking late (`swing_peak` 0.65) with a
+//!   forward lead 6: the rear foot moves forward before it rises.
+//!
+//! Measured (`rehab gait` with its defaults, 1 kHz, 1151 samples): smallest
+//! joint-limit margin 0.0232 rad (1.33 deg, right ankle flexion, the rear
+//! leg in double support), smallest swing path speed 0.136 rad/s (path
+//! length 1.216 rad), CoP margin 35.8 mm in the footprints (cycle CoP and
+//! CoP of the generated CoM), IK residuals 3.3e-13 m and 8.2e-15 rad, CoM
+//! error 1.5e-11 m, swing height 0 .. 0.020 m, mirror mismatch 2.1e-10
+//! (positions) and 2.2e-4 (velocities). The neighbourhood is narrow: a
+//! millimetre of CoM height or a degree of pitch either way loses the
+//! margin or the IK (see `tests/gait_feasibility.rs`).
 
 mod checks;
 mod csv;
@@ -78,7 +112,7 @@ impl Default for GaitShape {
             swing_clearance_m: NOMINAL_SWING_CLEARANCE_M,
             swing_peak: NOMINAL_SWING_PEAK,
             swing_lead: NOMINAL_SWING_LEAD,
-            pelvis_pitch_rad: NOMINAL_PELVIS_PITCH_DEG * core::f64::consts::PI / 180.0,
+            pelvis_pitch_rad: NOMINAL_PELVIS_PITCH_DEG.to_radians(),
         }
     }
 }
@@ -149,7 +183,7 @@ pub struct GaitSample {
     pub phase: GaitPhase,
     /// The 12 joint angles (rad), [`rehab_core::kinematics::JOINT_NAMES`] order.
     pub q: [f64; JOINT_COUNT],
-    /// Pelvis frame origin (m); the pelvis is upright.
+    /// Pelvis frame origin (m); the pelvis keeps the shape's pitch.
     pub pelvis_m: [f64; 3],
     /// Whole-body CoM of the model (forward kinematics) (m).
     pub com_m: [f64; 3],

@@ -27,6 +27,10 @@ pub struct LipPlantConfig {
     pub foot: SupportPolygon,
     /// Loss of reachable CoP range per side (m).
     pub reachable_loss_m: f64,
+    /// Standing CoM along `x` in the sole frame (m): where the walk's
+    /// schedule starts at rest, the gait's CoP cost origin
+    /// (`GaitParams::cop_origin_x_m`).
+    pub standing_com_x_m: f64,
     /// Swing-leg joint inertias (kg m^2), hip abduction .. ankle inversion.
     pub swing_inertia: [f64; 6],
     /// Viscous joint damping (N m s/rad).
@@ -40,6 +44,7 @@ impl Default for LipPlantConfig {
             dt_s: 0.001,
             foot: SupportPolygon::new([-0.073, -0.0358], [0.2275, 0.0358]),
             reachable_loss_m: 0.0,
+            standing_com_x_m: rehab_core::gait::GaitParams::default().cop_origin_x_m,
             swing_inertia: [1.2, 0.6, 1.8, 0.6, 0.06, 0.04],
             swing_damping: [2.0; 6],
         }
@@ -82,13 +87,13 @@ pub struct LipPlant {
 }
 
 impl LipPlant {
-    /// Standing at rest over the middle of both feet, the given footsteps
+    /// Standing at rest between both feet, `standing_com_x_m` ahead of the
+    /// sole origins (the schedule's rest point), the given footsteps
     /// to come (`footsteps[0..2]` are the standing left and right feet).
     pub fn new(cfg: LipPlantConfig, footsteps: &[[f64; 2]]) -> Self {
         let left = footsteps.first().copied().unwrap_or([0.0, 0.0858]);
         let right = footsteps.get(1).copied().unwrap_or([0.0, -0.0858]);
-        let c = cfg.foot.centre();
-        let state = LipState::from_array([0.5 * (left[0] + right[0]) + c[0], 0.5 * (left[1] + right[1]), 0.0, 0.0]);
+        let state = LipState::from_array([0.5 * (left[0] + right[0]) + cfg.standing_com_x_m, 0.5 * (left[1] + right[1]), 0.0, 0.0]);
         Self {
             cfg,
             state,

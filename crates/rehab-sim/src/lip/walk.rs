@@ -113,6 +113,7 @@ pub fn run_walk(cfg: &WalkConfig) -> Result<WalkReport, String> {
         dt_s: dt,
         foot: cfg.gait.foot,
         reachable_loss_m: cfg.reachable_loss_m,
+        standing_com_x_m: cfg.gait.cop_origin_x_m,
         ..LipPlantConfig::default()
     };
     let mut plant = LipPlant::new(plant_cfg, ctrl.schedule().footsteps());
