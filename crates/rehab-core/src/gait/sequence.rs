@@ -214,7 +214,7 @@ impl WalkSchedule {
         // are right feet: the right foot supports first).
         let foot_origin = |k: usize| -> [f64; 2] {
             let f = footsteps.get(k).copied().unwrap_or([0.0; 2]);
-            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let sign = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
             [f[0] + o[0], f[1] + sign * o[1]]
         };
 
