@@ -21,8 +21,9 @@
 //! # Frames
 //!
 //! World: `x` forward, `y` left, `z` up, on the ground. The origin lies at
-//! the centre of the rear (right) foot's support rectangle along `x`, and
-//! midway between the feet along `y`: the rectangle centres are at
+//! the CoP cost origin of the rear (right) foot along `x`
+//! ([`GaitParams::cop_origin`]: `cop_origin_x_m` ahead of its sole origin),
+//! and midway between the feet along `y`: the feet's cost origins are at
 //! `(0, -w/2)` (right, rear), `(L, w/2)` (left) and `(2L, -w/2)` (right,
 //! landed), with `w = step_width_m`, `L = step_length_m`. The feet keep the
 //! model's yaw (the sole frames of `q = 0`), their soles flat on the ground
@@ -30,7 +31,8 @@
 //!
 //! # Whole body
 //!
-//! The pelvis stays upright (identity orientation). Its position is found
+//! The pelvis keeps a constant pitch ([`GaitShape::pelvis_pitch_rad`]), no
+//! roll nor yaw. Its position is found
 //! per sample by a fixed-point iteration on the whole-body CoM `c(q)` of the
 //! model, with the legs re-solved by IK at every iterate:
 //!
@@ -41,6 +43,38 @@
 //! so that the model's CoM follows the LIP CoM in `x`, `y` and stays at the
 //! LIP height `com_height_m` in `z` (the LIP assumes a constant CoM height;
 //! the pelvis height then varies by millimetres as the swing leg folds).
+//!
+//! # The nominal parameters
+//!
+//! The model's legs leave little room for a 0.16 m step with flat feet:
+//! hip extension stops at +5 deg, ankle flexion at -16 / +9 deg, and the
+//! checks want 0.02 rad from every limit. With the LIP cycle's cost
+//! centred on the foot rectangle (0.077 m ahead of the ankle) the CoM
+//! swings so far forward that the rear leg cannot reach its foot (no gait
+//! was found for pelvis pitches 0 to 26 deg and CoM heights 0.89 to
+//! 0.91 m). The committed gait ([`nominal_params`],
+//! [`GaitShape::default`], [`NOMINAL_RATE_HZ`]) combines:
+//!
+//! - the CoP cost origin `cop_origin_x_m = 0.021` m ahead of the ankle
+//!   (the [`GaitParams`] default; the CoM swings 5.6 cm further back);
+//! - a CoM height of [`NOMINAL_COM_HEIGHT_M`] = 0.9055 m (0.90 m
+//!   bends the knees so much that the rear ankle reaches -16 deg; 0.91 m
+//!   straightens the stance leg before it reaches the CoM);
+//! - a forward pelvis pitch of 11 deg: it moves the trunk's CoM forward
+//!   (so the hips sit further back over the rear foot) and turns the
+//!   hip-extension range backwards;
+//! - a swing clearance of 0.02 m peaking late (`swing_peak` 0.65) with a
+//!   forward lead 6: the rear foot moves forward before it rises.
+//!
+//! Measured (`rehab gait` with its defaults, 1 kHz, 1151 samples): smallest
+//! joint-limit margin 0.0232 rad (1.33 deg, right ankle flexion, the rear
+//! leg in double support), smallest swing path speed 0.136 rad/s (path
+//! length 1.216 rad), CoP margin 35.8 mm in the footprints (cycle CoP and
+//! CoP of the generated CoM), IK residuals 3.3e-13 m and 8.2e-15 rad, CoM
+//! error 1.5e-11 m, swing height 0 .. 0.020 m, mirror mismatch 2.1e-10
+//! (positions) and 2.2e-4 (velocities). The neighbourhood is narrow: a
+//! millimetre of CoM height or a degree of pitch either way loses the
+//! margin or the IK (see `tests/gait_feasibility.rs`).
 
 mod checks;
 mod csv;
@@ -72,15 +106,40 @@ pub struct GaitShape {
 }
 
 impl Default for GaitShape {
+    /// The shape of the committed nominal gait (see the module docs).
     fn default() -> Self {
         Self {
-            swing_clearance_m: 0.05,
-            swing_peak: 0.5,
-            swing_lead: 2,
-            pelvis_pitch_rad: 0.0,
+            swing_clearance_m: NOMINAL_SWING_CLEARANCE_M,
+            swing_peak: NOMINAL_SWING_PEAK,
+            swing_lead: NOMINAL_SWING_LEAD,
+            pelvis_pitch_rad: NOMINAL_PELVIS_PITCH_DEG.to_radians(),
         }
     }
 }
+
+/// Swing clearance of the nominal gait (m).
+pub const NOMINAL_SWING_CLEARANCE_M: f64 = 0.02;
+/// Peak of the nominal swing bump (fraction of the single support).
+pub const NOMINAL_SWING_PEAK: f64 = 0.65;
+/// Forward lead of the nominal swing foot.
+pub const NOMINAL_SWING_LEAD: u32 = 6;
+/// Forward pitch of the pelvis in the nominal gait (deg).
+pub const NOMINAL_PELVIS_PITCH_DEG: f64 = 11.0;
+/// CoM height of the nominal gait (m): the LIP height the legs of the
+/// model reach best (see the module docs).
+pub const NOMINAL_COM_HEIGHT_M: f64 = 0.9055;
+
+/// The LIP and step figures of the committed nominal gait:
+/// [`GaitParams::default`] with the CoM at [`NOMINAL_COM_HEIGHT_M`].
+pub fn nominal_params() -> GaitParams {
+    GaitParams {
+        com_height_m: NOMINAL_COM_HEIGHT_M,
+        ..GaitParams::default()
+    }
+}
+
+/// Sample rate of the committed nominal gait (Hz).
+pub const NOMINAL_RATE_HZ: f64 = 1000.0;
 /// Iterations of the pelvis fixed point per sample (maximum).
 pub const PELVIS_MAX_ITERATIONS: usize = 60;
 /// CoM tolerance of the pelvis fixed point (m).
@@ -124,7 +183,7 @@ pub struct GaitSample {
     pub phase: GaitPhase,
     /// The 12 joint angles (rad), [`rehab_core::kinematics::JOINT_NAMES`] order.
     pub q: [f64; JOINT_COUNT],
-    /// Pelvis frame origin (m); the pelvis is upright.
+    /// Pelvis frame origin (m); the pelvis keeps the shape's pitch.
     pub pelvis_m: [f64; 3],
     /// Whole-body CoM of the model (forward kinematics) (m).
     pub com_m: [f64; 3],
@@ -259,11 +318,11 @@ impl Footsteps {
             kin.foot_pose(Side::Left).rotation,
             kin.foot_pose(Side::Right).rotation,
         ];
-        let c = p.foot.centre();
-        // Rectangle centre -> sole origin: subtract the yawed offset.
-        let sole = |centre: [f64; 2], r: &UnitQuaternion<f64>, offset: [f64; 2]| {
+        let c = p.cop_origin();
+        // Cost origin -> sole origin: subtract the yawed offset.
+        let sole = |origin: [f64; 2], r: &UnitQuaternion<f64>, offset: [f64; 2]| {
             let o = r * Vector3::new(offset[0], offset[1], 0.0);
-            [centre[0] - o.x, centre[1] - o.y]
+            [origin[0] - o.x, origin[1] - o.y]
         };
         let (l, w) = (p.step_length_m, p.step_width_m);
         let right_offset = [c[0], -c[1]];
@@ -281,10 +340,10 @@ fn lip_at(cycle: &LipCycle, t: f64, phase: GaitPhase) -> ([f64; 2], [f64; 2]) {
     let p = &cycle.params;
     match phase {
         GaitPhase::Double => {
-            // Cycle frame: centred on the double rectangle, itself given in
-            // the centred frame of a LEFT rear foot. Mirror to a right rear
-            // foot, then move to its centre (0, -w/2).
-            let d = cycle.double_centre;
+            // Cycle frame: the double support's cost frame, its origin given
+            // in the cost frame of a LEFT rear foot. Mirror to a right rear
+            // foot, then move to its cost origin (0, -w/2).
+            let d = cycle.double_origin;
             let c = cycle.double_plan.state(t).com();
             let u = cycle.double_plan.cop(t);
             let world = |a: [f64; 2]| [a[0] + d[0], -(a[1] + d[1]) - 0.5 * p.step_width_m];
