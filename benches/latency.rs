@@ -200,9 +200,20 @@ fn bench_tick(n: usize) -> Stats {
     let mut rng = SplitMix(5);
     let mut samples = Vec::with_capacity(n);
     while samples.len() < n {
-        let mut ctrl = Controller::new(&cycle, 10, &swing, 0.01, ControllerParams::default()).expect("controller");
-        let mut plant = LipPlant::new(LipPlantConfig { omega: cycle.omega, ..LipPlantConfig::default() }, ctrl.schedule().footsteps());
-        let wave = SquareWave { level: 0.5 + 0.8 * rng.next(), start_s: 0.5 * rng.next(), length_s: 0.1 + 0.6 * rng.next() };
+        let mut ctrl = Controller::new(&cycle, 10, &swing, 0.01, ControllerParams::default())
+            .expect("controller");
+        let mut plant = LipPlant::new(
+            LipPlantConfig {
+                omega: cycle.omega,
+                ..LipPlantConfig::default()
+            },
+            ctrl.schedule().footsteps(),
+        );
+        let wave = SquareWave {
+            level: 0.5 + 0.8 * rng.next(),
+            start_s: 0.5 * rng.next(),
+            length_s: 0.1 + 0.6 * rng.next(),
+        };
         let start = ctrl.path().point(0.0);
         let (mut cmd, mut sensors, mut ss_time) = (Commands::default(), Sensors::default(), 0.0);
         while !ctrl.is_done() && samples.len() < n {
@@ -214,7 +225,11 @@ fn bench_tick(n: usize) -> Stats {
             let t0 = Instant::now();
             ctrl.tick(black_box(&sensors), &mut cmd);
             samples.push(t0.elapsed().as_nanos() as u64);
-            ss_time = if cmd.swing.is_some() { ss_time + 0.001 } else { 0.0 };
+            ss_time = if cmd.swing.is_some() {
+                ss_time + 0.001
+            } else {
+                0.0
+            };
             plant.step(cmd.desired_cop, cmd.swing, &[0.0; 6], &[0.0; 6], &start);
         }
     }

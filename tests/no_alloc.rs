@@ -96,9 +96,18 @@ fn controller_ticks_allocate_nothing() {
     let cycle = periodic_cycle(&GaitParams::default()).unwrap();
     let swing = synthetic_swing(0.95, 0.01);
     let mut ctrl = Controller::new(&cycle, 10, &swing, 0.01, ControllerParams::default()).unwrap();
-    let mut plant = LipPlant::new(LipPlantConfig { omega: cycle.omega, ..LipPlantConfig::default() }, ctrl.schedule().footsteps());
+    let mut plant = LipPlant::new(
+        LipPlantConfig {
+            omega: cycle.omega,
+            ..LipPlantConfig::default()
+        },
+        ctrl.schedule().footsteps(),
+    );
     let mut cmd = Commands::default();
-    let mut sensors = Sensors { injected_rate: 0.7, ..Sensors::default() };
+    let mut sensors = Sensors {
+        injected_rate: 0.7,
+        ..Sensors::default()
+    };
     let mut inside = 0usize;
     let start = ctrl.path().point(0.0);
     for _ in 0..10_000 {
@@ -111,6 +120,13 @@ fn controller_ticks_allocate_nothing() {
         inside += allocations() - before;
         plant.step(cmd.desired_cop, cmd.swing, &[0.0; 6], &[0.0; 6], &start);
     }
-    assert!(ctrl.telemetry().step >= 5, "the walk went on: step {}", ctrl.telemetry().step);
-    assert_eq!(inside, 0, "the controller allocated {inside} times in 10^4 ticks");
+    assert!(
+        ctrl.telemetry().step >= 5,
+        "the walk went on: step {}",
+        ctrl.telemetry().step
+    );
+    assert_eq!(
+        inside, 0,
+        "the controller allocated {inside} times in 10^4 ticks"
+    );
 }

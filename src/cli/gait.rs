@@ -23,7 +23,7 @@ pub struct GaitArgs {
     #[arg(long, default_value_t = gait_gen::NOMINAL_COM_HEIGHT_M)]
     pub com_height: f64,
     /// CoP cost origin of the LIP cycle along x in the sole frame (m, ahead
-    /// of the ankle); default: `GaitParams::default().cop_origin_x_m`.
+    /// of the ankle); default: `rehab_hal::gait_gen::NOMINAL_COP_ORIGIN_X_M`.
     #[arg(long)]
     pub cop_origin_x: Option<f64>,
     /// Sample rate (Hz).
@@ -58,7 +58,7 @@ pub fn run(a: &GaitArgs) -> Result<(), String> {
         com_height_m: a.com_height,
         cop_origin_x_m: a
             .cop_origin_x
-            .unwrap_or(GaitParams::default().cop_origin_x_m),
+            .unwrap_or(rehab_hal::gait_gen::NOMINAL_COP_ORIGIN_X_M),
         ..GaitParams::default()
     };
     let shape = GaitShape {

@@ -68,7 +68,10 @@ pub fn time_rescaled(nominal: &StepPlan, tau: f64, rate: f64) -> Reference {
     };
     let (ax, ux) = one(0);
     let (ay, uy) = one(1);
-    Reference { state: LipState { axes: [ax, ay] }, cop: [ux, uy] }
+    Reference {
+        state: LipState { axes: [ax, ay] },
+        cop: [ux, uy],
+    }
 }
 
 /// OP, Eq. (11): the target duration (s) for `remaining_nominal` seconds of
@@ -92,7 +95,10 @@ pub fn planned_rate(remaining_nominal: f64, duration: f64) -> f64 {
 
 /// OP: the reference at the start of the plan.
 pub fn planned(plan: &StepPlan) -> Reference {
-    Reference { state: plan.state(0.0), cop: plan.cop(0.0) }
+    Reference {
+        state: plan.state(0.0),
+        cop: plan.cop(0.0),
+    }
 }
 
 #[cfg(test)]
@@ -130,7 +136,8 @@ mod tests {
         let (p, r, w, h) = (nominal(), 0.6, 3.3, 1e-4);
         let t = 0.3; // wall time, tau = r t
         let c = |t: f64| time_rescaled(&p, r * t, r).state.com();
-        let acc: [f64; 2] = core::array::from_fn(|i| (c(t + h)[i] - 2.0 * c(t)[i] + c(t - h)[i]) / (h * h));
+        let acc: [f64; 2] =
+            core::array::from_fn(|i| (c(t + h)[i] - 2.0 * c(t)[i] + c(t - h)[i]) / (h * h));
         let now = time_rescaled(&p, r * t, r);
         for i in 0..2 {
             let u = now.state.com()[i] - acc[i] / (w * w);
@@ -151,7 +158,10 @@ mod tests {
 
     #[test]
     fn dcm_rate_follows_the_lip() {
-        let r = Reference { state: LipState::from_array([0.01, 0.02, 0.3, -0.1]), cop: [0.0, 0.03] };
+        let r = Reference {
+            state: LipState::from_array([0.01, 0.02, 0.3, -0.1]),
+            cop: [0.0, 0.03],
+        };
         let xi = r.dcm(3.3);
         let rate = r.dcm_rate(3.3);
         assert!((rate[0] - 3.3 * (xi[0] - 0.0)).abs() < 1e-15);

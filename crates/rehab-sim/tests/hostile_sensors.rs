@@ -16,7 +16,12 @@ fn number() -> impl Strategy<Value = f64> {
 }
 
 fn sensors() -> impl Strategy<Value = Sensors> {
-    (prop::array::uniform12(number()), prop::array::uniform12(number()), prop::array::uniform4(number()), prop::array::uniform3(number()))
+    (
+        prop::array::uniform12(number()),
+        prop::array::uniform12(number()),
+        prop::array::uniform4(number()),
+        prop::array::uniform3(number()),
+    )
         .prop_map(|(q, q_dot, c, extra)| Sensors {
             q,
             q_dot,

@@ -3,7 +3,13 @@ use rehab_core::reference::Strategy;
 use rehab_sim::lip::{run_walk, Patient, SquareWave, WalkConfig};
 
 fn walk(strategy: Strategy, patient: Patient) -> rehab_sim::lip::WalkReport {
-    run_walk(&WalkConfig { steps: 10, strategy, patient, ..WalkConfig::default() }).unwrap()
+    run_walk(&WalkConfig {
+        steps: 10,
+        strategy,
+        patient,
+        ..WalkConfig::default()
+    })
+    .unwrap()
 }
 
 #[test]
@@ -14,8 +20,18 @@ fn nominal_ten_steps() {
         assert_eq!(r.steps_completed, 10);
         assert_eq!(r.max_cop_excess_m, 0.0, "{strategy:?}");
         for s in &r.steps {
-            assert!(s.end_state_error < 1e-3, "{strategy:?} step {}: {}", s.step, s.end_state_error);
-            assert!((s.duration_s - 0.95).abs() < 2e-3, "{strategy:?} step {}: {}", s.step, s.duration_s);
+            assert!(
+                s.end_state_error < 1e-3,
+                "{strategy:?} step {}: {}",
+                s.step,
+                s.end_state_error
+            );
+            assert!(
+                (s.duration_s - 0.95).abs() < 2e-3,
+                "{strategy:?} step {}: {}",
+                s.step,
+                s.duration_s
+            );
         }
         assert_eq!(r.fallback_ticks, 0);
     }
@@ -23,15 +39,31 @@ fn nominal_ten_steps() {
 
 #[test]
 fn sixty_percent_tr_leaves_the_polygon_op_does_not() {
-    let wave = Patient::Injected(SquareWave { level: 0.6, start_s: 0.0, length_s: 10.0 });
+    let wave = Patient::Injected(SquareWave {
+        level: 0.6,
+        start_s: 0.0,
+        length_s: 10.0,
+    });
     let tr = walk(Strategy::TimeRescaling, wave.clone());
     let op = walk(Strategy::OnlinePlanning, wave);
-    println!("TR excess {:.4} m, OP excess {:.4} m", tr.max_cop_excess_m, op.max_cop_excess_m);
-    assert!(tr.max_cop_excess_m > 1e-3, "TR reference CoP stays inside: {}", tr.max_cop_excess_m);
+    println!(
+        "TR excess {:.4} m, OP excess {:.4} m",
+        tr.max_cop_excess_m, op.max_cop_excess_m
+    );
+    assert!(
+        tr.max_cop_excess_m > 1e-3,
+        "TR reference CoP stays inside: {}",
+        tr.max_cop_excess_m
+    );
     assert_eq!(op.max_cop_excess_m, 0.0);
     assert!(!op.fell(), "{:?}", op.fall);
     for s in &op.steps {
-        assert!(s.end_state_error < 1e-3, "OP step {}: {}", s.step, s.end_state_error);
+        assert!(
+            s.end_state_error < 1e-3,
+            "OP step {}: {}",
+            s.step,
+            s.end_state_error
+        );
     }
     // OP slows the steps down as asked: single supports about 1/0.6 longer.
     let mid = &op.steps[4];
@@ -47,7 +79,10 @@ fn patient_torque_is_read_by_eq5() {
         let r = run_walk(&WalkConfig {
             steps: 4,
             strategy: Strategy::OnlinePlanning,
-            patient: Patient::Torque { rates: vec![intended], gain: 400.0 },
+            patient: Patient::Torque {
+                rates: vec![intended],
+                gain: 400.0,
+            },
             record: true,
             ..WalkConfig::default()
         })
@@ -58,17 +93,29 @@ fn patient_torque_is_read_by_eq5() {
         let samples: Vec<f64> = r
             .telemetry
             .iter()
-            .filter(|(t, _)| t.phase == Some(rehab_core::gait::PhaseKind::Single) && t.phase_time_s > 0.2)
-            .filter(|(t, _)| t.flags & rehab_core::controller::flags::TARGET_OVERRIDDEN == 0 && t.tau_s < 0.9)
+            .filter(|(t, _)| {
+                t.phase == Some(rehab_core::gait::PhaseKind::Single) && t.phase_time_s > 0.2
+            })
+            .filter(|(t, _)| {
+                t.flags & rehab_core::controller::flags::TARGET_OVERRIDDEN == 0 && t.tau_s < 0.9
+            })
             .map(|(t, _)| t.target_rate)
             .collect();
         assert!(samples.len() > 500, "{intended}: {} samples", samples.len());
         let mean = samples.iter().sum::<f64>() / samples.len() as f64;
-        let worst = samples.iter().fold(0.0_f64, |m, s| m.max((s - intended).abs() / intended));
+        let worst = samples
+            .iter()
+            .fold(0.0_f64, |m, s| m.max((s - intended).abs() / intended));
         println!("intended {intended}: mean read {mean:.4}, worst relative error {worst:.4}");
-        assert!((mean - intended).abs() / intended < 0.05, "{intended}: mean {mean}");
+        assert!(
+            (mean - intended).abs() / intended < 0.05,
+            "{intended}: mean {mean}"
+        );
         // The steps last about nominal / intended.
         let d = r.steps[2].duration_s;
-        assert!((d * intended / 0.95 - 1.0).abs() < 0.1, "{intended}: step lasted {d}");
+        assert!(
+            (d * intended / 0.95 - 1.0).abs() < 0.1,
+            "{intended}: step lasted {d}"
+        );
     }
 }

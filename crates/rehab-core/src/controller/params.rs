@@ -45,9 +45,19 @@ impl Default for ControllerParams {
         Self {
             strategy: Strategy::OnlinePlanning,
             dt_s: 0.001,
-            guide: VirtualGuide { kp: DEVICE_KP, kd: DEVICE_KD, velocity_min: 1e-6, velocity_max: 1e6 },
+            guide: VirtualGuide {
+                kp: DEVICE_KP,
+                kd: DEVICE_KD,
+                velocity_min: 1e-6,
+                velocity_max: 1e6,
+            },
             rate_bounds: [0.3, 2.0],
-            admittance: AdmittanceGains { kp: [3.0; 2], ki: [1.0; 2], kd: [0.0; 2], integral_limit_m_s: 0.05 },
+            admittance: AdmittanceGains {
+                kp: [3.0; 2],
+                ki: [1.0; 2],
+                kd: [0.0; 2],
+                integral_limit_m_s: 0.05,
+            },
             double_support_bounds: [0.5, 3.0],
         }
     }
@@ -84,11 +94,16 @@ impl core::fmt::Display for ControllerError {
         match self {
             Self::InvalidTimeStep => write!(f, "dt_s must be finite and > 0"),
             Self::InvalidRateBounds => write!(f, "rate_bounds must satisfy 0 < min <= max"),
-            Self::InvalidDoubleSupportBounds => write!(f, "double_support_bounds must satisfy 0 < min <= 1 <= max"),
+            Self::InvalidDoubleSupportBounds => {
+                write!(f, "double_support_bounds must satisfy 0 < min <= 1 <= max")
+            }
             Self::Guide(e) => write!(f, "virtual guide: {e}"),
             Self::Admittance(e) => write!(f, "admittance: {e}"),
             Self::Path(e) => write!(f, "swing path: {e}"),
-            Self::SwingDuration { swing_s, single_support_s } => write!(
+            Self::SwingDuration {
+                swing_s,
+                single_support_s,
+            } => write!(
                 f,
                 "the swing trajectory lasts {swing_s} s, the single support {single_support_s} s"
             ),
@@ -114,7 +129,9 @@ impl ControllerParams {
             return Err(ControllerError::InvalidDoubleSupportBounds);
         }
         self.guide.validate().map_err(ControllerError::Guide)?;
-        self.admittance.validate().map_err(ControllerError::Admittance)?;
+        self.admittance
+            .validate()
+            .map_err(ControllerError::Admittance)?;
         Ok(())
     }
 }

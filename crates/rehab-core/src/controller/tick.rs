@@ -60,7 +60,11 @@ fn leg(q: &[f64; 12], side: Side) -> [f64; LEG_JOINTS] {
 }
 
 fn all_finite(s: &Sensors) -> bool {
-    s.q.iter().chain(&s.q_dot).chain(&s.com).chain(&s.com_velocity).all(|v| v.is_finite())
+    s.q.iter()
+        .chain(&s.q_dot)
+        .chain(&s.com)
+        .chain(&s.com_velocity)
+        .all(|v| v.is_finite())
 }
 
 fn grow(p: &SupportPolygon, m: f64) -> SupportPolygon {
@@ -82,17 +86,29 @@ impl Controller {
         let path = Path::from_slice(swing, swing_dt_s).map_err(ControllerError::Path)?;
         let ss = cycle.params.single_support_s;
         if (path.duration() - ss).abs() > 0.5 * swing_dt_s.max(params.dt_s) {
-            return Err(ControllerError::SwingDuration { swing_s: path.duration(), single_support_s: ss });
+            return Err(ControllerError::SwingDuration {
+                swing_s: path.duration(),
+                single_support_s: ss,
+            });
         }
         let schedule = WalkSchedule::new(cycle, steps).map_err(ControllerError::Schedule)?;
-        let admittance = DcmAdmittance::new(params.admittance).map_err(ControllerError::Admittance)?;
-        let first = schedule.phases().first().map(|p| p.initial).unwrap_or_default();
+        let admittance =
+            DcmAdmittance::new(params.admittance).map_err(ControllerError::Admittance)?;
+        let first = schedule
+            .phases()
+            .first()
+            .map(|p| p.initial)
+            .unwrap_or_default();
         let launch_plan = schedule
             .phases()
             .iter()
             .find(|p| p.kind == PhaseKind::Single)
             .filter(|p| {
-                let start = if p.support == Side::Left { cycle.single_start } else { mirrored(&cycle.single_start) };
+                let start = if p.support == Side::Left {
+                    cycle.single_start
+                } else {
+                    mirrored(&cycle.single_start)
+                };
                 p.initial != start
             })
             .and_then(|p| planner::plan(&p.problem(p.initial, cycle.omega, ss, [ss, ss])).ok());
@@ -159,7 +175,10 @@ impl Controller {
     /// One tick: reads `sensors`, writes `out`, records the telemetry.
     pub fn tick(&mut self, sensors: &Sensors, out: &mut Commands) {
         let dt = self.params.dt_s;
-        let mut t = Telemetry { time_s: self.time, ..Telemetry::default() };
+        let mut t = Telemetry {
+            time_s: self.time,
+            ..Telemetry::default()
+        };
         let sensors_ok = all_finite(sensors);
         if !sensors_ok {
             t.flags |= flags::SENSOR_FAULT;
@@ -237,7 +256,11 @@ impl Controller {
             t.target_velocity = s.injected_rate * speed;
             s.injected_rate
         } else {
-            match self.params.guide.raw_target_velocity(&here.point, &here.tangent, &q, &q_dot) {
+            match self
+                .params
+                .guide
+                .raw_target_velocity(&here.point, &here.tangent, &q, &q_dot)
+            {
                 Ok(v) => {
                     t.target_velocity = v;
                     v / speed
@@ -277,7 +300,11 @@ impl Controller {
         let at = self.path.evaluate(sigma);
         let sigma_dot = rate * norm(&self.path.nominal_velocity(self.tau));
         if sensors_ok {
-            if let Ok(torque) = self.params.guide.torque(&at.point, &at.tangent, sigma_dot, &q, &q_dot) {
+            if let Ok(torque) =
+                self.params
+                    .guide
+                    .torque(&at.point, &at.tangent, sigma_dot, &q, &q_dot)
+            {
                 let torque = oriented(torque);
                 let o = swing.index() * LEG_JOINTS;
                 for (j, v) in torque.iter().enumerate() {
@@ -295,11 +322,22 @@ impl Controller {
     }
 
     /// OP: Problem 1 from the previous reference state, with its fallback.
-    fn online_planning(&mut self, phase: &Phase, remaining: f64, target_rate: f64, t: &mut Telemetry) -> (Reference, f64, bool) {
+    fn online_planning(
+        &mut self,
+        phase: &Phase,
+        remaining: f64,
+        target_rate: f64,
+        t: &mut Telemetry,
+    ) -> (Reference, f64, bool) {
         let dt = self.params.dt_s;
         let target = reference::target_duration(remaining, target_rate);
         t.target_duration_s = target;
-        let problem = phase.problem(self.next_reference, self.cycle.omega, target.min(planner::LIMIT), [0.0, f64::INFINITY]);
+        let problem = phase.problem(
+            self.next_reference,
+            self.cycle.omega,
+            target.min(planner::LIMIT),
+            [0.0, f64::INFINITY],
+        );
         match self.planner.plan(&problem, dt) {
             Ok(plan) => {
                 let duration = plan.duration();
@@ -320,17 +358,25 @@ impl Controller {
                     Some((plan, elapsed)) if elapsed < plan.duration() => {
                         let left = plan.duration() - elapsed;
                         t.duration_s = left;
-                        let r = Reference { state: plan.state(elapsed), cop: plan.cop(elapsed) };
+                        let r = Reference {
+                            state: plan.state(elapsed),
+                            cop: plan.cop(elapsed),
+                        };
                         self.next_reference = plan.state(elapsed + dt);
                         self.phase_plan = Some((plan, elapsed + dt));
-                        (r, reference::planned_rate(remaining, left), left <= 0.5 * dt)
+                        (
+                            r,
+                            reference::planned_rate(remaining, left),
+                            left <= 0.5 * dt,
+                        )
                     }
                     _ => {
                         let tau = self.cycle.params.single_support_s - remaining;
                         let mut r = self.rescaled_nominal(phase, tau, target_rate);
                         r.cop = phase.polygon.clamp(r.cop);
                         let next_tau = tau + target_rate * dt;
-                        self.next_reference = self.rescaled_nominal(phase, next_tau, target_rate).state;
+                        self.next_reference =
+                            self.rescaled_nominal(phase, next_tau, target_rate).state;
                         t.duration_s = reference::target_duration(remaining, target_rate);
                         (r, target_rate, remaining <= target_rate * dt * 0.5)
                     }
@@ -343,16 +389,33 @@ impl Controller {
     fn double_support(&mut self, phase: &Phase, t: &mut Telemetry) -> (Reference, bool) {
         let dt = self.params.dt_s;
         if self.phase_plan.is_none() {
-            let rate = if phase.kind == PhaseKind::Double { self.previous_step_rate } else { 1.0 };
+            let rate = if phase.kind == PhaseKind::Double {
+                self.previous_step_rate
+            } else {
+                1.0
+            };
             let [lo, hi] = self.params.double_support_bounds;
             let nominal = phase.duration;
-            let target = reference::target_duration(nominal, rate).min(hi * nominal).max(lo * nominal);
-            let problem = phase.problem(self.next_reference, self.cycle.omega, target, [lo * nominal, hi * nominal]);
+            let target = reference::target_duration(nominal, rate)
+                .min(hi * nominal)
+                .max(lo * nominal);
+            let problem = phase.problem(
+                self.next_reference,
+                self.cycle.omega,
+                target,
+                [lo * nominal, hi * nominal],
+            );
             let plan = match planner::plan(&problem) {
                 Ok(p) => Some(p),
                 Err(_) => {
                     t.flags |= flags::DOUBLE_SUPPORT_FALLBACK;
-                    planner::plan(&phase.problem(phase.initial, self.cycle.omega, nominal, [nominal, nominal])).ok()
+                    planner::plan(&phase.problem(
+                        phase.initial,
+                        self.cycle.omega,
+                        nominal,
+                        [nominal, nominal],
+                    ))
+                    .ok()
                 }
             };
             self.phase_plan = plan.map(|p| (p, 0.0));
@@ -363,11 +426,24 @@ impl Controller {
             t.flags |= flags::DOUBLE_SUPPORT_FALLBACK;
             self.next_reference = phase.terminal;
             self.phase_time += dt;
-            return (Reference { state: phase.terminal, cop: phase.polygon.clamp(phase.terminal.com()) }, self.phase_time >= phase.duration);
+            return (
+                Reference {
+                    state: phase.terminal,
+                    cop: phase.polygon.clamp(phase.terminal.com()),
+                },
+                self.phase_time >= phase.duration,
+            );
         };
-        let r = Reference { state: plan.state(elapsed), cop: plan.cop(elapsed) };
+        let r = Reference {
+            state: plan.state(elapsed),
+            cop: plan.cop(elapsed),
+        };
         t.duration_s = (plan.duration() - elapsed).max(0.0);
-        t.planned_rate = if plan.duration() > 0.0 { phase.duration / plan.duration() } else { 0.0 };
+        t.planned_rate = if plan.duration() > 0.0 {
+            phase.duration / plan.duration()
+        } else {
+            0.0
+        };
         self.phase_plan = Some((plan, elapsed + dt));
         self.next_reference = plan.state(elapsed + dt);
         self.phase_time += dt;
@@ -390,8 +466,15 @@ impl Controller {
         let polygon = grow(&phase.polygon, margin);
         let local = |p: [f64; 2]| phase.to_local(p);
         let com = local(s.com);
-        let xi = [com[0] + s.com_velocity[0] / w, com[1] + s.com_velocity[1] / w];
-        let cop_local = if s.cop[0].is_finite() && s.cop[1].is_finite() { local(s.cop) } else { r.cop };
+        let xi = [
+            com[0] + s.com_velocity[0] / w,
+            com[1] + s.com_velocity[1] / w,
+        ];
+        let cop_local = if s.cop[0].is_finite() && s.cop[1].is_finite() {
+            local(s.cop)
+        } else {
+            r.cop
+        };
         let xi_rate = [w * (xi[0] - cop_local[0]), w * (xi[1] - cop_local[1])];
         let input = AdmittanceInput {
             reference_dcm: r.dcm(w),
@@ -427,12 +510,19 @@ impl Controller {
 
     /// Moves to the next phase, carrying the reference state across frames.
     fn next_phase(&mut self) {
-        let (Some(from), next) = (self.current_phase().copied(), self.schedule.phases().get(self.phase + 1).copied()) else {
+        let (Some(from), next) = (
+            self.current_phase().copied(),
+            self.schedule.phases().get(self.phase + 1).copied(),
+        ) else {
             return;
         };
         if from.kind == PhaseKind::Single {
             let ss = self.cycle.params.single_support_s;
-            self.previous_step_rate = if self.phase_time > 0.0 { ss / self.phase_time } else { 1.0 };
+            self.previous_step_rate = if self.phase_time > 0.0 {
+                ss / self.phase_time
+            } else {
+                1.0
+            };
         }
         // The reference at the end of the phase, in the world.
         let end = match (from.kind, self.params.strategy) {
@@ -464,14 +554,21 @@ impl Controller {
             Some(plan) => reference::time_rescaled(plan, tau, rate),
             None => {
                 let r = reference::time_rescaled(&self.cycle.single_plan, tau, rate);
-                if phase.support == Side::Left { r } else { mirror_reference(&r) }
+                if phase.support == Side::Left {
+                    r
+                } else {
+                    mirror_reference(&r)
+                }
             }
         }
     }
 }
 
 fn mirror_reference(r: &Reference) -> Reference {
-    Reference { state: mirrored(&r.state), cop: [r.cop[0], -r.cop[1]] }
+    Reference {
+        state: mirrored(&r.state),
+        cop: [r.cop[0], -r.cop[1]],
+    }
 }
 
 fn norm(v: &[f64; LEG_JOINTS]) -> f64 {

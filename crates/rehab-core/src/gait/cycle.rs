@@ -48,9 +48,12 @@ pub struct GaitParams {
     /// the CoM swings (its `y` is the rectangle's centre). It must lie
     /// strictly inside the shrunk rectangle. The rectangle's centre
     /// (0.077 m ahead of the ankle for Atalante) puts the CoM so far
-    /// forward that the rear leg cannot reach its foot; the default
-    /// 0.021 m puts it 5.6 cm further back, 2.1 cm ahead of the ankle (the
-    /// standing CoM is 0.035 m behind the ankle). Below about 0.012 m the
+    /// forward that the rear leg cannot reach its foot in the full-body
+    /// gait; the committed nominal gait uses 0.021 m (5.6 cm further back,
+    /// `rehab_hal::gait_gen::NOMINAL_COP_ORIGIN_X_M`). The default is the
+    /// rectangle centre (0.07725 m), on which the reduced plant's checks were
+    /// established; with 0.021 m the patient-torque walk of the reduced plant
+    /// diverges at 60 % (the launch from standing is too short): open. Below about 0.012 m the
     /// double-support rectangle (front heel to rear toe) no longer holds
     /// its own cost origin and no periodic cycle is found.
     pub cop_origin_x_m: f64,
@@ -75,7 +78,7 @@ impl Default for GaitParams {
             com_height_m: 0.90,
             foot: SupportPolygon::new([-0.073, -0.0358], [0.2275, 0.0358]),
             cop_margin_m: 0.005,
-            cop_origin_x_m: 0.021,
+            cop_origin_x_m: 0.07725,
         }
     }
 }

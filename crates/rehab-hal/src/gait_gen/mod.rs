@@ -134,9 +134,14 @@ pub const NOMINAL_COM_HEIGHT_M: f64 = 0.9055;
 pub fn nominal_params() -> GaitParams {
     GaitParams {
         com_height_m: NOMINAL_COM_HEIGHT_M,
+        cop_origin_x_m: NOMINAL_COP_ORIGIN_X_M,
         ..GaitParams::default()
     }
 }
+
+/// CoP cost origin of the committed gait, ahead of the ankle (m): with the
+/// rectangle centre (the core default) the rear leg cannot reach.
+pub const NOMINAL_COP_ORIGIN_X_M: f64 = 0.021;
 
 /// Sample rate of the committed nominal gait (Hz).
 pub const NOMINAL_RATE_HZ: f64 = 1000.0;

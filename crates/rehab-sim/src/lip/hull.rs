@@ -24,14 +24,18 @@ impl ConvexPolygon {
         }
         let mut lower: Vec<[f64; 2]> = Vec::new();
         for &q in &p {
-            while lower.len() >= 2 && cross(lower[lower.len() - 2], lower[lower.len() - 1], q) <= 0.0 {
+            while lower.len() >= 2
+                && cross(lower[lower.len() - 2], lower[lower.len() - 1], q) <= 0.0
+            {
                 lower.pop();
             }
             lower.push(q);
         }
         let mut upper: Vec<[f64; 2]> = Vec::new();
         for &q in p.iter().rev() {
-            while upper.len() >= 2 && cross(upper[upper.len() - 2], upper[upper.len() - 1], q) <= 0.0 {
+            while upper.len() >= 2
+                && cross(upper[upper.len() - 2], upper[upper.len() - 1], q) <= 0.0
+            {
                 upper.pop();
             }
             upper.push(q);
@@ -46,7 +50,14 @@ impl ConvexPolygon {
     pub fn of_rectangles(rects: &[SupportPolygon]) -> Self {
         let pts: Vec<[f64; 2]> = rects
             .iter()
-            .flat_map(|r| [[r.min[0], r.min[1]], [r.max[0], r.min[1]], [r.max[0], r.max[1]], [r.min[0], r.max[1]]])
+            .flat_map(|r| {
+                [
+                    [r.min[0], r.min[1]],
+                    [r.max[0], r.min[1]],
+                    [r.max[0], r.max[1]],
+                    [r.min[0], r.max[1]],
+                ]
+            })
             .collect();
         Self::hull(&pts)
     }
@@ -98,7 +109,11 @@ impl ConvexPolygon {
             }
             let ab = [b[0] - a[0], b[1] - a[1]];
             let len2 = ab[0] * ab[0] + ab[1] * ab[1];
-            let s = if len2 > 0.0 { (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / len2).clamp(0.0, 1.0) } else { 0.0 };
+            let s = if len2 > 0.0 {
+                (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let q = [a[0] + s * ab[0], a[1] + s * ab[1]];
             let d = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
             if d < best_d {

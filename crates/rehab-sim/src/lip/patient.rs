@@ -35,10 +35,19 @@ impl SquareWave {
     /// Parses `level=0.6,start=0.3,length=0.5` (any order; missing fields
     /// default to level 1, start 0, length 10 s).
     pub fn parse(spec: &str) -> Result<Self, String> {
-        let mut w = SquareWave { level: 1.0, start_s: 0.0, length_s: 10.0 };
+        let mut w = SquareWave {
+            level: 1.0,
+            start_s: 0.0,
+            length_s: 10.0,
+        };
         for part in spec.split(',').filter(|p| !p.is_empty()) {
-            let (k, v) = part.split_once('=').ok_or_else(|| format!("'{part}': expected key=value"))?;
-            let x: f64 = v.trim().parse().map_err(|_| format!("'{v}' is not a number (in '{part}')"))?;
+            let (k, v) = part
+                .split_once('=')
+                .ok_or_else(|| format!("'{part}': expected key=value"))?;
+            let x: f64 = v
+                .trim()
+                .parse()
+                .map_err(|_| format!("'{v}' is not a number (in '{part}')"))?;
             if !x.is_finite() {
                 return Err(format!("'{part}': must be finite"));
             }
@@ -48,7 +57,11 @@ impl SquareWave {
                 "start" if x >= 0.0 => w.start_s = x,
                 "length" if x >= 0.0 => w.length_s = x,
                 "start" | "length" => return Err(format!("{k} must be >= 0, got {x}")),
-                other => return Err(format!("unknown square-wave field '{other}' (level, start, length)")),
+                other => {
+                    return Err(format!(
+                        "unknown square-wave field '{other}' (level, start, length)"
+                    ))
+                }
             }
         }
         Ok(w)
@@ -95,8 +108,16 @@ impl Patient {
     }
 
     /// The patient's torque on the swing leg (N m).
-    pub fn torque(&self, step: usize, tangent: &[f64; 6], path_speed: f64, q_dot: &[f64; 6]) -> [f64; 6] {
-        let Patient::Torque { gain, .. } = self else { return [0.0; 6] };
+    pub fn torque(
+        &self,
+        step: usize,
+        tangent: &[f64; 6],
+        path_speed: f64,
+        q_dot: &[f64; 6],
+    ) -> [f64; 6] {
+        let Patient::Torque { gain, .. } = self else {
+            return [0.0; 6];
+        };
         let along: f64 = tangent.iter().zip(q_dot).map(|(t, v)| t * v).sum();
         let push = gain * (self.intended_rate(step) * path_speed - along);
         std::array::from_fn(|j| push * tangent[j])
@@ -110,19 +131,33 @@ mod tests {
     #[test]
     fn square_wave_and_parse() {
         let w = SquareWave::parse("level=0.6,start=0.3,length=0.5").unwrap();
-        assert_eq!(w, SquareWave { level: 0.6, start_s: 0.3, length_s: 0.5 });
+        assert_eq!(
+            w,
+            SquareWave {
+                level: 0.6,
+                start_s: 0.3,
+                length_s: 0.5
+            }
+        );
         assert_eq!(w.rate(0.29), 1.0);
         assert_eq!(w.rate(0.3), 0.6);
         assert_eq!(w.rate(0.79), 0.6);
         assert_eq!(w.rate(0.8), 1.0);
         assert!(SquareWave::parse("level=0").is_err());
-        assert!(SquareWave::parse("speed=2").unwrap_err().contains("unknown"));
-        assert!(SquareWave::parse("level=x").unwrap_err().contains("not a number"));
+        assert!(SquareWave::parse("speed=2")
+            .unwrap_err()
+            .contains("unknown"));
+        assert!(SquareWave::parse("level=x")
+            .unwrap_err()
+            .contains("not a number"));
     }
 
     #[test]
     fn torque_pushes_along_the_tangent() {
-        let p = Patient::Torque { rates: vec![0.5, 1.5], gain: 10.0 };
+        let p = Patient::Torque {
+            rates: vec![0.5, 1.5],
+            gain: 10.0,
+        };
         let t = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
         let tau = p.torque(2, &t, 1.0, &[1.0, 5.0, 0.0, 0.0, 0.0, 0.0]);
         assert!((tau[0] - 5.0).abs() < 1e-12 && tau[1] == 0.0);

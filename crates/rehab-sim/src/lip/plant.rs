@@ -93,7 +93,12 @@ impl LipPlant {
     pub fn new(cfg: LipPlantConfig, footsteps: &[[f64; 2]]) -> Self {
         let left = footsteps.first().copied().unwrap_or([0.0, 0.0858]);
         let right = footsteps.get(1).copied().unwrap_or([0.0, -0.0858]);
-        let state = LipState::from_array([0.5 * (left[0] + right[0]) + cfg.standing_com_x_m, 0.5 * (left[1] + right[1]), 0.0, 0.0]);
+        let state = LipState::from_array([
+            0.5 * (left[0] + right[0]) + cfg.standing_com_x_m,
+            0.5 * (left[1] + right[1]),
+            0.0,
+            0.0,
+        ]);
         Self {
             cfg,
             state,
@@ -118,17 +123,27 @@ impl LipPlant {
             Side::Right => (-r.max[1], -r.min[1]),
         };
         let l = self.cfg.reachable_loss_m;
-        SupportPolygon::new([f[0] + r.min[0] + l, f[1] + lo_y + l], [f[0] + r.max[0] - l, f[1] + hi_y - l])
+        SupportPolygon::new(
+            [f[0] + r.min[0] + l, f[1] + lo_y + l],
+            [f[0] + r.max[0] - l, f[1] + hi_y - l],
+        )
     }
 
     /// The reachable CoP region of the feet on the ground.
     pub fn support(&self) -> ConvexPolygon {
         match self.swing {
             Some(s) => {
-                let stance = if s == Side::Left { Side::Right } else { Side::Left };
+                let stance = if s == Side::Left {
+                    Side::Right
+                } else {
+                    Side::Left
+                };
                 ConvexPolygon::of_rectangles(&[self.foot_polygon(stance)])
             }
-            None => ConvexPolygon::of_rectangles(&[self.foot_polygon(Side::Left), self.foot_polygon(Side::Right)]),
+            None => ConvexPolygon::of_rectangles(&[
+                self.foot_polygon(Side::Left),
+                self.foot_polygon(Side::Right),
+            ]),
         }
     }
 
@@ -141,7 +156,14 @@ impl LipPlant {
     /// controller (lifted at a single support's start, put down at its end on
     /// the next footstep, re-seated on `swing_start` at lift-off), the swing
     /// torques (left-leg convention) and the patient's.
-    pub fn step(&mut self, desired_cop: [f64; 2], swing: Option<Side>, torque: &[f64; 6], patient: &[f64; 6], swing_start: &[f64; 6]) {
+    pub fn step(
+        &mut self,
+        desired_cop: [f64; 2],
+        swing: Option<Side>,
+        torque: &[f64; 6],
+        patient: &[f64; 6],
+        swing_start: &[f64; 6],
+    ) {
         // Lift-off and touchdown.
         if swing != self.swing {
             if let Some(landing) = self.swing {
@@ -169,7 +191,8 @@ impl LipPlant {
         self.state = self.state.advance(cop, self.cfg.omega, dt);
         if self.swing.is_some() {
             for j in 0..6 {
-                let acc = (torque[j] + patient[j] - self.cfg.swing_damping[j] * self.q_dot[j]) / self.cfg.swing_inertia[j];
+                let acc = (torque[j] + patient[j] - self.cfg.swing_damping[j] * self.q_dot[j])
+                    / self.cfg.swing_inertia[j];
                 self.q_dot[j] += acc * dt;
                 self.q[j] += self.q_dot[j] * dt;
             }
@@ -184,7 +207,11 @@ impl LipPlant {
     pub fn check_capture(&mut self, end: bool) {
         let d = self.support().signed_distance(self.dcm());
         if d > 0.0 && self.fall.is_none() {
-            self.fall = Some(if end { FallReason::FinalCapture(d) } else { FallReason::TouchdownCapture(d) });
+            self.fall = Some(if end {
+                FallReason::FinalCapture(d)
+            } else {
+                FallReason::TouchdownCapture(d)
+            });
         }
     }
 }

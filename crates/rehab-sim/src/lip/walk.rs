@@ -103,11 +103,15 @@ impl WalkReport {
 /// Runs a walk from standing to standing (or to the fall).
 pub fn run_walk(cfg: &WalkConfig) -> Result<WalkReport, String> {
     let cycle = periodic_cycle(&cfg.gait).map_err(|e| e.to_string())?;
-    let params = ControllerParams { strategy: cfg.strategy, ..cfg.controller };
+    let params = ControllerParams {
+        strategy: cfg.strategy,
+        ..cfg.controller
+    };
     let dt = params.dt_s;
     let swing_dt = 0.01;
     let swing = synthetic_swing(cfg.gait.single_support_s, swing_dt);
-    let mut ctrl = Controller::new(&cycle, cfg.steps, &swing, swing_dt, params).map_err(|e| e.to_string())?;
+    let mut ctrl =
+        Controller::new(&cycle, cfg.steps, &swing, swing_dt, params).map_err(|e| e.to_string())?;
     let plant_cfg = LipPlantConfig {
         omega: cycle.omega,
         dt_s: dt,
@@ -145,7 +149,11 @@ pub fn run_walk(cfg: &WalkConfig) -> Result<WalkReport, String> {
         sensors.q = [0.0; 12];
         sensors.q_dot = [0.0; 12];
         if let Some(side) = plant.swing {
-            let (q, qd) = if side == Side::Right { (mirror_leg(&plant.q), mirror_leg(&plant.q_dot)) } else { (plant.q, plant.q_dot) };
+            let (q, qd) = if side == Side::Right {
+                (mirror_leg(&plant.q), mirror_leg(&plant.q_dot))
+            } else {
+                (plant.q, plant.q_dot)
+            };
             let o = side.index() * 6;
             sensors.q[o..o + 6].copy_from_slice(&q);
             sensors.q_dot[o..o + 6].copy_from_slice(&qd);
@@ -155,7 +163,11 @@ pub fn run_walk(cfg: &WalkConfig) -> Result<WalkReport, String> {
         ctrl.tick(&sensors, &mut cmd);
         times.push(t0.elapsed().as_nanos() as u64);
         let tel = *ctrl.telemetry();
-        if tel.flags & (rehab_core::controller::flags::PLANNER_FALLBACK | rehab_core::controller::flags::DOUBLE_SUPPORT_FALLBACK) != 0 {
+        if tel.flags
+            & (rehab_core::controller::flags::PLANNER_FALLBACK
+                | rehab_core::controller::flags::DOUBLE_SUPPORT_FALLBACK)
+            != 0
+        {
             report.fallback_ticks += 1;
         }
         report.max_cop_excess_m = report.max_cop_excess_m.max(tel.reference_cop_excess_m);
@@ -165,10 +177,16 @@ pub fn run_walk(cfg: &WalkConfig) -> Result<WalkReport, String> {
                 let o = side.index() * 6;
                 let mut t = [0.0; 6];
                 t.copy_from_slice(&cmd.torque[o..o + 6]);
-                let t = if side == Side::Right { mirror_leg(&t) } else { t };
+                let t = if side == Side::Right {
+                    mirror_leg(&t)
+                } else {
+                    t
+                };
                 let at = ctrl.path().evaluate(tel.sigma);
                 let speed = norm(&ctrl.path().nominal_velocity(at.time_s));
-                let p = cfg.patient.torque(tel.step, &at.tangent, speed, &plant.q_dot);
+                let p = cfg
+                    .patient
+                    .torque(tel.step, &at.tangent, speed, &plant.q_dot);
                 (t, p)
             }
             None => ([0.0; 6], [0.0; 6]),
@@ -176,7 +194,13 @@ pub fn run_walk(cfg: &WalkConfig) -> Result<WalkReport, String> {
         plant.step(cmd.desired_cop, cmd.swing, &torque, &patient, &swing_start);
         if cfg.record {
             let x = plant.state.to_array();
-            report.telemetry.push((tel, PlantSample { com: x, cop: plant.cop }));
+            report.telemetry.push((
+                tel,
+                PlantSample {
+                    com: x,
+                    cop: plant.cop,
+                },
+            ));
         }
         if in_single {
             ss_time += dt;
@@ -189,8 +213,17 @@ pub fn run_walk(cfg: &WalkConfig) -> Result<WalkReport, String> {
                 let pos = p.to_world([nominal[0], nominal[1]]);
                 let want = [pos[0], pos[1], nominal[2], nominal[3]];
                 let got = plant.state.to_array();
-                let err = got.iter().zip(want).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
-                report.steps.push(StepRecord { step: p.step, support: p.support, duration_s: ss_time, end_state_error: err, max_cop_excess_m: ss_excess });
+                let err = got
+                    .iter()
+                    .zip(want)
+                    .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+                report.steps.push(StepRecord {
+                    step: p.step,
+                    support: p.support,
+                    duration_s: ss_time,
+                    end_state_error: err,
+                    max_cop_excess_m: ss_excess,
+                });
                 report.steps_completed += 1;
             }
             ss_time = 0.0;
