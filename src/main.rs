@@ -22,6 +22,14 @@ enum Command {
     Gait(cli::gait::GaitArgs),
     /// Write the URDF of the exoskeleton with a patient (height, mass).
     Model(cli::model::ModelArgs),
+    /// Walk N steps with the controller on a plant (reduced LIP plant for now).
+    Walk(cli::walk::WalkArgs),
+    /// Re-run the controller on the logged sensors of a walk log and compare.
+    Replay(cli::replay::ReplayArgs),
+    /// The seed's stability map (Fig. 6): square waves of the target rate.
+    Stability(cli::stability::StabilityArgs),
+    /// Run the experiments and write docs/results.md with their figures.
+    Results(cli::results::ResultsArgs),
 }
 
 fn main() {
@@ -30,6 +38,10 @@ fn main() {
         Command::Plan(a) => cli::plan::run(&a),
         Command::Model(a) => cli::model::run(&a),
         Command::Gait(a) => cli::gait::run(&a),
+        Command::Walk(a) => cli::walk::run(&a),
+        Command::Replay(a) => cli::replay::run(&a),
+        Command::Stability(a) => cli::stability::run(&a),
+        Command::Results(a) => cli::results::run(&a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

@@ -15,4 +15,4 @@ pub use hull::ConvexPolygon;
 pub use patient::{Patient, SquareWave};
 pub use plant::{FallReason, LipPlant, LipPlantConfig};
 pub use swing::synthetic_swing;
-pub use walk::{run_walk, StepRecord, WalkConfig, WalkReport};
+pub use walk::{build_controller, run_walk, run_walk_with, PlantSample, StepRecord, TickData, WalkConfig, WalkReport};

@@ -68,6 +68,10 @@ pub struct PlantSample {
     pub com: [f64; 4],
     /// Applied CoP (m, world).
     pub cop: [f64; 2],
+    /// Bounding box `[min_x, min_y, max_x, max_y]` of the reachable CoP
+    /// region of the feet on the ground (m, world): the stance foot's
+    /// rectangle in single support.
+    pub support_box: [f64; 4],
 }
 
 /// The outcome of a walk.
@@ -100,14 +104,48 @@ impl WalkReport {
     }
 }
 
-/// Runs a walk from standing to standing (or to the fall).
-pub fn run_walk(cfg: &WalkConfig) -> Result<WalkReport, String> {
+/// What one tick of [`run_walk_with`] saw and did, handed to its observer
+/// after the plant has moved.
+#[derive(Clone, Copy, Debug)]
+pub struct TickData<'a> {
+    /// The controller's inputs of the tick.
+    pub sensors: &'a Sensors,
+    /// Its outputs.
+    pub commands: &'a Commands,
+    /// Its record of the tick.
+    pub telemetry: &'a Telemetry,
+    /// The plant after the tick.
+    pub plant: PlantSample,
+    /// The plant's fall, if any (set from the tick the fall was detected on).
+    pub fall: Option<FallReason>,
+    /// The single support that ended at this tick, if one did.
+    pub step_done: Option<StepRecord>,
+}
+
+/// The controller `run_walk` uses for `cfg` (the nominal cycle of
+/// `cfg.gait`, the synthetic swing sampled at 100 Hz, `cfg.controller` with
+/// `cfg.strategy`): a replay builds the same one.
+pub fn build_controller(cfg: &WalkConfig) -> Result<Controller, String> {
     let cycle = periodic_cycle(&cfg.gait).map_err(|e| e.to_string())?;
     let params = ControllerParams { strategy: cfg.strategy, ..cfg.controller };
-    let dt = params.dt_s;
     let swing_dt = 0.01;
     let swing = synthetic_swing(cfg.gait.single_support_s, swing_dt);
-    let mut ctrl = Controller::new(&cycle, cfg.steps, &swing, swing_dt, params).map_err(|e| e.to_string())?;
+    Controller::new(&cycle, cfg.steps, &swing, swing_dt, params).map_err(|e| e.to_string())
+}
+
+/// Runs a walk from standing to standing (or to the fall).
+pub fn run_walk(cfg: &WalkConfig) -> Result<WalkReport, String> {
+    run_walk_with(cfg, &mut |_| {})
+}
+
+/// [`run_walk`] with an observer called once per tick. The loop itself
+/// allocates nothing per tick unless `cfg.record` is set (the tick-time
+/// buffer is reserved up front); the observer must not either if the 1 kHz
+/// path is to stay allocation-free.
+pub fn run_walk_with(cfg: &WalkConfig, on_tick: &mut dyn FnMut(&TickData<'_>)) -> Result<WalkReport, String> {
+    let mut ctrl = build_controller(cfg)?;
+    let cycle = *ctrl.cycle();
+    let dt = ctrl.params().dt_s;
     let plant_cfg = LipPlantConfig {
         omega: cycle.omega,
         dt_s: dt,
@@ -130,9 +168,10 @@ pub fn run_walk(cfg: &WalkConfig) -> Result<WalkReport, String> {
         fallback_ticks: 0,
         telemetry: Vec::new(),
     };
-    let mut times = Vec::new();
     let (mut ss_time, mut ss_excess) = (0.0_f64, 0.0_f64);
     let limit = 4.0 * ctrl.schedule().duration() + 10.0;
+    let mut times = Vec::with_capacity((limit / dt) as usize + 2);
+    report.steps.reserve(cfg.steps);
     while !ctrl.is_done() && plant.fall.is_none() && plant.time_s < limit {
         let phase = ctrl.current_phase().copied();
         let in_single = phase.map(|p| p.kind) == Some(PhaseKind::Single);
@@ -173,10 +212,11 @@ pub fn run_walk(cfg: &WalkConfig) -> Result<WalkReport, String> {
             None => ([0.0; 6], [0.0; 6]),
         };
         plant.step(cmd.desired_cop, cmd.swing, &torque, &patient, &swing_start);
+        let sample = PlantSample { com: plant.state.to_array(), cop: plant.cop, support_box: support_box(&plant) };
         if cfg.record {
-            let x = plant.state.to_array();
-            report.telemetry.push((tel, PlantSample { com: x, cop: plant.cop }));
+            report.telemetry.push((tel, sample));
         }
+        let mut step_done = None;
         if in_single {
             ss_time += dt;
             ss_excess = ss_excess.max(tel.reference_cop_excess_m);
@@ -189,12 +229,15 @@ pub fn run_walk(cfg: &WalkConfig) -> Result<WalkReport, String> {
                 let want = [pos[0], pos[1], nominal[2], nominal[3]];
                 let got = plant.state.to_array();
                 let err = got.iter().zip(want).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
-                report.steps.push(StepRecord { step: p.step, support: p.support, duration_s: ss_time, end_state_error: err, max_cop_excess_m: ss_excess });
+                let record = StepRecord { step: p.step, support: p.support, duration_s: ss_time, end_state_error: err, max_cop_excess_m: ss_excess };
+                report.steps.push(record);
                 report.steps_completed += 1;
+                step_done = Some(record);
             }
             ss_time = 0.0;
             ss_excess = 0.0;
         }
+        on_tick(&TickData { sensors: &sensors, commands: &cmd, telemetry: &tel, plant: sample, fall: plant.fall, step_done });
     }
     if plant.fall.is_none() {
         plant.check_capture(true);
@@ -205,6 +248,17 @@ pub fn run_walk(cfg: &WalkConfig) -> Result<WalkReport, String> {
     times.sort_unstable();
     report.tick_median_ns = times.get(times.len() / 2).copied().unwrap_or(0);
     Ok(report)
+}
+
+/// The bounding box of the plant's reachable support, without allocating.
+fn support_box(plant: &LipPlant) -> [f64; 4] {
+    let boxes = match plant.swing {
+        Some(Side::Left) => [plant.foot_polygon(Side::Right); 2],
+        Some(Side::Right) => [plant.foot_polygon(Side::Left); 2],
+        None => [plant.foot_polygon(Side::Left), plant.foot_polygon(Side::Right)],
+    };
+    let [a, b] = boxes;
+    [a.min[0].min(b.min[0]), a.min[1].min(b.min[1]), a.max[0].max(b.max[0]), a.max[1].max(b.max[1])]
 }
 
 fn norm(v: &[f64; 6]) -> f64 {

@@ -1,0 +1,96 @@
+"""rehab.figures on real logs of the `rehab` binary (short walks) and on a
+small stability CSV: every figure is written, as a non-empty PNG.
+
+The binary is ``$REHAB_BIN``, else ``$CARGO_TARGET_DIR`` or ``./target``
+``/{debug,release}/rehab`` (the newer; ``cargo test`` builds the debug one), else it is
+built with ``cargo build --bin rehab``.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("matplotlib")
+
+from rehab import figures  # noqa: E402
+from rehab.log import read_metadata  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def _binary() -> Path:
+    if os.environ.get("REHAB_BIN"):
+        return Path(os.environ["REHAB_BIN"])
+    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    built = [target / p / "rehab" for p in ("release", "debug") if (target / p / "rehab").is_file()]
+    if built:
+        return max(built, key=lambda p: p.stat().st_mtime)
+    if shutil.which("cargo") is None:
+        pytest.skip("no rehab binary and no cargo")
+    subprocess.run(["cargo", "build", "-q", "--bin", "rehab"], cwd=ROOT, check=True)
+    return target / "debug" / "rehab"
+
+
+def _walk(exe: Path, out: Path, strategy: str, profile: str, steps: int) -> Path:
+    subprocess.run(
+        [str(exe), "walk", "--strategy", strategy, "--steps", str(steps), "--profile", profile, "--log", str(out)],
+        check=True,
+        capture_output=True,
+    )
+    return out
+
+
+def _is_png(path: Path) -> bool:
+    return path.is_file() and path.stat().st_size > 5000 and path.read_bytes()[:8] == PNG_MAGIC
+
+
+@pytest.fixture(scope="module")
+def logs(tmp_path_factory) -> Path:
+    exe = _binary()
+    d = tmp_path_factory.mktemp("logs")
+    sixty = "square:level=0.6,start=0,length=10"
+    _walk(exe, d / "tr_60.mcap", "tr", sixty, 3)
+    _walk(exe, d / "op_60.mcap", "op", sixty, 3)
+    _walk(exe, d / "op_patient.mcap", "op", "torque:rates=1.0,0.6,1.4", 3)
+    return d
+
+
+def test_walk_figures_from_a_directory(logs: Path, tmp_path: Path) -> None:
+    assert read_metadata(logs / "tr_60.mcap")["parameters"]["strategy"] == "tr"
+    written = figures.plot_log_figures(logs, tmp_path)
+    names = sorted(p.name for p in written)
+    assert names == ["fig3_5_cop_com_y.png", "fig7_rates.png", "fig8_com_xy.png", "fig9_planned_rate.png"]
+    for p in written:
+        assert _is_png(p), p
+
+
+def test_walk_figures_from_one_log(logs: Path, tmp_path: Path) -> None:
+    assert figures.main([str(logs / "op_patient.mcap"), "--out", str(tmp_path)]) == 0
+    for name in ("fig7_rates.png", "fig9_planned_rate.png", "fig3_5_cop_com_y.png"):
+        assert _is_png(tmp_path / name), name
+
+
+def test_stability_map_and_critical_losses(tmp_path: Path) -> None:
+    rows = ["strategy,level,length_s,outcome,critical_cop_loss_unaware_m,critical_cop_loss_aware_m"]
+    outcomes = ["stable", "helped", "fell", "infeasible"]
+    for s in ("tr", "op"):
+        for i, level in enumerate((0.5, 1.0)):
+            for j, length in enumerate((0.3, 1.0)):
+                o = outcomes[2 * i + j]
+                k = ",," if o == "infeasible" else f",{0.01 * (i + j):.4f},{0.02:.4f}"
+                rows.append(f"{s},{level},{length},{o}{k}")
+    (tmp_path / "stability.csv").write_text("\n".join(rows) + "\n")
+    assert figures.main(["stability", str(tmp_path)]) == 0
+    assert _is_png(tmp_path / "stability.png")
+    assert _is_png(tmp_path / "critical_cop_loss.png")
+
+
+def test_not_a_walk_log_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(ValueError):
+        figures.plot_log_figures(tmp_path, tmp_path)

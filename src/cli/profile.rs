@@ -1,0 +1,112 @@
+//! The `--profile` syntax of `rehab walk`: who drives the swing leg.
+//!
+//! - `nominal`: passive leg, nominal rate (1) injected;
+//! - `square:level=0.6,start=0.3,length=0.5`: the seed's protocol (section
+//!   IV-A), the target rate `level` during `[start, start + length)` s of
+//!   every single support, 1 elsewhere (fields as in `SquareWave::parse`);
+//! - `torque:rates=0.6,1.3,0.9[,gain=G]`: a patient pushing the swing leg
+//!   towards an intended rate per step (the last repeats), with the gain
+//!   `G` (N m s/rad, default [`DEFAULT_TORQUE_GAIN`]), through Eq. (5).
+use rehab_sim::lip::{Patient, SquareWave};
+
+/// Default gain of the torque patient (N m s/rad).
+pub const DEFAULT_TORQUE_GAIN: f64 = 40.0;
+
+/// Parses a `--profile` value.
+pub fn parse_profile(spec: &str) -> Result<Patient, String> {
+    let spec = spec.trim();
+    if spec == "nominal" {
+        return Ok(Patient::Nominal);
+    }
+    let (kind, rest) = spec.split_once(':').ok_or_else(|| {
+        format!("profile '{spec}': expected 'nominal', 'square:level=..,start=..,length=..' or 'torque:rates=..[,gain=..]'")
+    })?;
+    match kind.trim() {
+        "square" => SquareWave::parse(rest).map(Patient::Injected).map_err(|e| format!("profile '{spec}': {e}")),
+        "torque" => parse_torque(rest).map_err(|e| format!("profile '{spec}': {e}")),
+        other => Err(format!("profile '{spec}': unknown kind '{other}' (nominal, square, torque)")),
+    }
+}
+
+/// `rates=0.6,1.3,0.9,gain=40`: values without a key continue `rates`.
+fn parse_torque(rest: &str) -> Result<Patient, String> {
+    let mut rates = Vec::new();
+    let mut gain = DEFAULT_TORQUE_GAIN;
+    let mut in_rates = false;
+    for part in rest.split(',').map(str::trim) {
+        if part.is_empty() {
+            return Err("empty field".to_string());
+        }
+        let (key, value) = match part.split_once('=') {
+            Some((k, v)) => (Some(k.trim()), v.trim()),
+            None => (None, part),
+        };
+        let x: f64 = value.parse().map_err(|_| format!("'{value}' is not a number"))?;
+        if !(x.is_finite() && x > 0.0) {
+            return Err(format!("'{part}': must be finite and > 0"));
+        }
+        match key {
+            Some("rates") => {
+                in_rates = true;
+                rates.push(x);
+            }
+            Some("gain") => {
+                in_rates = false;
+                gain = x;
+            }
+            Some(other) => return Err(format!("unknown torque field '{other}' (rates, gain)")),
+            None if in_rates => rates.push(x),
+            None => return Err(format!("'{part}': a value outside 'rates=...'")),
+        }
+    }
+    if rates.is_empty() {
+        return Err("torque needs rates=r1,r2,...".to_string());
+    }
+    Ok(Patient::Torque { rates, gain })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn good_profiles() {
+        assert_eq!(parse_profile("nominal").unwrap(), Patient::Nominal);
+        assert_eq!(
+            parse_profile("square:level=0.6,start=0.3,length=0.5").unwrap(),
+            Patient::Injected(SquareWave { level: 0.6, start_s: 0.3, length_s: 0.5 })
+        );
+        assert_eq!(
+            parse_profile("torque:rates=0.6,1.3,0.9").unwrap(),
+            Patient::Torque { rates: vec![0.6, 1.3, 0.9], gain: DEFAULT_TORQUE_GAIN }
+        );
+        assert_eq!(
+            parse_profile("torque:rates=0.6,1.3,gain=12.5").unwrap(),
+            Patient::Torque { rates: vec![0.6, 1.3], gain: 12.5 }
+        );
+    }
+
+    #[test]
+    fn profile_syntax_errors_are_explained() {
+        let cases = [
+            ("", "expected 'nominal'"),
+            ("walk", "expected 'nominal'"),
+            ("sine:level=0.5", "unknown kind 'sine'"),
+            ("square:level=abc", "not a number"),
+            ("square:level=-1", "level must be > 0"),
+            ("square:speed=2", "unknown square-wave field"),
+            ("square:level", "expected key=value"),
+            ("torque:", "empty field"),
+            ("torque:gain=3", "torque needs rates"),
+            ("torque:rates=0.5,,1", "empty field"),
+            ("torque:rates=0.5,x", "not a number"),
+            ("torque:rates=0", "must be finite and > 0"),
+            ("torque:rates=1,gain=2,3", "outside 'rates"),
+            ("torque:rates=1,stiff=2", "unknown torque field"),
+        ];
+        for (spec, want) in cases {
+            let err = parse_profile(spec).unwrap_err();
+            assert!(err.contains(want), "{spec:?}: {err}");
+        }
+    }
+}

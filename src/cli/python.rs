@@ -1,0 +1,68 @@
+//! Calling `python -m rehab.figures` for the PNGs: the interpreter is
+//! `$REHAB_PYTHON`, else `.venv/bin/python` of the working directory or of
+//! the source tree, else `python3`; `python/` of the same tree is put on
+//! `PYTHONPATH`. Without matplotlib the command to run is printed instead.
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn roots() -> Vec<PathBuf> {
+    let mut r = Vec::new();
+    if let Ok(d) = std::env::current_dir() {
+        r.push(d);
+    }
+    r.push(PathBuf::from(env!("CARGO_MANIFEST_DIR")));
+    r
+}
+
+fn interpreter() -> (String, Option<PathBuf>) {
+    let tree = roots().into_iter().find(|r| r.join("python/rehab/figures.py").is_file());
+    if let Ok(p) = std::env::var("REHAB_PYTHON") {
+        return (p, tree);
+    }
+    for r in roots() {
+        let venv = r.join(".venv/bin/python");
+        if venv.is_file() {
+            return (venv.display().to_string(), tree);
+        }
+    }
+    ("python3".to_string(), tree)
+}
+
+fn command(python: &str, tree: &Option<PathBuf>) -> Command {
+    let mut c = Command::new(python);
+    if let Some(t) = tree {
+        let p = t.join("python");
+        let old = std::env::var("PYTHONPATH").unwrap_or_default();
+        c.env("PYTHONPATH", if old.is_empty() { p.display().to_string() } else { format!("{}:{old}", p.display()) });
+    }
+    c
+}
+
+/// Runs `python -m rehab.figures ARGS`; `Ok(false)` (with the command
+/// printed on stderr) when no interpreter with matplotlib is found.
+pub fn figures(args: &[&str]) -> Result<bool, String> {
+    let (python, tree) = interpreter();
+    let usable = command(&python, &tree)
+        .args(["-c", "import matplotlib, rehab.figures"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    if !usable {
+        eprintln!("no python with matplotlib and rehab found (set REHAB_PYTHON); run: python -m rehab.figures {}", args.join(" "));
+        return Ok(false);
+    }
+    let status = command(&python, &tree)
+        .args(["-m", "rehab.figures"])
+        .args(args)
+        .status()
+        .map_err(|e| format!("cannot run {python}: {e}"))?;
+    if !status.success() {
+        return Err(format!("python -m rehab.figures {} failed ({status})", args.join(" ")));
+    }
+    Ok(true)
+}
+
+/// `path` as an argument.
+pub fn arg(path: &Path) -> String {
+    path.display().to_string()
+}

@@ -1,0 +1,394 @@
+//! `rehab walk`: one walk of the controller on a plant (for now the reduced
+//! LIP plant of `rehab_sim::lip`), a progress line per step on stderr, an
+//! optional JSON summary on stdout and an optional MCAP log (`--log`) of
+//! every tick (`/telemetry`, `/sensors`, `/events`, see `records`) with
+//! the run's parameters as metadata. The same command gives the same log
+//! bytes: the log holds controller time only, never wall-clock time.
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+use rehab_core::controller::flags;
+use rehab_core::gait::GaitParams;
+use rehab_core::reference::Strategy;
+use rehab_hal::log::{Dropped, Event, EventKind, LogConfig, Logger, Producer, Record};
+use rehab_sim::lip::{run_walk_with, FallReason, TickData, WalkConfig, WalkReport};
+
+use super::profile::parse_profile;
+use super::records::{phase_name, time_ns, SensorsRecord, TickRecord};
+
+/// Which plant runs the controller.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PlantKind {
+    /// The reduced plant: LIP with the CoP saturated to the feet.
+    Lip,
+    /// The full-body rapier3d plant (not wired to the controller yet).
+    Rapier,
+}
+
+/// TR or OP on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum StrategyArg {
+    /// Online planning (Problem 1 at every tick).
+    Op,
+    /// Time rescaling of the nominal gait (Eqs. 9-10).
+    Tr,
+}
+
+impl StrategyArg {
+    /// The controller's strategy.
+    pub fn strategy(self) -> Strategy {
+        match self {
+            StrategyArg::Op => Strategy::OnlinePlanning,
+            StrategyArg::Tr => Strategy::TimeRescaling,
+        }
+    }
+    /// `op` or `tr`.
+    pub fn name(self) -> &'static str {
+        match self {
+            StrategyArg::Op => "op",
+            StrategyArg::Tr => "tr",
+        }
+    }
+}
+
+#[derive(Args, Clone, Debug)]
+pub struct WalkArgs {
+    /// Plant: `lip` (reduced) or `rapier` (full body, not available yet).
+    #[arg(long, value_enum, default_value_t = PlantKind::Lip)]
+    pub plant: PlantKind,
+    /// Reference strategy.
+    #[arg(long, value_enum, default_value_t = StrategyArg::Op)]
+    pub strategy: StrategyArg,
+    /// Number of steps.
+    #[arg(long, default_value_t = 10)]
+    pub steps: usize,
+    /// `nominal`, `square:level=0.6,start=0.3,length=0.5` or
+    /// `torque:rates=0.6,1.3,0.9[,gain=G]`.
+    #[arg(long, default_value = "nominal")]
+    pub profile: String,
+    /// Loss of reachable CoP per side of the plant's feet (m; negative: more reach).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub loss: f64,
+    /// Shrink the controller's polygon by the loss too (the planner knows it).
+    #[arg(long)]
+    pub planner_aware: bool,
+    /// Print one JSON summary on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Write an MCAP log of every tick.
+    #[arg(long)]
+    pub log: Option<PathBuf>,
+}
+
+/// What defines a walk (what the log's `parameters` metadata holds).
+#[derive(Clone, Debug, PartialEq)]
+pub struct WalkSpec {
+    /// Plant.
+    pub plant: PlantKind,
+    /// Strategy.
+    pub strategy: StrategyArg,
+    /// Steps.
+    pub steps: usize,
+    /// Profile text.
+    pub profile: String,
+    /// Reachable CoP loss per side (m).
+    pub loss_m: f64,
+    /// Whether the controller's polygon is shrunk by the loss.
+    pub planner_aware: bool,
+}
+
+/// Most steps of a walk.
+pub const MAX_STEPS: usize = 1000;
+
+impl WalkSpec {
+    /// The spec of `rehab walk` arguments.
+    pub fn of_args(a: &WalkArgs) -> Self {
+        Self { plant: a.plant, strategy: a.strategy, steps: a.steps, profile: a.profile.clone(), loss_m: a.loss, planner_aware: a.planner_aware }
+    }
+
+    /// The reduced plant's walk, or why not.
+    pub fn config(&self) -> Result<WalkConfig, String> {
+        if self.plant == PlantKind::Rapier {
+            return Err("--plant rapier: the full-body plant is not available yet for walks; use --plant lip".to_string());
+        }
+        if self.steps == 0 || self.steps > MAX_STEPS {
+            return Err(format!("--steps must be in 1..={MAX_STEPS}, got {}", self.steps));
+        }
+        let patient = parse_profile(&self.profile)?;
+        let gait = GaitParams::default();
+        let half = 0.5 * (gait.foot.max[1] - gait.foot.min[1]);
+        if !(self.loss_m.is_finite() && self.loss_m > -0.05 && self.loss_m < half) {
+            return Err(format!("--loss must be a number of metres in (-0.05, {half}), got {}", self.loss_m));
+        }
+        let gait = if self.planner_aware {
+            let margin = gait.cop_margin_m + self.loss_m;
+            if margin < 0.0 {
+                return Err(format!("--planner-aware with --loss {}: the controller's margin {} m would be negative", self.loss_m, margin));
+            }
+            GaitParams { cop_margin_m: margin, ..gait }
+        } else {
+            gait
+        };
+        Ok(WalkConfig { steps: self.steps, strategy: self.strategy.strategy(), patient, gait, reachable_loss_m: self.loss_m, ..WalkConfig::default() })
+    }
+
+    /// The metadata of a log of this walk.
+    pub fn metadata(&self) -> BTreeMap<String, String> {
+        let mut m = BTreeMap::new();
+        m.insert("plant".into(), "lip".into());
+        m.insert("strategy".into(), self.strategy.name().into());
+        m.insert("steps".into(), self.steps.to_string());
+        m.insert("profile".into(), self.profile.clone());
+        m.insert("loss_m".into(), format!("{:?}", self.loss_m));
+        m.insert("planner_aware".into(), self.planner_aware.to_string());
+        m.insert("rehab_version".into(), env!("CARGO_PKG_VERSION").into());
+        m.insert("dt_s".into(), "0.001".into());
+        m
+    }
+
+    /// Back from a log's metadata.
+    pub fn from_metadata(m: &BTreeMap<String, String>) -> Result<Self, String> {
+        let get = |k: &str| m.get(k).ok_or_else(|| format!("log metadata has no '{k}'"));
+        let strategy = match get("strategy")?.as_str() {
+            "op" => StrategyArg::Op,
+            "tr" => StrategyArg::Tr,
+            s => return Err(format!("log metadata: unknown strategy '{s}'")),
+        };
+        if get("plant")? != "lip" {
+            return Err("log metadata: only lip-plant logs can be replayed".into());
+        }
+        Ok(Self {
+            plant: PlantKind::Lip,
+            strategy,
+            steps: get("steps")?.parse().map_err(|_| "log metadata: bad steps")?,
+            profile: get("profile")?.clone(),
+            loss_m: get("loss_m")?.parse().map_err(|_| "log metadata: bad loss_m")?,
+            planner_aware: get("planner_aware")? == "true",
+        })
+    }
+}
+
+/// A fall in words.
+pub fn fall_reason(f: &Option<FallReason>) -> Option<String> {
+    f.map(|f| match f {
+        FallReason::TouchdownCapture(d) => format!("touchdown_capture: DCM {d:.4} m outside the feet at touchdown"),
+        FallReason::FinalCapture(d) => format!("final_capture: DCM {d:.4} m outside the feet at the end"),
+        FallReason::Diverged => "diverged: DCM more than 0.5 m from the support".to_string(),
+    })
+}
+
+/// A message of at most 64 bytes built on the stack.
+struct StackText {
+    buf: [u8; 64],
+    len: usize,
+}
+
+impl std::fmt::Write for StackText {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        for &b in s.as_bytes() {
+            if self.len < self.buf.len() {
+                self.buf[self.len] = b;
+                self.len += 1;
+            }
+        }
+        Ok(())
+    }
+}
+
+fn event(time_s: f64, kind: EventKind, args: std::fmt::Arguments<'_>) -> Event {
+    let mut t = StackText { buf: [0; 64], len: 0 };
+    let _ = t.write_fmt(args);
+    Event::new(time_ns(time_s), kind, std::str::from_utf8(&t.buf[..t.len]).unwrap_or(""))
+}
+
+/// Queues a record; the simulation is not real time, so a full queue
+/// waits for the writer thread instead of dropping (the file must not
+/// depend on thread timing).
+fn log<R: Record>(p: &mut Producer<R>, r: &R) -> bool {
+    for _ in 0..1_000_000 {
+        match p.try_log(r) {
+            Ok(()) => return true,
+            Err(Dropped::QueueFull) => std::thread::sleep(std::time::Duration::from_micros(50)),
+            Err(Dropped::Closed) => return false,
+        }
+    }
+    false
+}
+
+/// The MCAP side of a walk.
+struct WalkLog {
+    logger: Logger,
+    ticks: Producer<TickRecord>,
+    sensors: Producer<SensorsRecord>,
+    events: Producer<Event>,
+    last_phase: &'static str,
+    last_fallback: u32,
+    fell: bool,
+    lost: bool,
+}
+
+impl WalkLog {
+    fn create(path: &std::path::Path, spec: &WalkSpec) -> Result<Self, String> {
+        let config = LogConfig { queue_capacity: 8192, metadata: spec.metadata(), ..LogConfig::default() };
+        let logger = Logger::create(path, &config).map_err(|e| format!("cannot log to {}: {e}", path.display()))?;
+        let ticks = logger.channel::<TickRecord>().map_err(|e| e.to_string())?;
+        let sensors = logger.channel::<SensorsRecord>().map_err(|e| e.to_string())?;
+        let events = logger.channel::<Event>().map_err(|e| e.to_string())?;
+        Ok(Self { logger, ticks, sensors, events, last_phase: "", last_fallback: 0, fell: false, lost: false })
+    }
+
+    fn tick(&mut self, d: &TickData<'_>) {
+        let t = d.telemetry;
+        let mut ok = log(&mut self.sensors, &SensorsRecord::new(t.time_s, d.sensors));
+        ok &= log(&mut self.ticks, &TickRecord::new(t, d.commands, &d.plant));
+        let phase = phase_name(t.phase);
+        if phase != self.last_phase {
+            let e = event(t.time_s, EventKind::PhaseChange, format_args!("step {} {} (support {:?})", t.step, phase, t.support));
+            ok &= log(&mut self.events, &e);
+            self.last_phase = phase;
+        }
+        let fallback = t.flags & (flags::PLANNER_FALLBACK | flags::DOUBLE_SUPPORT_FALLBACK | flags::SENSOR_FAULT | flags::ADMITTANCE_FAULT);
+        if fallback & !self.last_fallback != 0 {
+            let e = event(t.time_s, EventKind::Fallback, format_args!("step {} flags {:#x}", t.step, fallback));
+            ok &= log(&mut self.events, &e);
+        }
+        self.last_fallback = fallback;
+        if let (Some(f), false) = (d.fall, self.fell) {
+            self.fell = true;
+            ok &= log(&mut self.events, &event(t.time_s, EventKind::Fall, format_args!("{f:?}")));
+        }
+        self.lost |= !ok;
+    }
+
+    fn finish(mut self, report: &WalkReport) -> Result<(), String> {
+        if let (Some(f), false) = (report.fall, self.fell) {
+            let t = report.ticks as f64 * 0.001;
+            self.lost |= !log(&mut self.events, &event(t, EventKind::Fall, format_args!("{f:?}")));
+        }
+        let mut result = BTreeMap::new();
+        result.insert("steps_completed".to_string(), report.steps_completed.to_string());
+        result.insert("fell".to_string(), report.fell().to_string());
+        result.insert("fall_reason".to_string(), fall_reason(&report.fall).unwrap_or_default());
+        result.insert("max_cop_excess_m".to_string(), format!("{:?}", report.max_cop_excess_m));
+        result.insert("ticks".to_string(), report.ticks.to_string());
+        self.logger.write_metadata("result", result).map_err(|e| e.to_string())?;
+        let summary = self.logger.finish().map_err(|e| e.to_string())?;
+        if self.lost || summary.dropped() > 0 {
+            return Err(format!("the log lost {} records", summary.dropped()));
+        }
+        Ok(())
+    }
+}
+
+/// Runs a walk of `spec`, logging to `log` if given, with a progress line
+/// per step on stderr if `progress`.
+pub fn walk(spec: &WalkSpec, log: Option<&std::path::Path>, progress: bool) -> Result<WalkReport, String> {
+    let cfg = spec.config()?;
+    let mut sink = match log {
+        Some(p) => Some(WalkLog::create(p, spec)?),
+        None => None,
+    };
+    let nominal = cfg.gait.single_support_s;
+    let report = run_walk_with(&cfg, &mut |d| {
+        if let Some(s) = sink.as_mut() {
+            s.tick(d);
+        }
+        if let (Some(s), true) = (d.step_done, progress) {
+            eprintln!(
+                "step {:>3}/{}: {:.3} s ({:+.0} % of nominal), end-state error {:.4}",
+                s.step,
+                cfg.steps,
+                s.duration_s,
+                100.0 * (s.duration_s / nominal - 1.0),
+                s.end_state_error
+            );
+        }
+    })?;
+    if let Some(s) = sink {
+        s.finish(&report)?;
+    }
+    Ok(report)
+}
+
+/// The `--json` summary.
+pub fn summary_json(spec: &WalkSpec, r: &WalkReport) -> serde_json::Value {
+    serde_json::json!({
+        "plant": "lip",
+        "strategy": spec.strategy.name(),
+        "profile": spec.profile,
+        "loss_m": spec.loss_m,
+        "planner_aware": spec.planner_aware,
+        "steps_requested": spec.steps,
+        "steps_completed": r.steps_completed,
+        "fell": r.fell(),
+        "fall_reason": fall_reason(&r.fall),
+        "max_cop_excess_m": r.max_cop_excess_m,
+        "end_state_errors_m": r.steps.iter().map(|s| s.end_state_error).collect::<Vec<_>>(),
+        "step_durations_s": r.steps.iter().map(|s| s.duration_s).collect::<Vec<_>>(),
+        "step_cop_excess_m": r.steps.iter().map(|s| s.max_cop_excess_m).collect::<Vec<_>>(),
+        "ticks": r.ticks,
+        "fallback_ticks": r.fallback_ticks,
+        "tick_max_ns": r.tick_max_ns,
+        "tick_median_ns": r.tick_median_ns,
+    })
+}
+
+pub fn run(a: &WalkArgs) -> Result<(), String> {
+    let spec = WalkSpec::of_args(a);
+    let report = walk(&spec, a.log.as_deref(), true)?;
+    eprintln!(
+        "{} steps of {}, {}; max reference CoP excess {:.4} m; tick median {} ns, max {} ns",
+        report.steps_completed,
+        spec.steps,
+        fall_reason(&report.fall).unwrap_or_else(|| "no fall".into()),
+        report.max_cop_excess_m,
+        report.tick_median_ns,
+        report.tick_max_ns
+    );
+    if a.json {
+        println!("{}", summary_json(&spec, &report));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        walk: WalkArgs,
+    }
+
+    fn spec(args: &[&str]) -> Result<WalkSpec, String> {
+        let cli = Cli::try_parse_from(std::iter::once("walk").chain(args.iter().copied())).map_err(|e| e.to_string())?;
+        let s = WalkSpec::of_args(&cli.walk);
+        s.config()?;
+        Ok(s)
+    }
+
+    #[test]
+    fn parses_a_walk() {
+        let s = spec(&["--strategy", "tr", "--steps", "3", "--profile", "square:level=0.6,start=0.3,length=0.5", "--loss", "-0.01"]).unwrap();
+        assert_eq!(s.strategy, StrategyArg::Tr);
+        assert_eq!(s.steps, 3);
+        assert_eq!(s.loss_m, -0.01);
+        assert_eq!(WalkSpec::from_metadata(&s.metadata()).unwrap(), s);
+    }
+
+    #[test]
+    fn bad_arguments_are_explained() {
+        assert!(spec(&["--plant", "rapier"]).unwrap_err().contains("not available yet"));
+        assert!(spec(&["--plant", "mujoco"]).is_err());
+        assert!(spec(&["--strategy", "fast"]).is_err());
+        assert!(spec(&["--steps", "0"]).unwrap_err().contains("--steps"));
+        assert!(spec(&["--loss", "0.2"]).unwrap_err().contains("--loss"));
+        assert!(spec(&["--loss", "-0.01", "--planner-aware"]).unwrap_err().contains("negative"));
+        assert!(spec(&["--profile", "square:level=0"]).unwrap_err().contains("level must be > 0"));
+        assert!(spec(&["--profile", "torque:rates="]).unwrap_err().contains("not a number"));
+    }
+}

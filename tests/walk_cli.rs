@@ -1,0 +1,110 @@
+//! The `rehab walk`, `rehab replay` and `rehab stability` commands, run as
+//! a user would (the built binary): argument errors, log determinism,
+//! replay, and a small stability grid.
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn rehab(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rehab")).args(args).output().expect("run rehab")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rehab-walk-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn profile_and_plant_errors_exit_2_with_a_message() {
+    for (args, want) in [
+        (&["walk", "--profile", "square:level=zero"][..], "not a number"),
+        (&["walk", "--profile", "sine:level=0.5"][..], "unknown kind"),
+        (&["walk", "--profile", "torque:gain=2"][..], "torque needs rates"),
+        (&["walk", "--plant", "rapier"][..], "not available yet"),
+        (&["stability", "--plant", "rapier", "--out", "/tmp/x"][..], "not available yet"),
+        (&["stability", "--levels", "1:0.5:0.1", "--out", "/tmp/x"][..], "first <= last"),
+        (&["replay", "/nonexistent/run.mcap"][..], "cannot read"),
+    ] {
+        let o = rehab(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn same_command_same_log_bytes_and_replay_is_exact() {
+    let d = scratch("log");
+    let (a, b) = (d.join("a.mcap"), d.join("b.mcap"));
+    for (path, json) in [(&a, true), (&b, false)] {
+        let mut args = vec!["walk", "--strategy", "op", "--steps", "2", "--profile", "square:level=0.6,start=0.2,length=0.4", "--log", path.to_str().unwrap()];
+        if json {
+            args.push("--json");
+        }
+        let o = rehab(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        if json {
+            let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+            assert_eq!(v["steps_completed"], 2);
+            assert_eq!(v["end_state_errors_m"].as_array().unwrap().len(), 2);
+            assert_eq!(v["step_durations_s"].as_array().unwrap().len(), 2);
+            for key in ["fell", "fall_reason", "max_cop_excess_m", "tick_max_ns", "tick_median_ns"] {
+                assert!(v.get(key).is_some(), "{key} missing");
+            }
+            // The progress lines: one per step.
+            assert_eq!(String::from_utf8_lossy(&o.stderr).matches("end-state error").count(), 2);
+        }
+    }
+    let (x, y) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    assert!(x.len() > 10_000, "{} bytes", x.len());
+    assert!(x == y, "two runs of the same command wrote different logs");
+
+    let o = rehab(&["replay", a.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["max_abs_diff"], 0.0);
+    assert_eq!(v["text_mismatches"], 0);
+    assert!(v["ticks"].as_u64().unwrap() > 2000);
+}
+
+#[test]
+fn small_stability_grid_writes_a_well_formed_csv() {
+    let d = scratch("grid");
+    let o = rehab(&[
+        "stability", "--strategy", "both", "--levels", "0.5:1.0:0.5", "--lengths", "0.3:1.0:0.7", "--steps", "2", "--jobs", "2",
+        "--critical-cop-loss", "--no-png", "--out", d.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(d.join("stability.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("strategy,level,length_s,outcome,critical_cop_loss_unaware_m,critical_cop_loss_aware_m"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 8, "{csv}");
+    let mut seen = Vec::new();
+    for r in &rows {
+        assert_eq!(r.len(), 6, "{r:?}");
+        assert!(r[0] == "tr" || r[0] == "op");
+        let (level, length): (f64, f64) = (r[1].parse().unwrap(), r[2].parse().unwrap());
+        assert!([0.5, 1.0].contains(&level) && [0.3, 1.0].contains(&length), "{r:?}");
+        seen.push((r[0], r[1], r[2]));
+        if level * length > 0.95 {
+            assert_eq!(r[3], "infeasible");
+            assert_eq!((r[4], r[5]), ("", ""));
+        } else {
+            assert!(["stable", "helped", "fell"].contains(&r[3]), "{r:?}");
+            for k in &r[4..] {
+                let k: f64 = k.parse().unwrap();
+                assert!((0.0..=0.05).contains(&k), "{r:?}");
+            }
+            // The outcome and the unaware bisection run the same walk at loss 0:
+            // a cell that falls there has a critical loss of 0.
+            if r[3] != "stable" {
+                assert_eq!(r[4].parse::<f64>().unwrap(), 0.0, "{r:?}");
+            }
+        }
+    }
+    seen.sort();
+    seen.dedup();
+    assert_eq!(seen.len(), 8, "every cell once");
+}
