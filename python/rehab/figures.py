@@ -7,7 +7,8 @@ and the map of ``rehab stability``, written as PNG (matplotlib, Agg).
 - ``fig3_5_cop_com_y.png`` (seed Figs. 3 and 5): reference CoP ``u_y``,
   reference CoM ``c_y`` and measured CoM ``c_y`` over one single support,
   with the support-foot limits, TR left and OP right (logs with a square
-  profile, the same for both strategies; level 0.6 preferred);
+  profile, the same for both strategies; level 0.6 preferred); a second
+  row shows X, where the reduced plant's TR reference leaves the sole;
 - ``fig7_rates.png`` (Fig. 7): planned and target rate over one single
   support with the feasible rate bounds (an OP log, torque profile
   preferred, step 6 when there is one);
@@ -101,11 +102,13 @@ def _title(w: Walk) -> str:
 
 
 def fig_cop_com_y(walks: Dict[str, Walk], out: Path, step: int = 3) -> Path:
-    """Seed Figs. 3 and 5: Y of the reference CoP, reference and measured CoM."""
+    """Seed Figs. 3 and 5: Y (top row, as in the seed) and X (bottom row) of
+    the reference CoP, reference CoM and measured CoM over one single
+    support, with the support foot's limits; TR left, OP right."""
     plt = _plt()
     keys = [k for k in ("tr", "op") if k in walks]
-    fig, axes = plt.subplots(1, len(keys), figsize=(6.5 * len(keys), 4.8), squeeze=False)
-    for ax, k in zip(axes[0], keys):
+    fig, axes = plt.subplots(2, len(keys), figsize=(6.5 * len(keys), 8.5), squeeze=False)
+    for col, k in enumerate(keys):
         w = walks[k]
         t = w["t"]
         s = _pick_step(w, step)
@@ -113,23 +116,26 @@ def fig_cop_com_y(walks: Dict[str, Walk], out: Path, step: int = 3) -> Path:
             continue
         _, a, b = s
         time = t["time_s"][a:b] - t["time_s"][a]
-        ax.plot(time, 100 * t["reference_cop"][a:b, 1], color="tab:green", label="reference CoP $u_y$")
-        ax.plot(time, 100 * t["reference_state"][a:b, 1], color="tab:blue", label="reference CoM $c_y^*$")
-        ax.plot(time, 100 * t["plant_com"][a:b, 0 + 1], color="tab:red", ls="--", label="measured CoM $c_y$")
         box = t["plant_support_box"][a]
-        for y in (box[1], box[3]):
-            ax.axhline(100 * y, color="k", lw=1.2)
-        ax.plot([], [], color="k", lw=1.2, label="support foot limits")
         excess = float(np.max(t["reference_cop_excess_m"][a:b]))
-        ax.set_title(f"{'Fig. 3' if k == 'tr' else 'Fig. 5'}: {_title(w)}, step {s[0]}\n"
-                     f"max reference CoP excess {100 * excess:.2f} cm")
-        ax.set_xlabel("time since the start of the single support (s)")
-        ax.set_ylabel("Y, world (cm)")
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize=8)
+        for row, (i, axis) in enumerate(((1, "Y"), (0, "X"))):
+            ax = axes[row][col]
+            ax.plot(time, 100 * t["reference_cop"][a:b, i], color="tab:green", label=f"reference CoP $u_{axis.lower()}$")
+            ax.plot(time, 100 * t["reference_state"][a:b, i], color="tab:blue", label=f"reference CoM ${axis.lower()}^*$")
+            ax.plot(time, 100 * t["plant_com"][a:b, i], color="tab:red", ls="--", label=f"measured CoM ${axis.lower()}$")
+            for lim in (box[i], box[i + 2]):
+                ax.axhline(100 * lim, color="k", lw=1.2)
+            ax.plot([], [], color="k", lw=1.2, label="support foot limits")
+            fig_name = "Fig. 3" if k == "tr" else "Fig. 5"
+            head = f"{fig_name}: {_title(w)}, step {s[0]}\nmax reference CoP excess {100 * excess:.2f} cm" if row == 0 else f"the same along X"
+            ax.set_title(head)
+            ax.set_xlabel("time since the start of the single support (s)")
+            ax.set_ylabel(f"{axis}, world (cm)")
+            ax.grid(True, alpha=0.3)
+            ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     path = out / "fig3_5_cop_com_y.png"
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
 

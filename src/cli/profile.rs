@@ -6,11 +6,12 @@
 //!   every single support, 1 elsewhere (fields as in `SquareWave::parse`);
 //! - `torque:rates=0.6,1.3,0.9[,gain=G]`: a patient pushing the swing leg
 //!   towards an intended rate per step (the last repeats), with the gain
-//!   `G` (N m s/rad, default [`DEFAULT_TORQUE_GAIN`]), through Eq. (5).
+//!   `G` (N m s/rad, default [`DEFAULT_TORQUE_GAIN`], about the largest the
+//!   plant's explicit swing-leg integration takes at 1 kHz), through Eq. (5).
 use rehab_sim::lip::{Patient, SquareWave};
 
 /// Default gain of the torque patient (N m s/rad).
-pub const DEFAULT_TORQUE_GAIN: f64 = 40.0;
+pub const DEFAULT_TORQUE_GAIN: f64 = 1000.0;
 
 /// Parses a `--profile` value.
 pub fn parse_profile(spec: &str) -> Result<Patient, String> {

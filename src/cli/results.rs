@@ -24,7 +24,7 @@ use super::walk::{walk, PlantKind, StrategyArg, WalkSpec};
 /// The profile of the 60 % walks: the whole single support at 0.6.
 pub const SIXTY: &str = "square:level=0.6,start=0,length=10";
 /// The intended rates of the patient walk (the last repeats).
-pub const PATIENT: &str = "torque:rates=1.0,0.6,1.5,0.8,1.4,0.6,1.2,0.7,1.5,1.0";
+pub const PATIENT: &str = "torque:rates=1.0,0.6,1.5,0.8,1.4,0.6,1.2,0.7,1.5,1.0,gain=1000";
 
 #[derive(Args, Clone, Debug)]
 pub struct ResultsArgs {
@@ -341,7 +341,7 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
          {:e} over {} (TR 60 %), {:e} over {} (patient walk); text mismatches {}.\n\
          - Controller tick on this machine (build profile of this binary, {}): median {} ns, max {} ns (OP 60 % walk); \
          median {} ns, max {} ns (patient walk). Tick times are wall-clock and vary with the load.\n\
-         - Stability grid, both strategies, {} x {} cells each ({} walks per cell for stable ones, 2 otherwise), {} threads: \
+         - Stability grid, both strategies, {} x {} cells each (1 walk per stable cell, 2 otherwise), {} threads: \
          **{:.1} s** wall (target: < 60 s); with the second map at {} mm: {:.1} s.{}\n",
         if same { "byte-identical" } else { "DIFFERENT" },
         rep_op.max_abs_diff,
@@ -358,7 +358,6 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
         pat.tick_max_ns,
         levels.len(),
         lengths.len(),
-        1,
         timing0.jobs,
         timing0.outcome_s,
         (1000.0 * a.extra_loss).round(),
