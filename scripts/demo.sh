@@ -1,6 +1,37 @@
 #!/usr/bin/env bash
-# The main job: the demo of what the project does today, from a fresh checkout.
+# The main job, from a fresh checkout: the planner demo, then a 10-step
+# patient-driven walk on the reduced plant (the best simulator wired to the
+# controller today), logged to out/walk.mcap, with the seed's figures.
+# Installs what it needs: a release build, and a .venv with the Python side.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mkdir -p out
-cargo run --release --locked --quiet -- plan --level 0.6
+cargo build --release --locked --quiet --bin rehab
+bin=./target/release/rehab
+
+echo "== 1. The planner: one single support replanned at 1 kHz, target velocity down to 60 %"
+$bin plan --level 0.6
+
+echo
+echo "== 2. A 10-step walk driven by a patient whose intended velocity varies from 60 % to 150 %"
+$bin walk --plant lip --strategy op --steps 10 \
+  --profile torque:rates=1.0,0.6,0.6,1.3,1.5,0.7,1.0,1.4,0.65,1.0 \
+  --log out/walk.mcap --json > out/walk.json
+echo "summary: out/walk.json; log: out/walk.mcap (open it in Foxglove, or rehab.read_log in Python)"
+
+echo
+echo "== 3. The same 60 % square wave under TR and OP (the seed's Figs. 3 and 5)"
+for s in tr op; do
+  $bin walk --plant lip --strategy $s --steps 10 --profile square:level=0.6,start=0.0,length=2.0 \
+    --log out/square60_$s.mcap --json > out/square60_$s.json
+done
+
+echo
+echo "== 4. Figures"
+if [ ! -x .venv/bin/python ]; then
+  python3 -m venv .venv
+fi
+.venv/bin/pip install --quiet --disable-pip-version-check -r python/requirements-test.txt
+.venv/bin/pip install --quiet --disable-pip-version-check --force-reinstall --no-deps .
+.venv/bin/python -m rehab.figures out --out out/figures
+echo "figures in out/figures"
