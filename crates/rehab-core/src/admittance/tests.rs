@@ -1,3 +1,4 @@
+//! Tests of the parent module, compiled only under `#[cfg(test)]` (see its `mod tests;`).
 use super::*;
 use crate::lip::AxisState;
 

@@ -1,3 +1,4 @@
+//! Tests of the parent module, compiled only under `#[cfg(test)]` (see its `mod tests;`).
 use super::*;
 
 const P: [f64; JOINTS] = [0.1, -0.4, 0.6, 0.0, 0.2, -0.1];

@@ -1,3 +1,4 @@
+//! Tests of the parent module, compiled only under `#[cfg(test)]` (see its `mod tests;`).
 //! Unit tests of the kinematics on the note's joint table (fixture model).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 

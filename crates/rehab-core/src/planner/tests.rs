@@ -1,3 +1,4 @@
+//! Tests of the parent module, compiled only under `#[cfg(test)]` (see its `mod tests;`).
 //! Golden vectors of `notes/planner.md` (w = 3.3 unless noted) and the
 //! planner's contracts on them.
 use super::*;
