@@ -12,7 +12,7 @@ use clap::{Args, ValueEnum};
 use rehab_core::controller::flags;
 use rehab_core::gait::GaitParams;
 use rehab_core::reference::Strategy;
-use rehab_hal::log::{Dropped, Event, EventKind, LogConfig, Logger, Producer, Record};
+use rehab_hal::log::{Event, EventKind, LogConfig, Logger, Producer, Record};
 use rehab_sim::lip::{run_walk_with, FallReason, TickData, WalkConfig, WalkReport};
 
 use super::profile::parse_profile;
@@ -203,16 +203,19 @@ fn event(time_s: f64, kind: EventKind, args: std::fmt::Arguments<'_>) -> Event {
     Event::new(time_ns(time_s), kind, std::str::from_utf8(&t.buf[..t.len]).unwrap_or(""))
 }
 
-/// Queues a record; the simulation is not real time, so a full queue
-/// waits for the writer thread instead of dropping (the file must not
-/// depend on thread timing).
+/// Records each channel's queue holds.
+const QUEUE_CAPACITY: usize = 8192;
+
+/// Queues a record. The simulation is not real time, so a full queue waits
+/// for the writer thread instead of dropping, and waits before `try_log`
+/// so that no refusal is ever counted: the file (whose summary holds the
+/// drop counts) must not depend on thread timing.
 fn log<R: Record>(p: &mut Producer<R>, r: &R) -> bool {
-    for _ in 0..1_000_000 {
-        match p.try_log(r) {
-            Ok(()) => return true,
-            Err(Dropped::QueueFull) => std::thread::sleep(std::time::Duration::from_micros(50)),
-            Err(Dropped::Closed) => return false,
+    for _ in 0..10_000_000 {
+        if p.pending() < QUEUE_CAPACITY {
+            return p.try_log(r).is_ok();
         }
+        std::thread::sleep(std::time::Duration::from_micros(20));
     }
     false
 }
@@ -231,7 +234,7 @@ struct WalkLog {
 
 impl WalkLog {
     fn create(path: &std::path::Path, spec: &WalkSpec) -> Result<Self, String> {
-        let config = LogConfig { queue_capacity: 8192, metadata: spec.metadata(), ..LogConfig::default() };
+        let config = LogConfig { queue_capacity: QUEUE_CAPACITY, metadata: spec.metadata(), ..LogConfig::default() };
         let logger = Logger::create(path, &config).map_err(|e| format!("cannot log to {}: {e}", path.display()))?;
         let ticks = logger.channel::<TickRecord>().map_err(|e| e.to_string())?;
         let sensors = logger.channel::<SensorsRecord>().map_err(|e| e.to_string())?;
