@@ -5,7 +5,10 @@ use std::path::PathBuf;
 use std::process::{Command, Output};
 
 fn rehab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rehab")).args(args).output().expect("run rehab")
+    Command::new(env!("CARGO_BIN_EXE_rehab"))
+        .args(args)
+        .output()
+        .expect("run rehab")
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -18,12 +21,24 @@ fn scratch(name: &str) -> PathBuf {
 #[test]
 fn profile_and_plant_errors_exit_2_with_a_message() {
     for (args, want) in [
-        (&["walk", "--profile", "square:level=zero"][..], "not a number"),
+        (
+            &["walk", "--profile", "square:level=zero"][..],
+            "not a number",
+        ),
         (&["walk", "--profile", "sine:level=0.5"][..], "unknown kind"),
-        (&["walk", "--profile", "torque:gain=2"][..], "torque needs rates"),
+        (
+            &["walk", "--profile", "torque:gain=2"][..],
+            "torque needs rates",
+        ),
         (&["walk", "--plant", "rapier"][..], "not available yet"),
-        (&["stability", "--plant", "rapier", "--out", "/tmp/x"][..], "not available yet"),
-        (&["stability", "--levels", "1:0.5:0.1", "--out", "/tmp/x"][..], "first <= last"),
+        (
+            &["stability", "--plant", "rapier", "--out", "/tmp/x"][..],
+            "not available yet",
+        ),
+        (
+            &["stability", "--levels", "1:0.5:0.1", "--out", "/tmp/x"][..],
+            "first <= last",
+        ),
         (&["replay", "/nonexistent/run.mcap"][..], "cannot read"),
     ] {
         let o = rehab(args);
@@ -38,7 +53,17 @@ fn same_command_same_log_bytes_and_replay_is_exact() {
     let d = scratch("log");
     let (a, b) = (d.join("a.mcap"), d.join("b.mcap"));
     for (path, json) in [(&a, true), (&b, false)] {
-        let mut args = vec!["walk", "--strategy", "op", "--steps", "2", "--profile", "square:level=0.6,start=0.2,length=0.4", "--log", path.to_str().unwrap()];
+        let mut args = vec![
+            "walk",
+            "--strategy",
+            "op",
+            "--steps",
+            "2",
+            "--profile",
+            "square:level=0.6,start=0.2,length=0.4",
+            "--log",
+            path.to_str().unwrap(),
+        ];
         if json {
             args.push("--json");
         }
@@ -49,11 +74,22 @@ fn same_command_same_log_bytes_and_replay_is_exact() {
             assert_eq!(v["steps_completed"], 2);
             assert_eq!(v["end_state_errors_m"].as_array().unwrap().len(), 2);
             assert_eq!(v["step_durations_s"].as_array().unwrap().len(), 2);
-            for key in ["fell", "fall_reason", "max_cop_excess_m", "tick_max_ns", "tick_median_ns"] {
+            for key in [
+                "fell",
+                "fall_reason",
+                "max_cop_excess_m",
+                "tick_max_ns",
+                "tick_median_ns",
+            ] {
                 assert!(v.get(key).is_some(), "{key} missing");
             }
             // The progress lines: one per step.
-            assert_eq!(String::from_utf8_lossy(&o.stderr).matches("end-state error").count(), 2);
+            assert_eq!(
+                String::from_utf8_lossy(&o.stderr)
+                    .matches("end-state error")
+                    .count(),
+                2
+            );
         }
     }
     let (x, y) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
@@ -72,13 +108,31 @@ fn same_command_same_log_bytes_and_replay_is_exact() {
 fn small_stability_grid_writes_a_well_formed_csv() {
     let d = scratch("grid");
     let o = rehab(&[
-        "stability", "--strategy", "both", "--levels", "0.5:1.0:0.5", "--lengths", "0.3:1.0:0.7", "--steps", "2", "--jobs", "2",
-        "--critical-cop-loss", "--no-png", "--out", d.to_str().unwrap(),
+        "stability",
+        "--strategy",
+        "both",
+        "--levels",
+        "0.5:1.0:0.5",
+        "--lengths",
+        "0.3:1.0:0.7",
+        "--steps",
+        "2",
+        "--jobs",
+        "2",
+        "--critical-cop-loss",
+        "--no-png",
+        "--out",
+        d.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let csv = std::fs::read_to_string(d.join("stability.csv")).unwrap();
     let mut lines = csv.lines();
-    assert_eq!(lines.next(), Some("strategy,level,length_s,outcome,critical_cop_loss_unaware_m,critical_cop_loss_aware_m"));
+    assert_eq!(
+        lines.next(),
+        Some(
+            "strategy,level,length_s,outcome,critical_cop_loss_unaware_m,critical_cop_loss_aware_m"
+        )
+    );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 8, "{csv}");
     let mut seen = Vec::new();
@@ -86,7 +140,10 @@ fn small_stability_grid_writes_a_well_formed_csv() {
         assert_eq!(r.len(), 6, "{r:?}");
         assert!(r[0] == "tr" || r[0] == "op");
         let (level, length): (f64, f64) = (r[1].parse().unwrap(), r[2].parse().unwrap());
-        assert!([0.5, 1.0].contains(&level) && [0.3, 1.0].contains(&length), "{r:?}");
+        assert!(
+            [0.5, 1.0].contains(&level) && [0.3, 1.0].contains(&length),
+            "{r:?}"
+        );
         seen.push((r[0], r[1], r[2]));
         if level * length > 0.95 {
             assert_eq!(r[3], "infeasible");

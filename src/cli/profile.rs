@@ -23,9 +23,13 @@ pub fn parse_profile(spec: &str) -> Result<Patient, String> {
         format!("profile '{spec}': expected 'nominal', 'square:level=..,start=..,length=..' or 'torque:rates=..[,gain=..]'")
     })?;
     match kind.trim() {
-        "square" => SquareWave::parse(rest).map(Patient::Injected).map_err(|e| format!("profile '{spec}': {e}")),
+        "square" => SquareWave::parse(rest)
+            .map(Patient::Injected)
+            .map_err(|e| format!("profile '{spec}': {e}")),
         "torque" => parse_torque(rest).map_err(|e| format!("profile '{spec}': {e}")),
-        other => Err(format!("profile '{spec}': unknown kind '{other}' (nominal, square, torque)")),
+        other => Err(format!(
+            "profile '{spec}': unknown kind '{other}' (nominal, square, torque)"
+        )),
     }
 }
 
@@ -42,7 +46,9 @@ fn parse_torque(rest: &str) -> Result<Patient, String> {
             Some((k, v)) => (Some(k.trim()), v.trim()),
             None => (None, part),
         };
-        let x: f64 = value.parse().map_err(|_| format!("'{value}' is not a number"))?;
+        let x: f64 = value
+            .parse()
+            .map_err(|_| format!("'{value}' is not a number"))?;
         if !(x.is_finite() && x > 0.0) {
             return Err(format!("'{part}': must be finite and > 0"));
         }
@@ -75,15 +81,25 @@ mod tests {
         assert_eq!(parse_profile("nominal").unwrap(), Patient::Nominal);
         assert_eq!(
             parse_profile("square:level=0.6,start=0.3,length=0.5").unwrap(),
-            Patient::Injected(SquareWave { level: 0.6, start_s: 0.3, length_s: 0.5 })
+            Patient::Injected(SquareWave {
+                level: 0.6,
+                start_s: 0.3,
+                length_s: 0.5
+            })
         );
         assert_eq!(
             parse_profile("torque:rates=0.6,1.3,0.9").unwrap(),
-            Patient::Torque { rates: vec![0.6, 1.3, 0.9], gain: DEFAULT_TORQUE_GAIN }
+            Patient::Torque {
+                rates: vec![0.6, 1.3, 0.9],
+                gain: DEFAULT_TORQUE_GAIN
+            }
         );
         assert_eq!(
             parse_profile("torque:rates=0.6,1.3,gain=12.5").unwrap(),
-            Patient::Torque { rates: vec![0.6, 1.3], gain: 12.5 }
+            Patient::Torque {
+                rates: vec![0.6, 1.3],
+                gain: 12.5
+            }
         );
     }
 

@@ -15,7 +15,9 @@ fn roots() -> Vec<PathBuf> {
 }
 
 fn interpreter() -> (String, Option<PathBuf>) {
-    let tree = roots().into_iter().find(|r| r.join("python/rehab/figures.py").is_file());
+    let tree = roots()
+        .into_iter()
+        .find(|r| r.join("python/rehab/figures.py").is_file());
     if let Ok(p) = std::env::var("REHAB_PYTHON") {
         return (p, tree);
     }
@@ -33,7 +35,14 @@ fn command(python: &str, tree: &Option<PathBuf>) -> Command {
     if let Some(t) = tree {
         let p = t.join("python");
         let old = std::env::var("PYTHONPATH").unwrap_or_default();
-        c.env("PYTHONPATH", if old.is_empty() { p.display().to_string() } else { format!("{}:{old}", p.display()) });
+        c.env(
+            "PYTHONPATH",
+            if old.is_empty() {
+                p.display().to_string()
+            } else {
+                format!("{}:{old}", p.display())
+            },
+        );
     }
     c
 }
@@ -57,7 +66,10 @@ pub fn figures(args: &[&str]) -> Result<bool, String> {
         .status()
         .map_err(|e| format!("cannot run {python}: {e}"))?;
     if !status.success() {
-        return Err(format!("python -m rehab.figures {} failed ({status})", args.join(" ")));
+        return Err(format!(
+            "python -m rehab.figures {} failed ({status})",
+            args.join(" ")
+        ));
     }
     Ok(true)
 }

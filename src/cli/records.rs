@@ -198,7 +198,10 @@ fn number(v: &serde_json::Value) -> f64 {
 }
 
 fn array<const N: usize>(v: &serde_json::Value, key: &str) -> Result<[f64; N], String> {
-    let a = v.get(key).and_then(|a| a.as_array()).ok_or_else(|| format!("sensors: no array '{key}'"))?;
+    let a = v
+        .get(key)
+        .and_then(|a| a.as_array())
+        .ok_or_else(|| format!("sensors: no array '{key}'"))?;
     if a.len() != N {
         return Err(format!("sensors: '{key}' has {} values, not {N}", a.len()));
     }
@@ -212,7 +215,10 @@ fn arr(n: usize) -> String {
 }
 
 fn schema(title: &str, fields: &[(&str, String)]) -> String {
-    let props: Vec<String> = fields.iter().map(|(k, v)| format!("    \"{k}\": {v}")).collect();
+    let props: Vec<String> = fields
+        .iter()
+        .map(|(k, v)| format!("    \"{k}\": {v}"))
+        .collect();
     let names: Vec<String> = fields.iter().map(|(k, _)| format!("\"{k}\"")).collect();
     format!(
         "{{\n  \"$schema\": \"https://json-schema.org/draft/2020-12/schema\",\n  \"title\": \"{title}\",\n  \"type\": \"object\",\n  \"properties\": {{\n{}\n  }},\n  \"required\": [{}]\n}}",
@@ -265,7 +271,10 @@ fn sensors_schema() -> String {
     schema(
         "rehab.SensorsRecord",
         &[
-            ("time_ns", r#"{"type": "integer", "minimum": 0}"#.to_string()),
+            (
+                "time_ns",
+                r#"{"type": "integer", "minimum": 0}"#.to_string(),
+            ),
             ("q", arr(12)),
             ("q_dot", arr(12)),
             ("com", arr(2)),
@@ -307,7 +316,15 @@ mod tests {
 
     #[test]
     fn schemas_are_json_and_list_every_field() {
-        let rec = TickRecord::new(&Telemetry::default(), &Commands::default(), &PlantSample { com: [0.0; 4], cop: [0.0; 2], support_box: [0.0; 4] });
+        let rec = TickRecord::new(
+            &Telemetry::default(),
+            &Commands::default(),
+            &PlantSample {
+                com: [0.0; 4],
+                cop: [0.0; 2],
+                support_box: [0.0; 4],
+            },
+        );
         let value = serde_json::to_value(rec).unwrap();
         let schema: serde_json::Value = serde_json::from_str(TickRecord::schema()).unwrap();
         let props = schema["properties"].as_object().unwrap();
@@ -318,7 +335,10 @@ mod tests {
         let s = SensorsRecord::new(0.0, &Sensors::default());
         let value = serde_json::to_value(s).unwrap();
         let schema: serde_json::Value = serde_json::from_str(SensorsRecord::schema()).unwrap();
-        assert_eq!(schema["properties"].as_object().unwrap().len(), value.as_object().unwrap().len());
+        assert_eq!(
+            schema["properties"].as_object().unwrap().len(),
+            value.as_object().unwrap().len()
+        );
     }
 
     #[test]

@@ -59,7 +59,13 @@ fn compare(a: &Value, b: &Value, path: &str, tick: usize, r: &mut ReplayReport) 
         }
         (Value::String(x), Value::String(y)) => r.text_mismatches += usize::from(x != y),
         _ => {
-            let num = |v: &Value| if v.is_null() { Some(f64::NAN) } else { v.as_f64() };
+            let num = |v: &Value| {
+                if v.is_null() {
+                    Some(f64::NAN)
+                } else {
+                    v.as_f64()
+                }
+            };
             let d = match (num(a), num(b)) {
                 (Some(x), Some(y)) if x.is_nan() && y.is_nan() => 0.0,
                 (Some(x), Some(y)) if x == y => 0.0,
@@ -76,24 +82,33 @@ fn compare(a: &Value, b: &Value, path: &str, tick: usize, r: &mut ReplayReport) 
 }
 
 /// The parameters metadata and the `/sensors` and `/telemetry` messages.
-fn read(path: &std::path::Path) -> Result<(BTreeMap<String, String>, Vec<Value>, Vec<Value>), String> {
+fn read(
+    path: &std::path::Path,
+) -> Result<(BTreeMap<String, String>, Vec<Value>, Vec<Value>), String> {
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let mut params = None;
-    for rec in mcap::read::LinearReader::new(&bytes).map_err(|e| format!("{}: not an MCAP file: {e}", path.display()))? {
+    for rec in mcap::read::LinearReader::new(&bytes)
+        .map_err(|e| format!("{}: not an MCAP file: {e}", path.display()))?
+    {
         if let Ok(mcap::records::Record::Metadata(m)) = rec {
             if m.name == PARAMETERS_METADATA {
                 params = Some(m.metadata);
             }
         }
     }
-    let params = params.ok_or_else(|| format!("{}: no '{PARAMETERS_METADATA}' metadata", path.display()))?;
+    let params =
+        params.ok_or_else(|| format!("{}: no '{PARAMETERS_METADATA}' metadata", path.display()))?;
     let (mut sensors, mut ticks) = (Vec::new(), Vec::new());
     for m in mcap::MessageStream::new(&bytes).map_err(|e| e.to_string())? {
         let m = m.map_err(|e| format!("{}: {e}", path.display()))?;
         let topic = m.channel.topic.as_str();
         if topic == "/sensors" || topic == "/telemetry" {
             let v: Value = serde_json::from_slice(&m.data).map_err(|e| format!("{topic}: {e}"))?;
-            if topic == "/sensors" { sensors.push(v) } else { ticks.push(v) }
+            if topic == "/sensors" {
+                sensors.push(v)
+            } else {
+                ticks.push(v)
+            }
         }
     }
     Ok((params, sensors, ticks))
@@ -103,17 +118,27 @@ fn read(path: &std::path::Path) -> Result<(BTreeMap<String, String>, Vec<Value>,
 pub fn replay(path: &std::path::Path) -> Result<ReplayReport, String> {
     let (params, sensors, ticks) = read(path)?;
     if sensors.len() != ticks.len() || ticks.is_empty() {
-        return Err(format!("{}: {} sensor and {} telemetry records", path.display(), sensors.len(), ticks.len()));
+        return Err(format!(
+            "{}: {} sensor and {} telemetry records",
+            path.display(),
+            sensors.len(),
+            ticks.len()
+        ));
     }
     let spec = WalkSpec::from_metadata(&params)?;
     let mut ctrl = build_controller(&spec.config()?)?;
     let mut out = Commands::default();
     let mut report = ReplayReport::default();
-    let plant = PlantSample { com: [0.0; 4], cop: [0.0; 2], support_box: [0.0; 4] };
+    let plant = PlantSample {
+        com: [0.0; 4],
+        cop: [0.0; 2],
+        support_box: [0.0; 4],
+    };
     for (i, (s, logged)) in sensors.iter().zip(&ticks).enumerate() {
         let input = SensorsRecord::from_json(s)?;
         ctrl.tick(&input, &mut out);
-        let again = serde_json::to_value(TickRecord::new(ctrl.telemetry(), &out, &plant)).map_err(|e| e.to_string())?;
+        let again = serde_json::to_value(TickRecord::new(ctrl.telemetry(), &out, &plant))
+            .map_err(|e| e.to_string())?;
         compare(&again, logged, "", i, &mut report);
         report.ticks += 1;
     }
@@ -122,8 +147,15 @@ pub fn replay(path: &std::path::Path) -> Result<ReplayReport, String> {
 
 pub fn run(a: &ReplayArgs) -> Result<(), String> {
     let r = replay(&a.log)?;
-    let worst = r.worst.as_ref().map(|(f, t)| format!(" (field {f}, tick {t})")).unwrap_or_default();
-    eprintln!("replayed {} ticks: largest difference {:e}{worst}, {} text mismatches", r.ticks, r.max_abs_diff, r.text_mismatches);
+    let worst = r
+        .worst
+        .as_ref()
+        .map(|(f, t)| format!(" (field {f}, tick {t})"))
+        .unwrap_or_default();
+    eprintln!(
+        "replayed {} ticks: largest difference {:e}{worst}, {} text mismatches",
+        r.ticks, r.max_abs_diff, r.text_mismatches
+    );
     if a.json {
         println!(
             "{}",
@@ -147,7 +179,11 @@ mod tests {
         let a = serde_json::json!({"x": 1.0, "v": [1.0, 2.0], "phase": "single", "plant_com": [9.0], "r": null});
         let mut r = ReplayReport::default();
         compare(&a, &a, "", 0, &mut r);
-        assert_eq!((r.max_abs_diff, r.text_mismatches), (0.0, 0), "NaN (null) equals NaN");
+        assert_eq!(
+            (r.max_abs_diff, r.text_mismatches),
+            (0.0, 0),
+            "NaN (null) equals NaN"
+        );
         let b = serde_json::json!({"x": 1.0, "v": [1.0, 2.5], "phase": "double", "plant_com": [0.0], "r": null});
         compare(&a, &b, "", 7, &mut r);
         assert_eq!(r.max_abs_diff, 0.5);

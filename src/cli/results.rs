@@ -58,7 +58,14 @@ pub struct ResultsArgs {
 }
 
 fn spec(strategy: StrategyArg, profile: &str) -> WalkSpec {
-    WalkSpec { plant: PlantKind::Lip, strategy, steps: 10, profile: profile.to_string(), loss_m: 0.0, planner_aware: false }
+    WalkSpec {
+        plant: PlantKind::Lip,
+        strategy,
+        steps: 10,
+        profile: profile.to_string(),
+        loss_m: 0.0,
+        planner_aware: false,
+    }
 }
 
 fn cm(x: f64) -> String {
@@ -68,7 +75,11 @@ fn cm(x: f64) -> String {
 fn walk_row(name: &str, r: &WalkReport) -> String {
     let errs: Vec<f64> = r.steps.iter().map(|s| s.end_state_error).collect();
     let max_err = errs.iter().copied().fold(0.0, f64::max);
-    let durs: Vec<String> = r.steps.iter().map(|s| format!("{:.2}", s.duration_s)).collect();
+    let durs: Vec<String> = r
+        .steps
+        .iter()
+        .map(|s| format!("{:.2}", s.duration_s))
+        .collect();
     format!(
         "| {name} | {} | {} | {} | {} | {} |\n",
         r.steps_completed,
@@ -90,7 +101,9 @@ fn map_table(results: &[CellResult], s: StrategyArg, levels: &[f64], lengths: &[
     for lv in levels.iter().rev() {
         let _ = write!(t, "| {lv} |");
         for ln in lengths {
-            let c = results.iter().find(|r| r.cell.strategy == s && r.cell.level == *lv && r.cell.length_s == *ln);
+            let c = results
+                .iter()
+                .find(|r| r.cell.strategy == s && r.cell.level == *lv && r.cell.length_s == *ln);
             let mark = match c.map(|c| c.outcome) {
                 Some(Outcome::Stable) => "S",
                 Some(Outcome::Helped) => "**H**",
@@ -104,7 +117,13 @@ fn map_table(results: &[CellResult], s: StrategyArg, levels: &[f64], lengths: &[
     t
 }
 
-fn critical_table(results: &[CellResult], s: StrategyArg, aware: usize, levels: &[f64], lengths: &[f64]) -> String {
+fn critical_table(
+    results: &[CellResult],
+    s: StrategyArg,
+    aware: usize,
+    levels: &[f64],
+    lengths: &[f64],
+) -> String {
     let mut t = String::from("| level \\ length (s) |");
     for l in lengths {
         let _ = write!(t, " {l} |");
@@ -115,7 +134,9 @@ fn critical_table(results: &[CellResult], s: StrategyArg, aware: usize, levels: 
     for lv in levels.iter().rev() {
         let _ = write!(t, "| {lv} |");
         for ln in lengths {
-            let c = results.iter().find(|r| r.cell.strategy == s && r.cell.level == *lv && r.cell.length_s == *ln);
+            let c = results
+                .iter()
+                .find(|r| r.cell.strategy == s && r.cell.level == *lv && r.cell.length_s == *ln);
             match c.and_then(|c| c.critical_m) {
                 Some(k) => {
                     let _ = write!(t, " {:.0} |", 1000.0 * k[aware]);
@@ -129,7 +150,12 @@ fn critical_table(results: &[CellResult], s: StrategyArg, aware: usize, levels: 
 }
 
 fn counts(results: &[CellResult], s: StrategyArg) -> String {
-    let n = |o: Outcome| results.iter().filter(|r| r.cell.strategy == s && r.outcome == o).count();
+    let n = |o: Outcome| {
+        results
+            .iter()
+            .filter(|r| r.cell.strategy == s && r.outcome == o)
+            .count()
+    };
     format!(
         "{} stable, {} helped, {} fell, {} infeasible",
         n(Outcome::Stable),
@@ -142,13 +168,21 @@ fn counts(results: &[CellResult], s: StrategyArg) -> String {
 /// Lowest level at which every feasible cell of a strategy is stable, and
 /// the same restricted to lengths <= 0.3 s.
 fn boundary(results: &[CellResult], s: StrategyArg, max_len: f64) -> Option<f64> {
-    let mut levels: Vec<f64> = results.iter().filter(|r| r.cell.strategy == s).map(|r| r.cell.level).collect();
+    let mut levels: Vec<f64> = results
+        .iter()
+        .filter(|r| r.cell.strategy == s)
+        .map(|r| r.cell.level)
+        .collect();
     levels.sort_by(f64::total_cmp);
     levels.dedup();
     let stable_at = |lv: f64| {
         results
             .iter()
-            .filter(|r| r.cell.strategy == s && r.cell.level >= lv - 1e-9 && r.cell.length_s <= max_len + 1e-9)
+            .filter(|r| {
+                r.cell.strategy == s
+                    && r.cell.level >= lv - 1e-9
+                    && r.cell.length_s <= max_len + 1e-9
+            })
             .all(|r| matches!(r.outcome, Outcome::Stable | Outcome::Infeasible))
     };
     levels.into_iter().find(|&lv| stable_at(lv))
@@ -184,16 +218,29 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
 
     // 1. 60 % walks.
     eprintln!("== 60 % walks");
-    let tr60 = walk(&spec(StrategyArg::Tr, SIXTY), Some(&logs.join("tr_60.mcap")), false)?;
-    let op60 = walk(&spec(StrategyArg::Op, SIXTY), Some(&logs.join("op_60.mcap")), false)?;
+    let tr60 = walk(
+        &spec(StrategyArg::Tr, SIXTY),
+        Some(&logs.join("tr_60.mcap")),
+        false,
+    )?;
+    let op60 = walk(
+        &spec(StrategyArg::Op, SIXTY),
+        Some(&logs.join("op_60.mcap")),
+        false,
+    )?;
     // 2. Patient walk.
     eprintln!("== patient walk");
-    let pat = walk(&spec(StrategyArg::Op, &a.patient), Some(&logs.join("op_patient.mcap")), false)?;
+    let pat = walk(
+        &spec(StrategyArg::Op, &a.patient),
+        Some(&logs.join("op_patient.mcap")),
+        false,
+    )?;
     // 3. Determinism and replay.
     eprintln!("== determinism and replay");
     let twice = logs.join("op_60_again.mcap.tmp");
     walk(&spec(StrategyArg::Op, SIXTY), Some(&twice), false)?;
-    let same = std::fs::read(logs.join("op_60.mcap")).map_err(|e| e.to_string())? == std::fs::read(&twice).map_err(|e| e.to_string())?;
+    let same = std::fs::read(logs.join("op_60.mcap")).map_err(|e| e.to_string())?
+        == std::fs::read(&twice).map_err(|e| e.to_string())?;
     let _ = std::fs::remove_file(&twice);
     let rep_op = replay(&logs.join("op_60.mcap"))?;
     let rep_tr = replay(&logs.join("tr_60.mcap"))?;
@@ -203,7 +250,11 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
     let levels = stability::parse_range(&a.levels, "levels")?;
     let lengths = stability::parse_range(&a.lengths, "lengths")?;
     let both = [StrategyArg::Tr, StrategyArg::Op];
-    let p0 = Protocol { start_s: 0.0, steps: 10, loss_m: 0.0 };
+    let p0 = Protocol {
+        start_s: 0.0,
+        steps: 10,
+        loss_m: 0.0,
+    };
     eprintln!("== stability map, loss 0");
     let t0 = Instant::now();
     let (map0, timing0) = stability::map(&both, &levels, &lengths, &p0, !a.no_critical, jobs);
@@ -212,9 +263,15 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
     std::fs::create_dir_all(&d0).map_err(|e| e.to_string())?;
     stability::write_csv(&d0.join("stability.csv"), &map0, !a.no_critical)?;
     eprintln!("== stability map, loss {}", a.extra_loss);
-    let p1 = Protocol { loss_m: a.extra_loss, ..p0 };
+    let p1 = Protocol {
+        loss_m: a.extra_loss,
+        ..p0
+    };
     let (map1, timing1) = stability::map(&both, &levels, &lengths, &p1, false, jobs);
-    let d1 = dir.join(format!("stability_loss_{}mm", (1000.0 * a.extra_loss).round()));
+    let d1 = dir.join(format!(
+        "stability_loss_{}mm",
+        (1000.0 * a.extra_loss).round()
+    ));
     std::fs::create_dir_all(&d1).map_err(|e| e.to_string())?;
     stability::write_csv(&d1.join("stability.csv"), &map1, false)?;
 
@@ -226,7 +283,10 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
         & python::figures(&["stability", &python::arg(&d1)])?;
 
     // The page.
-    let _ = writeln!(md, "## 1. TR vs OP at 60 % of the nominal velocity (seed Figs. 3 and 5)\n");
+    let _ = writeln!(
+        md,
+        "## 1. TR vs OP at 60 % of the nominal velocity (seed Figs. 3 and 5)\n"
+    );
     let _ = writeln!(
         md,
         "Profile `{SIXTY}` (target rate 0.6 over every whole single support), 10 steps, no loss of reachable CoP.\n\n\
@@ -246,7 +306,12 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
         cm(op60.steps.iter().map(|s| s.end_state_error).fold(0.0, f64::max)),
     );
     if drawn {
-        let _ = writeln!(md, "![Figs. 3 and 5]({})\n\n![Fig. 8]({})\n", rel(&figs.join("fig3_5_cop_com_y.png"), &a.out), rel(&figs.join("fig8_com_xy.png"), &a.out));
+        let _ = writeln!(
+            md,
+            "![Figs. 3 and 5]({})\n\n![Fig. 8]({})\n",
+            rel(&figs.join("fig3_5_cop_com_y.png"), &a.out),
+            rel(&figs.join("fig8_com_xy.png"), &a.out)
+        );
     }
 
     let _ = writeln!(md, "## 2. Stability map (seed Fig. 6)\n");
@@ -261,11 +326,18 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
          Seed: OP stable down to about 70 % of the nominal velocity, and down to 50 % for drops of at most \
          300 ms; TR unstable below about 90 %.\n"
     );
-    for (name, res, p) in [("no loss of reachable CoP", &map0, &p0), ("plant loss of reachable CoP", &map1, &p1)] {
+    for (name, res, p) in [
+        ("no loss of reachable CoP", &map0, &p0),
+        ("plant loss of reachable CoP", &map1, &p1),
+    ] {
         let _ = writeln!(md, "### {name}: {:.0} mm per side\n", 1000.0 * p.loss_m);
         for s in both {
-            let b = boundary(res, s, 10.0).map(|b| format!("{b}")).unwrap_or_else(|| "none".into());
-            let b3 = boundary(res, s, 0.3).map(|b| format!("{b}")).unwrap_or_else(|| "none".into());
+            let b = boundary(res, s, 10.0)
+                .map(|b| format!("{b}"))
+                .unwrap_or_else(|| "none".into());
+            let b3 = boundary(res, s, 0.3)
+                .map(|b| format!("{b}"))
+                .unwrap_or_else(|| "none".into());
             let _ = writeln!(
                 md,
                 "**{}**: {}; every cell stable from level {b} up (from {b3} up for lengths <= 0.3 s).\n",
@@ -277,7 +349,11 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
         }
         let d = if p.loss_m == 0.0 { &d0 } else { &d1 };
         if drawn {
-            let _ = writeln!(md, "![stability map]({})\n", rel(&d.join("stability.png"), &a.out));
+            let _ = writeln!(
+                md,
+                "![stability map]({})\n",
+                rel(&d.join("stability.png"), &a.out)
+            );
         }
     }
 
@@ -293,28 +369,55 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
         );
         for s in both {
             for (i, label) in [(0, "unaware"), (1, "aware")] {
-                let ks: Vec<f64> = map0.iter().filter(|r| r.cell.strategy == s).filter_map(|r| r.critical_m.map(|k| k[i])).collect();
-                let (lo, hi) = (ks.iter().copied().fold(f64::INFINITY, f64::min), ks.iter().copied().fold(0.0, f64::max));
-                let _ = writeln!(md, "**{}, planner {label}** (from {:.0} to {:.0} mm):\n", s.name().to_uppercase(), 1000.0 * lo, 1000.0 * hi);
+                let ks: Vec<f64> = map0
+                    .iter()
+                    .filter(|r| r.cell.strategy == s)
+                    .filter_map(|r| r.critical_m.map(|k| k[i]))
+                    .collect();
+                let (lo, hi) = (
+                    ks.iter().copied().fold(f64::INFINITY, f64::min),
+                    ks.iter().copied().fold(0.0, f64::max),
+                );
+                let _ = writeln!(
+                    md,
+                    "**{}, planner {label}** (from {:.0} to {:.0} mm):\n",
+                    s.name().to_uppercase(),
+                    1000.0 * lo,
+                    1000.0 * hi
+                );
                 md.push_str(&critical_table(&map0, s, i, &levels, &lengths));
                 md.push('\n');
             }
         }
         // Largest loss for which an aware controller exists at all.
         let builds = |loss: f64| {
-            let sp = WalkSpec { loss_m: loss, planner_aware: true, ..spec(StrategyArg::Op, SIXTY) };
-            sp.config().and_then(|c| rehab_sim::lip::build_controller(&c)).is_ok()
+            let sp = WalkSpec {
+                loss_m: loss,
+                planner_aware: true,
+                ..spec(StrategyArg::Op, SIXTY)
+            };
+            sp.config()
+                .and_then(|c| rehab_sim::lip::build_controller(&c))
+                .is_ok()
         };
         let (mut lo, mut hi) = (0.0, stability::CRITICAL_MAX_M);
         for _ in 0..40 {
             let mid = 0.5 * (lo + hi);
-            if builds(mid) { lo = mid } else { hi = mid }
+            if builds(mid) {
+                lo = mid
+            } else {
+                hi = mid
+            }
         }
         let pairs: Vec<(f64, f64)> = map0
             .iter()
             .filter(|r| r.cell.strategy == StrategyArg::Tr)
             .filter_map(|r| {
-                let op = map0.iter().find(|o| o.cell.strategy == StrategyArg::Op && o.cell.level == r.cell.level && o.cell.length_s == r.cell.length_s)?;
+                let op = map0.iter().find(|o| {
+                    o.cell.strategy == StrategyArg::Op
+                        && o.cell.level == r.cell.level
+                        && o.cell.length_s == r.cell.length_s
+                })?;
                 Some((r.critical_m?[0], op.critical_m?[0]))
             })
             .collect();
@@ -332,19 +435,32 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
             pairs.len()
         );
         if drawn {
-            let _ = writeln!(md, "![critical loss]({})\n", rel(&d0.join("critical_cop_loss.png"), &a.out));
+            let _ = writeln!(
+                md,
+                "![critical loss]({})\n",
+                rel(&d0.join("critical_cop_loss.png"), &a.out)
+            );
         }
     }
 
-    let _ = writeln!(md, "## 4. A 10-step walk driven by the patient's torque (seed Figs. 7 and 9)\n");
+    let _ = writeln!(
+        md,
+        "## 4. A 10-step walk driven by the patient's torque (seed Figs. 7 and 9)\n"
+    );
     let nominal = 0.95;
     let durs: Vec<f64> = pat.steps.iter().map(|s| s.duration_s).collect();
-    let (dmin, dmax) = (durs.iter().copied().fold(f64::INFINITY, f64::min), durs.iter().copied().fold(0.0, f64::max));
+    let (dmin, dmax) = (
+        durs.iter().copied().fold(f64::INFINITY, f64::min),
+        durs.iter().copied().fold(0.0, f64::max),
+    );
     let rates: Vec<f64> = match super::profile::parse_profile(&a.patient)? {
         rehab_sim::lip::Patient::Torque { rates, .. } => rates,
         _ => Vec::new(),
     };
-    let (rmin, rmax) = (rates.iter().copied().fold(f64::INFINITY, f64::min), rates.iter().copied().fold(0.0, f64::max));
+    let (rmin, rmax) = (
+        rates.iter().copied().fold(f64::INFINITY, f64::min),
+        rates.iter().copied().fold(0.0, f64::max),
+    );
     let _ = writeln!(
         md,
         "Profile `{}`: the patient pushes the swing leg along its path towards an intended rate per step \
@@ -365,7 +481,12 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
         cm(pat.steps.iter().map(|s| s.end_state_error).fold(0.0, f64::max)),
     );
     if drawn {
-        let _ = writeln!(md, "![Fig. 7]({})\n\n![Fig. 9]({})\n", rel(&figs.join("fig7_rates.png"), &a.out), rel(&figs.join("fig9_planned_rate.png"), &a.out));
+        let _ = writeln!(
+            md,
+            "![Fig. 7]({})\n\n![Fig. 9]({})\n",
+            rel(&figs.join("fig7_rates.png"), &a.out),
+            rel(&figs.join("fig9_planned_rate.png"), &a.out)
+        );
     }
 
     let _ = writeln!(md, "## 5. Determinism, replay and timing\n");

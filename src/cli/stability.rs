@@ -156,24 +156,41 @@ pub fn parse_range(spec: &str, what: &str) -> Result<Vec<f64>, String> {
     let nums: Result<Vec<f64>, _> = parts.iter().map(|p| p.trim().parse::<f64>()).collect();
     let bad = || format!("--{what} '{spec}': expected first:last:step, e.g. 0.4:1.0:0.05");
     let nums = nums.map_err(|_| bad())?;
-    let [a, b, step] = nums[..] else { return Err(bad()) };
+    let [a, b, step] = nums[..] else {
+        return Err(bad());
+    };
     if !(a.is_finite() && b.is_finite() && step.is_finite() && a > 0.0 && b >= a && step > 0.0) {
-        return Err(format!("--{what} '{spec}': need 0 < first <= last and step > 0"));
+        return Err(format!(
+            "--{what} '{spec}': need 0 < first <= last and step > 0"
+        ));
     }
     let n = ((b - a) / step + 1e-9).floor() as usize + 1;
     if n > 1000 {
         return Err(format!("--{what} '{spec}': {n} values, at most 1000"));
     }
-    Ok((0..n).map(|i| ((a + i as f64 * step) * 1e9).round() / 1e9).collect())
+    Ok((0..n)
+        .map(|i| ((a + i as f64 * step) * 1e9).round() / 1e9)
+        .collect())
 }
 
 fn config(c: &Cell, p: &Protocol, loss: f64, aware: bool) -> WalkConfig {
     let gait = GaitParams::default();
-    let gait = if aware { GaitParams { cop_margin_m: gait.cop_margin_m + loss, ..gait } } else { gait };
+    let gait = if aware {
+        GaitParams {
+            cop_margin_m: gait.cop_margin_m + loss,
+            ..gait
+        }
+    } else {
+        gait
+    };
     WalkConfig {
         steps: p.steps,
         strategy: c.strategy.strategy(),
-        patient: Patient::Injected(SquareWave { level: c.level, start_s: p.start_s, length_s: c.length_s }),
+        patient: Patient::Injected(SquareWave {
+            level: c.level,
+            start_s: p.start_s,
+            length_s: c.length_s,
+        }),
         gait,
         reachable_loss_m: loss,
         ..WalkConfig::default()
@@ -183,7 +200,9 @@ fn config(c: &Cell, p: &Protocol, loss: f64, aware: bool) -> WalkConfig {
 /// Whether the walk of `c` falls with the plant's loss `loss` (a walk that
 /// cannot be built counts as a fall).
 pub fn falls(c: &Cell, p: &Protocol, loss: f64, aware: bool) -> bool {
-    run_walk(&config(c, p, loss, aware)).map(|r| r.fell()).unwrap_or(true)
+    run_walk(&config(c, p, loss, aware))
+        .map(|r| r.fell())
+        .unwrap_or(true)
 }
 
 /// Whether the wave fits in the nominal single support.
@@ -228,12 +247,19 @@ pub fn critical_loss(c: &Cell, p: &Protocol, aware: bool) -> f64 {
 }
 
 /// `f` over `items` on `jobs` threads, results in order, with a progress bar.
-pub fn par_map<T: Sync, R: Send>(items: &[T], jobs: usize, label: &str, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+pub fn par_map<T: Sync, R: Send>(
+    items: &[T],
+    jobs: usize,
+    label: &str,
+    f: impl Fn(&T) -> R + Sync,
+) -> Vec<R> {
     let bar = indicatif::ProgressBar::new(items.len() as u64);
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} cells, {elapsed} elapsed, eta {eta}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-            .progress_chars("=> "),
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:40}] {pos}/{len} cells, {elapsed} elapsed, eta {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
     );
     bar.set_message(label.to_string());
     let next = AtomicUsize::new(0);
@@ -242,19 +268,25 @@ pub fn par_map<T: Sync, R: Send>(items: &[T], jobs: usize, label: &str, f: impl 
         for _ in 0..jobs.max(1) {
             let (next, out, f, bar) = (&next, &out, &f, &bar);
             // The controller is large: give each worker a roomy stack.
-            let _ = std::thread::Builder::new().stack_size(64 << 20).spawn_scoped(s, move || loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(item) = items.get(i) else { break };
-                let r = f(item);
-                if let Ok(mut o) = out.lock() {
-                    o[i] = Some(r);
-                }
-                bar.inc(1);
-            });
+            let _ = std::thread::Builder::new()
+                .stack_size(64 << 20)
+                .spawn_scoped(s, move || loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(item) = items.get(i) else { break };
+                    let r = f(item);
+                    if let Ok(mut o) = out.lock() {
+                        o[i] = Some(r);
+                    }
+                    bar.inc(1);
+                });
         }
     });
     bar.finish_and_clear();
-    out.into_inner().unwrap_or_default().into_iter().flatten().collect()
+    out.into_inner()
+        .unwrap_or_default()
+        .into_iter()
+        .flatten()
+        .collect()
 }
 
 /// What a map took.
@@ -269,29 +301,68 @@ pub struct MapTiming {
 }
 
 /// Maps the cells of `strategies` x `levels` x `lengths`.
-pub fn map(strategies: &[StrategyArg], levels: &[f64], lengths: &[f64], p: &Protocol, critical: bool, jobs: usize) -> (Vec<CellResult>, MapTiming) {
+pub fn map(
+    strategies: &[StrategyArg],
+    levels: &[f64],
+    lengths: &[f64],
+    p: &Protocol,
+    critical: bool,
+    jobs: usize,
+) -> (Vec<CellResult>, MapTiming) {
     let mut cells = Vec::new();
     for &strategy in strategies {
         for &level in levels {
             for &length_s in lengths {
-                cells.push(Cell { strategy, level, length_s });
+                cells.push(Cell {
+                    strategy,
+                    level,
+                    length_s,
+                });
             }
         }
     }
     let t0 = Instant::now();
     let outcomes = par_map(&cells, jobs, "outcomes", |c| outcome(c, p));
-    let mut timing = MapTiming { outcome_s: t0.elapsed().as_secs_f64(), critical_s: None, jobs };
+    let mut timing = MapTiming {
+        outcome_s: t0.elapsed().as_secs_f64(),
+        critical_s: None,
+        jobs,
+    };
     let criticals = if critical {
         let t1 = Instant::now();
-        let runnable: Vec<(Cell, bool)> = cells.iter().filter(|c| feasible(c, p)).flat_map(|c| [(*c, false), (*c, true)]).collect();
-        let losses = par_map(&runnable, jobs, "critical CoP loss", |(c, aware)| critical_loss(c, p, *aware));
+        let runnable: Vec<(Cell, bool)> = cells
+            .iter()
+            .filter(|c| feasible(c, p))
+            .flat_map(|c| [(*c, false), (*c, true)])
+            .collect();
+        let losses = par_map(&runnable, jobs, "critical CoP loss", |(c, aware)| {
+            critical_loss(c, p, *aware)
+        });
         timing.critical_s = Some(t1.elapsed().as_secs_f64());
         let mut it = losses.chunks(2);
-        cells.iter().map(|c| if feasible(c, p) { it.next().map(|l| [l[0], l[1]]) } else { None }).collect()
+        cells
+            .iter()
+            .map(|c| {
+                if feasible(c, p) {
+                    it.next().map(|l| [l[0], l[1]])
+                } else {
+                    None
+                }
+            })
+            .collect()
     } else {
         vec![None; cells.len()]
     };
-    let results = cells.iter().zip(outcomes).zip(criticals).map(|((c, o), k)| CellResult { cell: *c, outcome: o, critical_m: k }).collect();
+    let results = cells
+        .iter()
+        .zip(outcomes)
+        .zip(criticals)
+        .map(|((c, o), k)| CellResult {
+            cell: *c,
+            outcome: o,
+            critical_m: k,
+        })
+        .collect();
     (results, timing)
 }
 
@@ -303,7 +374,13 @@ pub fn write_csv(path: &Path, results: &[CellResult], critical: bool) -> Result<
     }
     s.push('\n');
     for r in results {
-        s.push_str(&format!("{},{},{},{}", r.cell.strategy.name(), r.cell.level, r.cell.length_s, r.outcome.name()));
+        s.push_str(&format!(
+            "{},{},{},{}",
+            r.cell.strategy.name(),
+            r.cell.level,
+            r.cell.length_s,
+            r.outcome.name()
+        ));
         if critical {
             match r.critical_m {
                 Some([u, a]) => s.push_str(&format!(",{u:.4},{a:.4}")),
@@ -312,8 +389,10 @@ pub fn write_csv(path: &Path, results: &[CellResult], critical: bool) -> Result<
         }
         s.push('\n');
     }
-    let mut f = std::fs::File::create(path).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    f.write_all(s.as_bytes()).map_err(|e| format!("cannot write {}: {e}", path.display()))
+    let mut f =
+        std::fs::File::create(path).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    f.write_all(s.as_bytes())
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 /// The strategies of a choice, TR first.
@@ -327,7 +406,9 @@ pub fn strategies(c: StrategyChoice) -> Vec<StrategyArg> {
 
 /// Default worker count: the cores.
 pub fn default_jobs() -> usize {
-    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
 }
 
 /// Checks the arguments into a protocol and grid.
@@ -349,18 +430,39 @@ pub fn prepare(a: &StabilityArgs) -> Result<(Protocol, Vec<f64>, Vec<f64>), Stri
     if a.jobs == Some(0) {
         return Err("--jobs must be >= 1".into());
     }
-    Ok((Protocol { start_s: a.start, steps: a.steps, loss_m: a.loss }, levels, lengths))
+    Ok((
+        Protocol {
+            start_s: a.start,
+            steps: a.steps,
+            loss_m: a.loss,
+        },
+        levels,
+        lengths,
+    ))
 }
 
 pub fn run(a: &StabilityArgs) -> Result<(), String> {
     let (p, levels, lengths) = prepare(a)?;
-    std::fs::create_dir_all(&a.out).map_err(|e| format!("cannot create {}: {e}", a.out.display()))?;
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| format!("cannot create {}: {e}", a.out.display()))?;
     let jobs = a.jobs.unwrap_or_else(default_jobs);
-    let (results, timing) = map(&strategies(a.strategy), &levels, &lengths, &p, a.critical_cop_loss, jobs);
+    let (results, timing) = map(
+        &strategies(a.strategy),
+        &levels,
+        &lengths,
+        &p,
+        a.critical_cop_loss,
+        jobs,
+    );
     let csv = a.out.join("stability.csv");
     write_csv(&csv, &results, a.critical_cop_loss)?;
     for s in strategies(a.strategy) {
-        let count = |o: Outcome| results.iter().filter(|r| r.cell.strategy == s && r.outcome == o).count();
+        let count = |o: Outcome| {
+            results
+                .iter()
+                .filter(|r| r.cell.strategy == s && r.outcome == o)
+                .count()
+        };
         eprintln!(
             "{}: {} stable, {} helped, {} fell, {} infeasible",
             s.name().to_uppercase(),
@@ -375,7 +477,10 @@ pub fn run(a: &StabilityArgs) -> Result<(), String> {
         results.len(),
         jobs,
         timing.outcome_s,
-        timing.critical_s.map(|t| format!(", critical losses in {t:.1} s")).unwrap_or_default(),
+        timing
+            .critical_s
+            .map(|t| format!(", critical losses in {t:.1} s"))
+            .unwrap_or_default(),
         csv.display()
     );
     if !a.no_png {
@@ -391,17 +496,35 @@ mod tests {
     #[test]
     fn ranges() {
         assert_eq!(parse_range("0.4:1.0:0.05", "levels").unwrap().len(), 13);
-        assert_eq!(parse_range("0.1:1.0:0.1", "lengths").unwrap(), vec![0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]);
+        assert_eq!(
+            parse_range("0.1:1.0:0.1", "lengths").unwrap(),
+            vec![0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
+        );
         assert_eq!(parse_range("0.5:0.5:0.1", "levels").unwrap(), vec![0.5]);
-        for bad in ["0.4:1.0", "a:1:0.1", "1.0:0.4:0.1", "0.4:1.0:0", "0:1:0.1", "0.1:1000:0.1"] {
+        for bad in [
+            "0.4:1.0",
+            "a:1:0.1",
+            "1.0:0.4:0.1",
+            "0.4:1.0:0",
+            "0:1:0.1",
+            "0.1:1000:0.1",
+        ] {
             assert!(parse_range(bad, "levels").is_err(), "{bad}");
         }
     }
 
     #[test]
     fn infeasible_cells_are_the_waves_longer_than_the_step() {
-        let p = Protocol { start_s: 0.0, steps: 10, loss_m: 0.0 };
-        let c = |level, length_s| Cell { strategy: StrategyArg::Op, level, length_s };
+        let p = Protocol {
+            start_s: 0.0,
+            steps: 10,
+            loss_m: 0.0,
+        };
+        let c = |level, length_s| Cell {
+            strategy: StrategyArg::Op,
+            level,
+            length_s,
+        };
         assert!(feasible(&c(0.9, 1.0), &p));
         assert!(!feasible(&c(1.0, 1.0), &p));
         assert_eq!(outcome(&c(1.0, 1.0), &p), Outcome::Infeasible);

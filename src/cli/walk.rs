@@ -105,7 +105,14 @@ pub const MAX_STEPS: usize = 1000;
 impl WalkSpec {
     /// The spec of `rehab walk` arguments.
     pub fn of_args(a: &WalkArgs) -> Self {
-        Self { plant: a.plant, strategy: a.strategy, steps: a.steps, profile: a.profile.clone(), loss_m: a.loss, planner_aware: a.planner_aware }
+        Self {
+            plant: a.plant,
+            strategy: a.strategy,
+            steps: a.steps,
+            profile: a.profile.clone(),
+            loss_m: a.loss,
+            planner_aware: a.planner_aware,
+        }
     }
 
     /// The reduced plant's walk, or why not.
@@ -114,24 +121,40 @@ impl WalkSpec {
             return Err("--plant rapier: the full-body plant is not available yet for walks; use --plant lip".to_string());
         }
         if self.steps == 0 || self.steps > MAX_STEPS {
-            return Err(format!("--steps must be in 1..={MAX_STEPS}, got {}", self.steps));
+            return Err(format!(
+                "--steps must be in 1..={MAX_STEPS}, got {}",
+                self.steps
+            ));
         }
         let patient = parse_profile(&self.profile)?;
         let gait = GaitParams::default();
         let half = 0.5 * (gait.foot.max[1] - gait.foot.min[1]);
         if !(self.loss_m.is_finite() && self.loss_m > -0.05 && self.loss_m < half) {
-            return Err(format!("--loss must be a number of metres in (-0.05, {half}), got {}", self.loss_m));
+            return Err(format!(
+                "--loss must be a number of metres in (-0.05, {half}), got {}",
+                self.loss_m
+            ));
         }
         let gait = if self.planner_aware {
             let margin = gait.cop_margin_m + self.loss_m;
             if margin < 0.0 {
                 return Err(format!("--planner-aware with --loss {}: the controller's margin {} m would be negative", self.loss_m, margin));
             }
-            GaitParams { cop_margin_m: margin, ..gait }
+            GaitParams {
+                cop_margin_m: margin,
+                ..gait
+            }
         } else {
             gait
         };
-        Ok(WalkConfig { steps: self.steps, strategy: self.strategy.strategy(), patient, gait, reachable_loss_m: self.loss_m, ..WalkConfig::default() })
+        Ok(WalkConfig {
+            steps: self.steps,
+            strategy: self.strategy.strategy(),
+            patient,
+            gait,
+            reachable_loss_m: self.loss_m,
+            ..WalkConfig::default()
+        })
     }
 
     /// The metadata of a log of this walk.
@@ -162,9 +185,13 @@ impl WalkSpec {
         Ok(Self {
             plant: PlantKind::Lip,
             strategy,
-            steps: get("steps")?.parse().map_err(|_| "log metadata: bad steps")?,
+            steps: get("steps")?
+                .parse()
+                .map_err(|_| "log metadata: bad steps")?,
             profile: get("profile")?.clone(),
-            loss_m: get("loss_m")?.parse().map_err(|_| "log metadata: bad loss_m")?,
+            loss_m: get("loss_m")?
+                .parse()
+                .map_err(|_| "log metadata: bad loss_m")?,
             planner_aware: get("planner_aware")? == "true",
         })
     }
@@ -173,8 +200,12 @@ impl WalkSpec {
 /// A fall in words.
 pub fn fall_reason(f: &Option<FallReason>) -> Option<String> {
     f.map(|f| match f {
-        FallReason::TouchdownCapture(d) => format!("touchdown_capture: DCM {d:.4} m outside the feet at touchdown"),
-        FallReason::FinalCapture(d) => format!("final_capture: DCM {d:.4} m outside the feet at the end"),
+        FallReason::TouchdownCapture(d) => {
+            format!("touchdown_capture: DCM {d:.4} m outside the feet at touchdown")
+        }
+        FallReason::FinalCapture(d) => {
+            format!("final_capture: DCM {d:.4} m outside the feet at the end")
+        }
         FallReason::Diverged => "diverged: DCM more than 0.5 m from the support".to_string(),
     })
 }
@@ -198,9 +229,16 @@ impl std::fmt::Write for StackText {
 }
 
 fn event(time_s: f64, kind: EventKind, args: std::fmt::Arguments<'_>) -> Event {
-    let mut t = StackText { buf: [0; 64], len: 0 };
+    let mut t = StackText {
+        buf: [0; 64],
+        len: 0,
+    };
     let _ = t.write_fmt(args);
-    Event::new(time_ns(time_s), kind, std::str::from_utf8(&t.buf[..t.len]).unwrap_or(""))
+    Event::new(
+        time_ns(time_s),
+        kind,
+        std::str::from_utf8(&t.buf[..t.len]).unwrap_or(""),
+    )
 }
 
 /// Records each channel's queue holds.
@@ -234,12 +272,28 @@ struct WalkLog {
 
 impl WalkLog {
     fn create(path: &std::path::Path, spec: &WalkSpec) -> Result<Self, String> {
-        let config = LogConfig { queue_capacity: QUEUE_CAPACITY, metadata: spec.metadata(), ..LogConfig::default() };
-        let logger = Logger::create(path, &config).map_err(|e| format!("cannot log to {}: {e}", path.display()))?;
+        let config = LogConfig {
+            queue_capacity: QUEUE_CAPACITY,
+            metadata: spec.metadata(),
+            ..LogConfig::default()
+        };
+        let logger = Logger::create(path, &config)
+            .map_err(|e| format!("cannot log to {}: {e}", path.display()))?;
         let ticks = logger.channel::<TickRecord>().map_err(|e| e.to_string())?;
-        let sensors = logger.channel::<SensorsRecord>().map_err(|e| e.to_string())?;
+        let sensors = logger
+            .channel::<SensorsRecord>()
+            .map_err(|e| e.to_string())?;
         let events = logger.channel::<Event>().map_err(|e| e.to_string())?;
-        Ok(Self { logger, ticks, sensors, events, last_phase: "", last_fallback: 0, fell: false, lost: false })
+        Ok(Self {
+            logger,
+            ticks,
+            sensors,
+            events,
+            last_phase: "",
+            last_fallback: 0,
+            fell: false,
+            lost: false,
+        })
     }
 
     fn tick(&mut self, d: &TickData<'_>) {
@@ -248,19 +302,34 @@ impl WalkLog {
         ok &= log(&mut self.ticks, &TickRecord::new(t, d.commands, &d.plant));
         let phase = phase_name(t.phase);
         if phase != self.last_phase {
-            let e = event(t.time_s, EventKind::PhaseChange, format_args!("step {} {} (support {:?})", t.step, phase, t.support));
+            let e = event(
+                t.time_s,
+                EventKind::PhaseChange,
+                format_args!("step {} {} (support {:?})", t.step, phase, t.support),
+            );
             ok &= log(&mut self.events, &e);
             self.last_phase = phase;
         }
-        let fallback = t.flags & (flags::PLANNER_FALLBACK | flags::DOUBLE_SUPPORT_FALLBACK | flags::SENSOR_FAULT | flags::ADMITTANCE_FAULT);
+        let fallback = t.flags
+            & (flags::PLANNER_FALLBACK
+                | flags::DOUBLE_SUPPORT_FALLBACK
+                | flags::SENSOR_FAULT
+                | flags::ADMITTANCE_FAULT);
         if fallback & !self.last_fallback != 0 {
-            let e = event(t.time_s, EventKind::Fallback, format_args!("step {} flags {:#x}", t.step, fallback));
+            let e = event(
+                t.time_s,
+                EventKind::Fallback,
+                format_args!("step {} flags {:#x}", t.step, fallback),
+            );
             ok &= log(&mut self.events, &e);
         }
         self.last_fallback = fallback;
         if let (Some(f), false) = (d.fall, self.fell) {
             self.fell = true;
-            ok &= log(&mut self.events, &event(t.time_s, EventKind::Fall, format_args!("{f:?}")));
+            ok &= log(
+                &mut self.events,
+                &event(t.time_s, EventKind::Fall, format_args!("{f:?}")),
+            );
         }
         self.lost |= !ok;
     }
@@ -268,15 +337,29 @@ impl WalkLog {
     fn finish(mut self, report: &WalkReport) -> Result<(), String> {
         if let (Some(f), false) = (report.fall, self.fell) {
             let t = report.ticks as f64 * 0.001;
-            self.lost |= !log(&mut self.events, &event(t, EventKind::Fall, format_args!("{f:?}")));
+            self.lost |= !log(
+                &mut self.events,
+                &event(t, EventKind::Fall, format_args!("{f:?}")),
+            );
         }
         let mut result = BTreeMap::new();
-        result.insert("steps_completed".to_string(), report.steps_completed.to_string());
+        result.insert(
+            "steps_completed".to_string(),
+            report.steps_completed.to_string(),
+        );
         result.insert("fell".to_string(), report.fell().to_string());
-        result.insert("fall_reason".to_string(), fall_reason(&report.fall).unwrap_or_default());
-        result.insert("max_cop_excess_m".to_string(), format!("{:?}", report.max_cop_excess_m));
+        result.insert(
+            "fall_reason".to_string(),
+            fall_reason(&report.fall).unwrap_or_default(),
+        );
+        result.insert(
+            "max_cop_excess_m".to_string(),
+            format!("{:?}", report.max_cop_excess_m),
+        );
         result.insert("ticks".to_string(), report.ticks.to_string());
-        self.logger.write_metadata("result", result).map_err(|e| e.to_string())?;
+        self.logger
+            .write_metadata("result", result)
+            .map_err(|e| e.to_string())?;
         let summary = self.logger.finish().map_err(|e| e.to_string())?;
         if self.lost || summary.dropped() > 0 {
             return Err(format!("the log lost {} records", summary.dropped()));
@@ -287,7 +370,11 @@ impl WalkLog {
 
 /// Runs a walk of `spec`, logging to `log` if given, with a progress line
 /// per step on stderr if `progress`.
-pub fn walk(spec: &WalkSpec, log: Option<&std::path::Path>, progress: bool) -> Result<WalkReport, String> {
+pub fn walk(
+    spec: &WalkSpec,
+    log: Option<&std::path::Path>,
+    progress: bool,
+) -> Result<WalkReport, String> {
     let cfg = spec.config()?;
     let mut sink = match log {
         Some(p) => Some(WalkLog::create(p, spec)?),
@@ -368,7 +455,8 @@ mod tests {
     }
 
     fn spec(args: &[&str]) -> Result<WalkSpec, String> {
-        let cli = Cli::try_parse_from(std::iter::once("walk").chain(args.iter().copied())).map_err(|e| e.to_string())?;
+        let cli = Cli::try_parse_from(std::iter::once("walk").chain(args.iter().copied()))
+            .map_err(|e| e.to_string())?;
         let s = WalkSpec::of_args(&cli.walk);
         s.config()?;
         Ok(s)
@@ -376,7 +464,17 @@ mod tests {
 
     #[test]
     fn parses_a_walk() {
-        let s = spec(&["--strategy", "tr", "--steps", "3", "--profile", "square:level=0.6,start=0.3,length=0.5", "--loss", "-0.01"]).unwrap();
+        let s = spec(&[
+            "--strategy",
+            "tr",
+            "--steps",
+            "3",
+            "--profile",
+            "square:level=0.6,start=0.3,length=0.5",
+            "--loss",
+            "-0.01",
+        ])
+        .unwrap();
         assert_eq!(s.strategy, StrategyArg::Tr);
         assert_eq!(s.steps, 3);
         assert_eq!(s.loss_m, -0.01);
@@ -385,13 +483,21 @@ mod tests {
 
     #[test]
     fn bad_arguments_are_explained() {
-        assert!(spec(&["--plant", "rapier"]).unwrap_err().contains("not available yet"));
+        assert!(spec(&["--plant", "rapier"])
+            .unwrap_err()
+            .contains("not available yet"));
         assert!(spec(&["--plant", "mujoco"]).is_err());
         assert!(spec(&["--strategy", "fast"]).is_err());
         assert!(spec(&["--steps", "0"]).unwrap_err().contains("--steps"));
         assert!(spec(&["--loss", "0.2"]).unwrap_err().contains("--loss"));
-        assert!(spec(&["--loss", "-0.01", "--planner-aware"]).unwrap_err().contains("negative"));
-        assert!(spec(&["--profile", "square:level=0"]).unwrap_err().contains("level must be > 0"));
-        assert!(spec(&["--profile", "torque:rates="]).unwrap_err().contains("not a number"));
+        assert!(spec(&["--loss", "-0.01", "--planner-aware"])
+            .unwrap_err()
+            .contains("negative"));
+        assert!(spec(&["--profile", "square:level=0"])
+            .unwrap_err()
+            .contains("level must be > 0"));
+        assert!(spec(&["--profile", "torque:rates="])
+            .unwrap_err()
+            .contains("not a number"));
     }
 }
