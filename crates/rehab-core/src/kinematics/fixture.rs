@@ -1,3 +1,4 @@
+//! Compiled only under `#[cfg(test)]` (see `mod fixture;` in mod.rs).
 //! Test fixture: the note's kinematics (joint table of
 //! `notes/exoskeleton.md`) with simple mass properties, mirrored left to right.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
