@@ -36,6 +36,7 @@
 mod forward;
 mod ik;
 mod model;
+mod standing;
 
 #[cfg(test)]
 mod fixture;
@@ -47,6 +48,7 @@ pub use ik::{
     IkError, IkSolution, IK_DAMPING, IK_MAX_ITERATIONS, IK_TOLERANCE_M, IK_TOLERANCE_RAD,
 };
 pub use model::{BodyInertia, JointModel, Model, ModelValidationError};
+pub use standing::{PostureError, STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M};
 
 /// Number of actuated revolute joints.
 pub const JOINT_COUNT: usize = 12;

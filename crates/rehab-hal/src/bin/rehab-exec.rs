@@ -1,0 +1,158 @@
+//! `rehab-exec`: the executive process. Connects to a plant process (the
+//! simulator `rehab-sim`, or hardware) over iceoryx2, runs the control law
+//! at the plant's pace, logs to MCAP, and exits with the code of its
+//! outcome (0 finished, 3 plant lost or never connected, 4 fall, 5 IO
+//! error, 130 interrupted; 2 bad arguments). Prints one JSON summary line
+//! on stdout.
+//!
+//! ```text
+//! rehab-exec [--namespace atalante] [--urdf assets/atalante.urdf]
+//!            [--duration-s 5] [--log run.mcap] [--state-timeout-ms 2]
+//! ```
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::Parser;
+use rehab_core::kinematics::{STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M};
+use rehab_hal::clock::request_real_time;
+use rehab_hal::exec::{
+    model_limits, run_executive, ExecConfig, ExecOutcome, FallLimits, Silent,
+    StandingLaw,
+};
+use rehab_hal::exec_log::LogObserver;
+use rehab_hal::io::ipc::{IpcExecutive, DEFAULT_NAMESPACE};
+use rehab_hal::log::{install_interrupt_flag, LogConfig, Logger};
+use rehab_hal::msg::JOINTS;
+
+/// Device position gains (N m/rad), one leg, proximal to distal.
+const KP_LEG: [f64; 6] = [41000.0, 16000.0, 16000.0, 32000.0, 4500.0, 3500.0];
+/// Device velocity gains (N m s/rad), one leg.
+const KD_LEG: [f64; 6] = [500.0, 160.0, 120.0, 270.0, 15.0, 20.0];
+
+fn both(leg: [f64; 6]) -> [f64; JOINTS] {
+    let mut out = [0.0; JOINTS];
+    out[..6].copy_from_slice(&leg);
+    out[6..].copy_from_slice(&leg);
+    out
+}
+
+#[derive(Parser, Debug)]
+#[command(version, about = "rehab executive: control law over iceoryx2 joint IO")]
+struct Args {
+    /// Robot namespace of the iceoryx2 services.
+    #[arg(long, default_value = DEFAULT_NAMESPACE)]
+    namespace: String,
+    /// The robot's URDF.
+    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/atalante.urdf"))]
+    urdf: PathBuf,
+    /// Plant time to stand (s) before finishing.
+    #[arg(long, default_value_t = 5.0)]
+    duration_s: f64,
+    /// Ramp from the measured posture to the standing posture (s).
+    #[arg(long, default_value_t = 0.5)]
+    ramp_s: f64,
+    /// MCAP log of the run.
+    #[arg(long)]
+    log: Option<PathBuf>,
+    /// Longest silence of the plant (ms) before the executive gives up.
+    #[arg(long, default_value_t = 2.0)]
+    state_timeout_ms: f64,
+    /// Longest wait for the plant to appear (s).
+    #[arg(long, default_value_t = 10.0)]
+    connect_timeout_s: f64,
+    /// Ask for SCHED_FIFO at this priority and mlockall (when permitted).
+    #[arg(long)]
+    realtime_priority: Option<i32>,
+}
+
+fn fail(message: &str) -> ExitCode {
+    eprintln!("rehab-exec: {message}");
+    ExitCode::from(2)
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let valid_time = |v: f64| v.is_finite() && v > 0.0;
+    if !(valid_time(args.state_timeout_ms) && valid_time(args.connect_timeout_s))
+        || !(args.duration_s.is_finite() && args.ramp_s.is_finite())
+    {
+        return fail("timeouts must be positive and durations finite");
+    }
+    let model = match rehab_hal::load_model_file(&args.urdf) {
+        Ok(m) => m,
+        Err(e) => return fail(&format!("{}: {e}", args.urdf.display())),
+    };
+    let standing = match model.standing_posture(STANDING_PELVIS_LOWERING_M, STANDING_PELVIS_FORWARD_M) {
+        Ok(q) => q,
+        Err(e) => return fail(&e.to_string()),
+    };
+    let interrupt = match install_interrupt_flag() {
+        Ok(f) => f,
+        Err(e) => return fail(&e.to_string()),
+    };
+    if let Some(p) = args.realtime_priority {
+        let got = request_real_time(p);
+        eprintln!("rehab-exec: SCHED_FIFO {} mlockall {}", got.fifo, got.mlockall);
+    }
+    let (kp, kd) = (both(KP_LEG), both(KD_LEG));
+    let cfg = ExecConfig {
+        connect_timeout: Duration::from_secs_f64(args.connect_timeout_s),
+        state_timeout: Duration::from_secs_f64(args.state_timeout_ms * 1e-3),
+        limits: model_limits(&model, kp.map(|k| 4.0 * k), kd.map(|k| 4.0 * k)),
+        fall: FallLimits::default(),
+        max_ticks: None,
+    };
+    let mut io = match IpcExecutive::connect(&args.namespace, "rehab-exec") {
+        Ok(io) => io,
+        Err(e) => return fail(&e.to_string()),
+    };
+    let mut law = StandingLaw::new(standing, kp, kd, args.ramp_s, args.duration_s);
+    let (outcome, summary) = match &args.log {
+        Some(path) => {
+            let mut config = LogConfig::default();
+            config.metadata.insert("program".into(), "rehab-exec".into());
+            config.metadata.insert("namespace".into(), args.namespace.clone());
+            config.metadata.insert("duration_s".into(), args.duration_s.to_string());
+            let logger = match Logger::create(path, &config) {
+                Ok(l) => l,
+                Err(e) => return fail(&format!("{}: {e}", path.display())),
+            };
+            let mut observer = match LogObserver::new(&logger) {
+                Ok(o) => o,
+                Err(e) => return fail(&e.to_string()),
+            };
+            let result = run_executive(&mut io, &mut law, &model, &cfg, &interrupt, &mut observer);
+            drop(observer);
+            if let Err(e) = logger.finish() {
+                eprintln!("rehab-exec: log: {e}");
+            }
+            result
+        }
+        None => run_executive(&mut io, &mut law, &model, &cfg, &interrupt, &mut Silent),
+    };
+    let silent_ms = match &outcome {
+        ExecOutcome::PlantLost { silent_for } => silent_for.as_secs_f64() * 1e3,
+        _ => 0.0,
+    };
+    let name = match &outcome {
+        ExecOutcome::Finished => "finished".to_string(),
+        ExecOutcome::NeverConnected => "never_connected".into(),
+        ExecOutcome::PlantLost { .. } => "plant_lost".into(),
+        ExecOutcome::Fell { .. } => "fell".into(),
+        ExecOutcome::Interrupted => "interrupted".into(),
+        ExecOutcome::Io(e) => format!("io: {e}"),
+    };
+    println!(
+        "{}",
+        serde_json::json!({
+            "outcome": name,
+            "exit_code": outcome.exit_code(),
+            "ticks": summary.ticks,
+            "rejected_states": summary.rejected.total(),
+            "max_state_gap_ms": summary.max_state_gap_s * 1e3,
+            "silent_for_ms": silent_ms,
+        })
+    );
+    ExitCode::from(u8::try_from(outcome.exit_code()).unwrap_or(1))
+}

@@ -1,0 +1,93 @@
+//! `rehab-hal`: tools of the hardware abstraction layer.
+//!
+//! ```text
+//! rehab-hal check [--namespace atalante] [--states 1000] [--deadline-ms 2]
+//! ```
+//! `check` runs the conformance checker (`rehab_hal::check`) against the
+//! plant process serving `namespace`, prints a JSON report, and exits 0
+//! when the plant conforms, 1 when it does not, 2 on bad arguments or when
+//! the services cannot be opened.
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::{Parser, Subcommand};
+use rehab_hal::check::{check_plant, CheckConfig};
+use rehab_hal::io::ipc::{IpcExecutive, DEFAULT_NAMESPACE};
+
+#[derive(Parser, Debug)]
+#[command(version, about = "rehab hardware-abstraction tools")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Check a running plant process against the joint IO contract.
+    Check {
+        /// Robot namespace of the iceoryx2 services.
+        #[arg(long, default_value = DEFAULT_NAMESPACE)]
+        namespace: String,
+        /// States answered while measuring round trips.
+        #[arg(long, default_value_t = 1000)]
+        states: u32,
+        /// The plant's command deadline (ms).
+        #[arg(long, default_value_t = 2.0)]
+        deadline_ms: f64,
+        /// Longest wait for the plant (s).
+        #[arg(long, default_value_t = 10.0)]
+        connect_timeout_s: f64,
+    },
+}
+
+fn main() -> ExitCode {
+    let Command::Check {
+        namespace,
+        states,
+        deadline_ms,
+        connect_timeout_s,
+    } = Cli::parse().command;
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !(positive(deadline_ms) && positive(connect_timeout_s)) {
+        eprintln!("rehab-hal: --deadline-ms and --connect-timeout-s must be positive");
+        return ExitCode::from(2);
+    }
+    let mut io = match IpcExecutive::connect(&namespace, "rehab-hal-check") {
+        Ok(io) => io,
+        Err(e) => {
+            eprintln!("rehab-hal: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let cfg = CheckConfig {
+        connect_timeout: Duration::from_secs_f64(connect_timeout_s),
+        answered_states: states,
+        plant_deadline: Duration::from_secs_f64(deadline_ms * 1e-3),
+        ..CheckConfig::default()
+    };
+    let report = check_plant(&mut io, &cfg);
+    let q = |f: f64| -> u64 {
+        let v = &report.round_trips_ns;
+        if v.is_empty() {
+            0
+        } else {
+            v[((v.len() - 1) as f64 * f).round() as usize]
+        }
+    };
+    println!(
+        "{}",
+        serde_json::json!({
+            "passed": report.passed(),
+            "violations": report.violations,
+            "states": report.states,
+            "round_trip_ns": {"n": report.round_trips_ns.len(), "min": q(0.0), "median": q(0.5),
+                              "p99": q(0.99), "max": q(1.0)},
+            "damping_after_ms": report.damping_after_ms,
+        })
+    );
+    if report.passed() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}

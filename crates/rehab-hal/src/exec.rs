@@ -1,0 +1,372 @@
+//! The executive's loop, the same against any [`ExecutiveIo`]: wait for a
+//! state, validate it, check for a fall, run the [`ControlLaw`], enforce
+//! the command limits, answer, log.
+//!
+//! | situation | what the executive does | outcome, exit code |
+//! |---|---|---|
+//! | no first state within `connect_timeout` | nothing was commanded | [`ExecOutcome::NeverConnected`], 3 |
+//! | no valid state for `state_timeout` | stops commanding, logs, flushes | [`ExecOutcome::PlantLost`], 3 |
+//! | state refused (non-finite, duplicate, out of order, bad ranges) | ignores it, counts it, logs a warning | - |
+//! | plant reports `FALLEN`, or pelvis tilt / CoM height past [`FallLimits`] | commands `Damp`, logs the fall | [`ExecOutcome::Fell`], 4 |
+//! | the law finishes | commands `Hold` | [`ExecOutcome::Finished`], 0 |
+//! | interrupt (SIGINT) | commands `Damp` | [`ExecOutcome::Interrupted`], 130 |
+//! | transport error | stops | [`ExecOutcome::Io`], 5 |
+//!
+//! Before a command leaves, PD targets are clamped into the joint range and
+//! feed-forward torques into the effort limits, so the plant's own checks
+//! are a second line, not the only one.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use nalgebra::{Isometry3, Quaternion, UnitQuaternion, Vector3};
+use rehab_core::kinematics::{Model, Side};
+
+use crate::io::ExecutiveIo;
+use crate::msg::{
+    status, validate_state, CommandLimits, JointCommand, JointState, MessageError, Mode,
+    RejectCounters, SequenceCheck, JOINTS,
+};
+
+/// What a [`ControlLaw`] says after a tick.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LawStep {
+    /// Keep going.
+    Continue,
+    /// The task is done: the executive holds.
+    Finished,
+}
+
+/// A control law run by the executive once per valid state. `step` writes
+/// into a preallocated command and must not allocate.
+pub trait ControlLaw {
+    /// Called once with the first valid state, before any `step`.
+    fn start(&mut self, first: &JointState);
+    /// One tick: fill `command` (mode, control, targets, gains, torques;
+    /// the executive sets `state_sequence`).
+    fn step(&mut self, state: &JointState, command: &mut JointCommand) -> LawStep;
+}
+
+/// Fall thresholds of the executive.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FallLimits {
+    /// Largest pelvis tilt from the vertical (rad), from the IMU.
+    pub max_tilt_rad: f64,
+    /// Smallest CoM height above the lower sole (m), from the IMU's
+    /// orientation and the leg kinematics.
+    pub min_com_height_m: f64,
+}
+
+impl Default for FallLimits {
+    /// 45 deg of tilt; 0.6 m of CoM height (standing: about 0.92 m; the
+    /// deepest crouch of the gait keeps it above 0.85 m).
+    fn default() -> Self {
+        Self {
+            max_tilt_rad: core::f64::consts::FRAC_PI_4,
+            min_com_height_m: 0.6,
+        }
+    }
+}
+
+/// Settings of the executive.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExecConfig {
+    /// Longest wait for the first state.
+    pub connect_timeout: Duration,
+    /// Longest silence of the plant once connected.
+    pub state_timeout: Duration,
+    /// Ranges enforced on every command.
+    pub limits: CommandLimits,
+    /// Fall thresholds.
+    pub fall: FallLimits,
+    /// Stop after this many ticks (`None`: when the law finishes).
+    pub max_ticks: Option<u64>,
+}
+
+/// How the executive's run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ExecOutcome {
+    /// The law finished; the robot was told to hold.
+    Finished,
+    /// No first state arrived.
+    NeverConnected,
+    /// The plant fell silent.
+    PlantLost {
+        /// Silence measured when the executive gave up.
+        silent_for: Duration,
+    },
+    /// A fall was detected.
+    Fell {
+        /// What tripped.
+        reason: String,
+    },
+    /// Interrupted by the operator.
+    Interrupted,
+    /// A transport error.
+    Io(String),
+}
+
+impl ExecOutcome {
+    /// The process exit code documented in the module table.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            ExecOutcome::Finished => 0,
+            ExecOutcome::NeverConnected | ExecOutcome::PlantLost { .. } => 3,
+            ExecOutcome::Fell { .. } => 4,
+            ExecOutcome::Io(_) => 5,
+            ExecOutcome::Interrupted => 130,
+        }
+    }
+}
+
+/// What the executive reports as it runs (to a log, a terminal).
+pub trait ExecObserver {
+    /// A valid state and the command that answered it.
+    fn tick(&mut self, state: &JointState, command: &JointCommand);
+    /// A refused state.
+    fn rejected(&mut self, error: &MessageError);
+    /// The run ended.
+    fn finished(&mut self, outcome: &ExecOutcome);
+}
+
+/// An observer that ignores everything.
+pub struct Silent;
+
+impl ExecObserver for Silent {
+    fn tick(&mut self, _: &JointState, _: &JointCommand) {}
+    fn rejected(&mut self, _: &MessageError) {}
+    fn finished(&mut self, _: &ExecOutcome) {}
+}
+
+/// Counts of a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ExecSummary {
+    /// Commands sent.
+    pub ticks: u64,
+    /// States refused, by reason.
+    pub rejected: RejectCounters,
+    /// Longest wait for a state (s) after the first.
+    pub max_state_gap_s: f64,
+}
+
+/// Fall test from a state: the plant's flag, the IMU tilt, and the CoM
+/// height above the lower sole by the leg kinematics.
+pub fn detect_fall(model: &Model, state: &JointState, limits: &FallLimits) -> Option<String> {
+    if state.status & status::FALLEN != 0 {
+        return Some("plant reports a fall".into());
+    }
+    let [w, x, y, z] = state.imu_quaternion_wxyz;
+    let rotation = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z));
+    let up = rotation * Vector3::z();
+    let tilt = up.z.clamp(-1.0, 1.0).acos();
+    if tilt > limits.max_tilt_rad {
+        return Some(format!("pelvis tilt {:.1} deg", tilt.to_degrees()));
+    }
+    let pelvis = Isometry3::from_parts(nalgebra::Translation3::identity(), rotation);
+    let Ok(kin) = model.forward(&pelvis, &state.position_rad) else {
+        return Some("kinematics failed on the measured joints".into());
+    };
+    let lowest = kin
+        .foot_pose(Side::Left)
+        .translation
+        .z
+        .min(kin.foot_pose(Side::Right).translation.z);
+    let height = kin.com().z - lowest;
+    if height < limits.min_com_height_m {
+        return Some(format!("CoM height {height:.3} m"));
+    }
+    None
+}
+
+/// Clamps PD targets into the joint range and torques into the efforts.
+pub fn enforce_limits(command: &mut JointCommand, limits: &CommandLimits) {
+    for j in 0..JOINTS {
+        command.position_rad[j] = command.position_rad[j]
+            .clamp(limits.position_min_rad[j], limits.position_max_rad[j]);
+        let v = limits.velocity_max_rad_s[j];
+        command.velocity_rad_s[j] = command.velocity_rad_s[j].clamp(-v, v);
+        command.kp_nm_rad[j] = command.kp_nm_rad[j].clamp(0.0, limits.kp_max_nm_rad[j]);
+        command.kd_nm_s_rad[j] = command.kd_nm_s_rad[j].clamp(0.0, limits.kd_max_nm_s_rad[j]);
+        let e = limits.effort_nm[j];
+        command.feedforward_nm[j] = command.feedforward_nm[j].clamp(-e, e);
+    }
+}
+
+/// Runs `law` over `io` until it finishes, the plant is lost or falls, or
+/// `interrupt` is set.
+pub fn run_executive<I: ExecutiveIo, L: ControlLaw, O: ExecObserver>(
+    io: &mut I,
+    law: &mut L,
+    model: &Model,
+    cfg: &ExecConfig,
+    interrupt: &AtomicBool,
+    observer: &mut O,
+) -> (ExecOutcome, ExecSummary) {
+    let mut summary = ExecSummary::default();
+    let mut states = SequenceCheck::new();
+    let mut command = JointCommand::default();
+    let mut started = false;
+    let mut last_valid = Instant::now();
+    let outcome = loop {
+        if interrupt.load(Ordering::Relaxed) {
+            break ExecOutcome::Interrupted;
+        }
+        if cfg.max_ticks.is_some_and(|m| summary.ticks >= m) {
+            break ExecOutcome::Finished;
+        }
+        let budget = if started {
+            cfg.state_timeout
+        } else {
+            cfg.connect_timeout
+        };
+        let left = budget.saturating_sub(last_valid.elapsed());
+        // Short waits, so that an interrupt is seen within 50 ms even
+        // before the plant connects.
+        let wait = left.min(Duration::from_millis(50));
+        let received = match io.receive_state(wait) {
+            Ok(r) => r,
+            Err(e) => break ExecOutcome::Io(e.to_string()),
+        };
+        let Some(state) = received else {
+            if last_valid.elapsed() >= budget {
+                break if started {
+                    ExecOutcome::PlantLost {
+                        silent_for: last_valid.elapsed(),
+                    }
+                } else {
+                    ExecOutcome::NeverConnected
+                };
+            }
+            continue;
+        };
+        if let Err(e) = validate_state(&state, &mut states) {
+            summary.rejected.record(&e);
+            observer.rejected(&e);
+            continue;
+        }
+        if started {
+            summary.max_state_gap_s = summary.max_state_gap_s.max(last_valid.elapsed().as_secs_f64());
+        }
+        last_valid = Instant::now();
+        if !started {
+            law.start(&state);
+            started = true;
+        }
+        if let Some(reason) = detect_fall(model, &state, &cfg.fall) {
+            let damp = JointCommand::passive(state.sequence, Mode::Damp);
+            let _ = io.send_command(&damp);
+            observer.tick(&state, &damp);
+            summary.ticks += 1;
+            break ExecOutcome::Fell { reason };
+        }
+        let step = law.step(&state, &mut command);
+        enforce_limits(&mut command, &cfg.limits);
+        command.state_sequence = state.sequence;
+        if let Err(e) = io.send_command(&command) {
+            break ExecOutcome::Io(e.to_string());
+        }
+        observer.tick(&state, &command);
+        summary.ticks += 1;
+        if step == LawStep::Finished {
+            break ExecOutcome::Finished;
+        }
+    };
+    // Last words to a plant that is still there.
+    let last = match outcome {
+        ExecOutcome::Finished => Some(Mode::Hold),
+        ExecOutcome::Interrupted => Some(Mode::Damp),
+        _ => None,
+    };
+    if let (Some(mode), Some(seq)) = (last, states.last()) {
+        // Answer the next state if it comes quickly; else the plant's own
+        // deadline takes over (it damps).
+        if let Ok(Some(s)) = io.receive_state(Duration::from_millis(5)) {
+            let _ = io.send_command(&JointCommand::passive(s.sequence.max(seq), mode));
+        }
+    }
+    observer.finished(&outcome);
+    (outcome, summary)
+}
+
+/// Holds the standing posture: PD targets move from the measured joints
+/// to `target` along a smooth ramp (`ramp_s`), then stay; finished after
+/// `duration_s` of plant time.
+#[derive(Clone, Debug)]
+pub struct StandingLaw {
+    target: [f64; JOINTS],
+    kp: [f64; JOINTS],
+    kd: [f64; JOINTS],
+    ramp_s: f64,
+    duration_s: f64,
+    from: [f64; JOINTS],
+    t0: f64,
+}
+
+impl StandingLaw {
+    /// A law holding `target` (rad) with gains `kp`, `kd`.
+    pub fn new(
+        target: [f64; JOINTS],
+        kp: [f64; JOINTS],
+        kd: [f64; JOINTS],
+        ramp_s: f64,
+        duration_s: f64,
+    ) -> Self {
+        Self {
+            target,
+            kp,
+            kd,
+            ramp_s: ramp_s.max(0.0),
+            duration_s,
+            from: target,
+            t0: 0.0,
+        }
+    }
+}
+
+impl ControlLaw for StandingLaw {
+    fn start(&mut self, first: &JointState) {
+        self.from = first.position_rad;
+        self.t0 = first.plant_time_s;
+    }
+
+    fn step(&mut self, state: &JointState, command: &mut JointCommand) -> LawStep {
+        let t = state.plant_time_s - self.t0;
+        let s = if self.ramp_s > 0.0 {
+            (t / self.ramp_s).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        // Smoothstep: zero velocity at both ends of the ramp.
+        let blend = s * s * (3.0 - 2.0 * s);
+        let mut q = [0.0; JOINTS];
+        for (j, qj) in q.iter_mut().enumerate() {
+            *qj = self.from[j] + (self.target[j] - self.from[j]) * blend;
+        }
+        *command = JointCommand::pd(state.sequence, q, [0.0; JOINTS], self.kp, self.kd, [0.0; JOINTS]);
+        if t >= self.duration_s {
+            LawStep::Finished
+        } else {
+            LawStep::Continue
+        }
+    }
+}
+
+/// Command limits from the model: its joint ranges and efforts, velocity
+/// targets up to the model's rate limits, gains up to 4x the device's.
+pub fn model_limits(model: &Model, kp_max: [f64; JOINTS], kd_max: [f64; JOINTS]) -> CommandLimits {
+    let (lo, hi) = model.limits_rad();
+    let mut effort = [0.0; JOINTS];
+    let mut velocity = [0.0; JOINTS];
+    for (j, joint) in model.joints().iter().enumerate() {
+        effort[j] = joint.effort_nm;
+        velocity[j] = joint.velocity_rad_s;
+    }
+    CommandLimits {
+        position_min_rad: lo,
+        position_max_rad: hi,
+        velocity_max_rad_s: velocity,
+        kp_max_nm_rad: kp_max,
+        kd_max_nm_s_rad: kd_max,
+        effort_nm: effort,
+    }
+}

@@ -1,0 +1,468 @@
+//! The plant side of the link, shared by every plant process (the rapier
+//! simulator and a hardware process): publish the state, wait for the
+//! command that answers it, enforce the limits, fall back when the
+//! executive is late or gone.
+//!
+//! | situation | what the plant does | reported as |
+//! |---|---|---|
+//! | no executive yet | publishes its state every period without stepping (a simulator stays frozen; hardware keeps its brakes) | `HOLDING` |
+//! | valid command in time | applies it | - |
+//! | command refused (non-finite, duplicate, out of order, late) | ignores it, counts it | `COMMAND_REJECTED`, `rejected_commands` |
+//! | no valid command by the deadline | damps, `tau = -Kd_damp qdot`, at once; in lockstep the plant then steps in real time so an executive can reconnect | `DAMPING`, `DEADLINE_MISSED`, [`ServerEvent::Damping`] |
+//! | `Hold` / `Stop` / `Damp` commanded | holds the position it had / motors off / damps | `HOLDING` / `STOPPED` / `DAMPING` |
+//! | joint at a range limit | cuts the torque that pushes further out | `JOINT_LIMIT` |
+//! | torque beyond the effort limit | clamps it | `TORQUE_LIMIT` |
+//! | fall detected | damps, latched | `FALLEN`, [`ServerEvent::Fell`] |
+//!
+//! Deadlines: in lockstep a command must arrive within
+//! [`ServerConfig::command_deadline`] of the state's publication; in real
+//! time it must arrive before the next step, and the last good command is
+//! reused for at most `command_deadline` of missing answers, never longer.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use crate::clock::{Clock, PeriodStats, Periodic};
+use crate::io::PlantIo;
+use crate::msg::{
+    status, validate_command, CommandLimits, ControlKind, JointState, MessageError,
+    Mode, RejectCounters, SequenceCheck, ValidCommand, JOINTS,
+};
+
+/// A plant the server can drive: a simulator or the hardware's drives.
+pub trait Actuated {
+    /// Fills the measurement fields of `out` (joints, IMU, feet); the
+    /// server owns `sequence`, `status` and the counters.
+    fn measure(&self, out: &mut JointState);
+    /// Applies `torque_nm` (already limited by the server) for one tick.
+    fn step(&mut self, torque_nm: &[f64; JOINTS]);
+    /// Whether the robot has fallen.
+    fn fallen(&self) -> bool;
+}
+
+/// Settings of the plant server.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ServerConfig {
+    /// Pacing.
+    pub clock: Clock,
+    /// Longest wait for a command (lockstep), or longest reuse of the last
+    /// good one (real time).
+    pub command_deadline: Duration,
+    /// Command ranges; also the joint range and effort limits enforced.
+    pub limits: CommandLimits,
+    /// Damping of the fallback (N m s/rad).
+    pub damping_kd: [f64; JOINTS],
+    /// Stiffness of `Hold` (N m/rad).
+    pub hold_kp: [f64; JOINTS],
+    /// Damping of `Hold` (N m s/rad).
+    pub hold_kd: [f64; JOINTS],
+    /// Stop after this many steps (`None`: until interrupted).
+    pub max_steps: Option<u64>,
+}
+
+/// What the server reports as it runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ServerEvent {
+    /// The first valid command arrived: the plant starts stepping.
+    Connected {
+        /// Plant step count.
+        step: u64,
+    },
+    /// The fallback started: no valid command by the deadline.
+    Damping {
+        /// Plant step count.
+        step: u64,
+        /// From the missed deadline to the damping torque handed to the
+        /// plant.
+        after_deadline: Duration,
+    },
+    /// A valid command arrived while damping: the plant obeys again.
+    Resumed {
+        /// Plant step count.
+        step: u64,
+    },
+    /// A command was refused.
+    Rejected {
+        /// Plant step count.
+        step: u64,
+        /// Why.
+        error: MessageError,
+    },
+    /// The plant fell; damping is latched.
+    Fell {
+        /// Plant step count.
+        step: u64,
+    },
+}
+
+/// Counts of a finished run.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ServerSummary {
+    /// Steps taken.
+    pub steps: u64,
+    /// States published.
+    pub states: u64,
+    /// Valid commands applied.
+    pub commands: u64,
+    /// Deadlines missed.
+    pub missed_deadlines: u64,
+    /// Times the fallback started.
+    pub damping_episodes: u64,
+    /// Refusals by reason.
+    pub rejected: RejectCounters,
+    /// Period of the real-time pacing, when it ran.
+    pub period: PeriodStats,
+    /// Whether the run ended fallen.
+    pub fallen: bool,
+}
+
+/// Why the server stopped.
+#[derive(Debug)]
+pub enum ServerError {
+    /// Publishing a state failed.
+    Send(crate::io::SendError),
+    /// Receiving commands failed.
+    Receive(crate::io::ReceiveError),
+}
+
+impl core::fmt::Display for ServerError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ServerError::Send(e) => write!(f, "plant server: {e}"),
+            ServerError::Receive(e) => write!(f, "plant server: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for ServerError {}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Active {
+    Waiting,
+    Command(ValidCommand),
+    Damping,
+    Fallen,
+}
+
+/// Torques of one tick from the active law, then the plant's limits; sets
+/// the status bits.
+fn torques(
+    active: &Active,
+    hold_q: &[f64; JOINTS],
+    state: &JointState,
+    cfg: &ServerConfig,
+    status_bits: &mut u32,
+) -> [f64; JOINTS] {
+    let q = &state.position_rad;
+    let qd = &state.velocity_rad_s;
+    let damp = |j: usize| -cfg.damping_kd[j] * qd[j];
+    let mut tau = [0.0; JOINTS];
+    for (j, t) in tau.iter_mut().enumerate() {
+        *t = match active {
+            Active::Waiting => 0.0,
+            Active::Damping | Active::Fallen => damp(j),
+            Active::Command(c) => {
+                let m = c.command();
+                match (c.mode(), c.control()) {
+                    (Mode::Damp, _) => damp(j),
+                    (Mode::Stop, _) => 0.0,
+                    (Mode::Hold, _) => cfg.hold_kp[j] * (hold_q[j] - q[j]) - cfg.hold_kd[j] * qd[j],
+                    (Mode::Run, ControlKind::Torque) => m.feedforward_nm[j],
+                    (Mode::Run, ControlKind::Pd) => {
+                        m.kp_nm_rad[j] * (m.position_rad[j] - q[j])
+                            + m.kd_nm_s_rad[j] * (m.velocity_rad_s[j] - qd[j])
+                            + m.feedforward_nm[j]
+                    }
+                }
+            }
+        };
+    }
+    match active {
+        Active::Waiting => *status_bits |= status::HOLDING,
+        Active::Damping => *status_bits |= status::DAMPING,
+        Active::Fallen => *status_bits |= status::DAMPING | status::FALLEN,
+        Active::Command(c) => match c.mode() {
+            Mode::Damp => *status_bits |= status::DAMPING,
+            Mode::Hold => *status_bits |= status::HOLDING,
+            Mode::Stop => *status_bits |= status::STOPPED,
+            Mode::Run => {}
+        },
+    }
+    let lim = &cfg.limits;
+    for (j, t) in tau.iter_mut().enumerate() {
+        if !t.is_finite() {
+            *t = 0.0;
+        }
+        let outward = (q[j] >= lim.position_max_rad[j] && *t > 0.0)
+            || (q[j] <= lim.position_min_rad[j] && *t < 0.0);
+        if outward {
+            *t = 0.0;
+            *status_bits |= status::JOINT_LIMIT;
+        }
+        let e = lim.effort_nm[j];
+        if t.abs() > e {
+            *t = t.clamp(-e, e);
+            *status_bits |= status::TORQUE_LIMIT;
+        }
+    }
+    tau
+}
+
+/// Serves one plant over `io` until `max_steps`, an interrupt, or an IO
+/// failure. `on_event` sees every [`ServerEvent`] as it happens (it runs
+/// inside the loop: keep it short).
+pub fn serve<P: PlantIo, A: Actuated>(
+    io: &mut P,
+    plant: &mut A,
+    cfg: &ServerConfig,
+    interrupt: &AtomicBool,
+    mut on_event: impl FnMut(&ServerEvent),
+) -> Result<ServerSummary, ServerError> {
+    let period = match cfg.clock {
+        Clock::RealTime { period } => period,
+        Clock::Lockstep => Duration::from_millis(1),
+    };
+    let mut pacer = Periodic::new(period);
+    let mut paced = false;
+    let mut summary = ServerSummary::default();
+    let mut commands = SequenceCheck::new();
+    let mut active = Active::Waiting;
+    let mut last_valid = Instant::now();
+    let mut hold_q = [0.0; JOINTS];
+    let mut sequence = 0u64;
+    let mut status_bits = 0u32;
+    let mut state = JointState::default();
+    while !interrupt.load(Ordering::Relaxed) {
+        if cfg.max_steps.is_some_and(|m| summary.steps >= m) {
+            break;
+        }
+        plant.measure(&mut state);
+        sequence += 1;
+        state.sequence = sequence;
+        state.status = status_bits;
+        state.rejected_commands = summary.rejected.total();
+        state.missed_deadlines = u32::try_from(summary.missed_deadlines).unwrap_or(u32::MAX);
+        io.publish_state(&state).map_err(ServerError::Send)?;
+        summary.states += 1;
+        status_bits = 0;
+
+        // Wait for the answer to this state.
+        let lockstep_wait = matches!(cfg.clock, Clock::Lockstep)
+            && !matches!(active, Active::Damping | Active::Waiting | Active::Fallen);
+        let deadline = if lockstep_wait {
+            Instant::now() + cfg.command_deadline
+        } else {
+            Instant::now() + pacer.remaining()
+        };
+        let mut answer = None;
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            let Some(raw) = io.receive_command(left).map_err(ServerError::Receive)? else {
+                break;
+            };
+            match validate_command(&raw, sequence, &cfg.limits, &mut commands) {
+                Ok(valid) => {
+                    answer = Some(valid);
+                    break;
+                }
+                Err(error) => {
+                    summary.rejected.record(&error);
+                    status_bits |= status::COMMAND_REJECTED;
+                    on_event(&ServerEvent::Rejected {
+                        step: summary.steps,
+                        error,
+                    });
+                }
+            }
+        }
+        let now = Instant::now();
+        match answer {
+            Some(valid) => {
+                summary.commands += 1;
+                last_valid = now;
+                match active {
+                    Active::Waiting => on_event(&ServerEvent::Connected {
+                        step: summary.steps,
+                    }),
+                    Active::Damping => on_event(&ServerEvent::Resumed {
+                        step: summary.steps,
+                    }),
+                    _ => {}
+                }
+                let entering_hold = valid.mode() == Mode::Hold
+                    && !matches!(active, Active::Command(c) if c.mode() == Mode::Hold);
+                if entering_hold {
+                    hold_q = state.position_rad;
+                }
+                if !matches!(active, Active::Fallen) {
+                    active = Active::Command(valid);
+                }
+            }
+            None => {
+                if matches!(active, Active::Command(_)) {
+                    summary.missed_deadlines += 1;
+                    status_bits |= status::DEADLINE_MISSED;
+                    let expired = match cfg.clock {
+                        Clock::Lockstep => true,
+                        Clock::RealTime { .. } => now.duration_since(last_valid) > cfg.command_deadline,
+                    };
+                    if expired {
+                        let missed_at = match cfg.clock {
+                            Clock::Lockstep => deadline,
+                            Clock::RealTime { .. } => last_valid + cfg.command_deadline,
+                        };
+                        active = Active::Damping;
+                        summary.damping_episodes += 1;
+                        on_event(&ServerEvent::Damping {
+                            step: summary.steps,
+                            after_deadline: Instant::now().saturating_duration_since(missed_at),
+                        });
+                    }
+                }
+            }
+        }
+        if matches!(active, Active::Waiting) {
+            // Nobody drives the plant yet: do not step, keep publishing.
+            pacer.wait();
+            paced = true;
+            continue;
+        }
+        let tau = torques(&active, &hold_q, &state, cfg, &mut status_bits);
+        plant.step(&tau);
+        summary.steps += 1;
+        if plant.fallen() && !matches!(active, Active::Fallen) {
+            active = Active::Fallen;
+            summary.fallen = true;
+            on_event(&ServerEvent::Fell {
+                step: summary.steps,
+            });
+        }
+        let real_time = matches!(cfg.clock, Clock::RealTime { .. })
+            || matches!(active, Active::Damping | Active::Fallen);
+        if real_time {
+            pacer.wait();
+            paced = true;
+        }
+    }
+    if paced {
+        summary.period = *pacer.stats();
+    }
+    Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::local::local_link;
+    use crate::io::ExecutiveIo;
+    use crate::msg::JointCommand;
+
+    /// One joint per slot, unit inertia, no gravity: `qdd = tau`.
+    struct Toy {
+        q: [f64; JOINTS],
+        qd: [f64; JOINTS],
+        last_tau: [f64; JOINTS],
+    }
+
+    impl Actuated for Toy {
+        fn measure(&self, out: &mut JointState) {
+            out.position_rad = self.q;
+            out.velocity_rad_s = self.qd;
+            out.torque_nm = self.last_tau;
+        }
+        fn step(&mut self, tau: &[f64; JOINTS]) {
+            for j in 0..JOINTS {
+                self.qd[j] += tau[j] * 1e-3;
+                self.q[j] += self.qd[j] * 1e-3;
+            }
+            self.last_tau = *tau;
+        }
+        fn fallen(&self) -> bool {
+            false
+        }
+    }
+
+    fn config() -> ServerConfig {
+        ServerConfig {
+            clock: Clock::Lockstep,
+            command_deadline: Duration::from_millis(2),
+            limits: CommandLimits {
+                position_min_rad: [-1.0; JOINTS],
+                position_max_rad: [1.0; JOINTS],
+                velocity_max_rad_s: [10.0; JOINTS],
+                kp_max_nm_rad: [1e5; JOINTS],
+                kd_max_nm_s_rad: [1e3; JOINTS],
+                effort_nm: [50.0; JOINTS],
+            },
+            damping_kd: [10.0; JOINTS],
+            hold_kp: [100.0; JOINTS],
+            hold_kd: [10.0; JOINTS],
+            max_steps: Some(20),
+        }
+    }
+
+    #[test]
+    fn commands_are_applied_limited_and_a_silent_executive_gets_damping() {
+        let (mut exec, mut plant_io) = local_link();
+        let cfg = config();
+        // The executive runs on another thread, answering 10 states with a
+        // torque beyond the effort limit, then falls silent.
+        let handle = std::thread::spawn(move || {
+            let mut answered = 0;
+            while answered < 10 {
+                if let Some(s) = exec.receive_state(Duration::from_secs(2)).unwrap() {
+                    let mut c = JointCommand::passive(s.sequence, Mode::Run);
+                    c.feedforward_nm = [80.0; JOINTS];
+                    exec.send_command(&c).unwrap();
+                    answered += 1;
+                }
+            }
+            // Keep the link open while the plant damps.
+            std::thread::sleep(Duration::from_millis(100));
+            exec
+        });
+        let mut toy = Toy {
+            q: [0.0; JOINTS],
+            qd: [0.0; JOINTS],
+            last_tau: [0.0; JOINTS],
+        };
+        let mut events = Vec::new();
+        let summary = serve(&mut plant_io, &mut toy, &cfg, &AtomicBool::new(false), |e| {
+            events.push(*e)
+        })
+        .unwrap();
+        let _ = handle.join();
+        assert_eq!(summary.commands, 10);
+        assert_eq!(summary.steps, 20);
+        assert_eq!(summary.damping_episodes, 1);
+        assert!(matches!(events[0], ServerEvent::Connected { .. }));
+        let damping = events
+            .iter()
+            .find_map(|e| match e {
+                ServerEvent::Damping { after_deadline, .. } => Some(*after_deadline),
+                _ => None,
+            })
+            .expect("a damping event");
+        assert!(damping < Duration::from_millis(5), "{damping:?}");
+        // Damping opposes the motion built up under the clamped torque.
+        assert!(toy.last_tau.iter().all(|t| *t < 0.0 && *t > -50.0));
+    }
+
+    #[test]
+    fn limits_cut_outward_torque_and_clamp_efforts() {
+        let cfg = config();
+        let mut state = JointState::default();
+        state.position_rad[0] = 1.0; // at the upper limit
+        let mut c = JointCommand::passive(1, Mode::Run);
+        c.feedforward_nm = [60.0; JOINTS];
+        c.feedforward_nm[1] = -10.0;
+        let valid = validate_command(&c, 1, &cfg.limits, &mut SequenceCheck::new()).unwrap();
+        let mut bits = 0;
+        let tau = torques(&Active::Command(valid), &[0.0; JOINTS], &state, &cfg, &mut bits);
+        assert_eq!(tau[0], 0.0);
+        assert_eq!(tau[1], -10.0);
+        assert_eq!(tau[2], 50.0);
+        assert_ne!(bits & status::JOINT_LIMIT, 0);
+        assert_ne!(bits & status::TORQUE_LIMIT, 0);
+    }
+}

@@ -1,0 +1,191 @@
+//! `rehab-sim`: the full-body plant process. Builds the rapier plant from
+//! the project's URDF, standing, and serves it over iceoryx2 (the plant
+//! side of `rehab-hal`: deadlines, damping fallback, limits). Prints one
+//! JSON line per event on stdout (`connected`, `damping` with the delay
+//! after the missed deadline, `resumed`, `rejected`, `fell`) and a
+//! `summary` line at the end.
+//!
+//! ```text
+//! rehab-sim [--namespace atalante] [--clock lockstep|realtime]
+//!           [--deadline-ms 2] [--duration-s 10] [--push-n FX,FY,FZ --push-at-s T --push-s D]
+//! ```
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::{Parser, ValueEnum};
+use rehab_hal::clock::{request_real_time, Clock};
+use rehab_hal::exec::model_limits;
+use rehab_hal::io::ipc::{IpcPlant, DEFAULT_NAMESPACE};
+use rehab_hal::log::install_interrupt_flag;
+use rehab_hal::plant_side::{serve, ServerConfig, ServerEvent};
+use rehab_sim::rapier::{
+    standing_posture, FullBodyPlant, PlantConfig, ScheduledPush, ServedPlant, DEVICE_KD,
+    DEVICE_KP, STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M,
+};
+use serde_json::json;
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum ClockArg {
+    /// Step when the command for the last state has arrived.
+    Lockstep,
+    /// Step every millisecond of wall time.
+    Realtime,
+}
+
+#[derive(Parser, Debug)]
+#[command(version, about = "rehab plant process: the rapier full-body simulator over iceoryx2")]
+struct Args {
+    /// Robot namespace of the iceoryx2 services.
+    #[arg(long, default_value = DEFAULT_NAMESPACE)]
+    namespace: String,
+    /// The robot's URDF.
+    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/atalante.urdf"))]
+    urdf: PathBuf,
+    /// Pacing of the plant.
+    #[arg(long, value_enum, default_value = "lockstep")]
+    clock: ClockArg,
+    /// Command deadline (ms), see `rehab_hal::plant_side`.
+    #[arg(long, default_value_t = 2.0)]
+    deadline_ms: f64,
+    /// Stop after this much plant time (s); runs until interrupted if absent.
+    #[arg(long)]
+    duration_s: Option<f64>,
+    /// Pelvis push force (N, world), as FX,FY,FZ.
+    #[arg(long, value_delimiter = ',', num_args = 3)]
+    push_n: Option<Vec<f64>>,
+    /// Plant time of the push (s).
+    #[arg(long, default_value_t = 1.0)]
+    push_at_s: f64,
+    /// Push duration (s).
+    #[arg(long, default_value_t = 0.2)]
+    push_s: f64,
+    /// Ask for SCHED_FIFO at this priority and mlockall (when permitted).
+    #[arg(long)]
+    realtime_priority: Option<i32>,
+}
+
+fn fail(message: &str) -> ExitCode {
+    eprintln!("rehab-sim: {message}");
+    ExitCode::from(2)
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    if !(args.deadline_ms.is_finite() && args.deadline_ms > 0.0) {
+        return fail("--deadline-ms must be positive");
+    }
+    let model = match rehab_hal::load_model_file(&args.urdf) {
+        Ok(m) => m,
+        Err(e) => return fail(&format!("{}: {e}", args.urdf.display())),
+    };
+    let q = match standing_posture(&model, STANDING_PELVIS_LOWERING_M, STANDING_PELVIS_FORWARD_M) {
+        Ok(q) => q,
+        Err(e) => return fail(&e.to_string()),
+    };
+    let config = PlantConfig {
+        initial_q_rad: q,
+        ..PlantConfig::default()
+    };
+    let dt = config.dt_s;
+    let plant = match FullBodyPlant::new(&model, &config) {
+        Ok(p) => p,
+        Err(e) => return fail(&e.to_string()),
+    };
+    let mut pushes = Vec::new();
+    if let Some(f) = &args.push_n {
+        let ok = f.len() == 3
+            && f.iter().all(|v| v.is_finite())
+            && args.push_at_s.is_finite()
+            && args.push_at_s >= 0.0
+            && args.push_s.is_finite()
+            && args.push_s >= 0.0;
+        if !ok {
+            return fail("--push-n needs three finite numbers, and push times >= 0");
+        }
+        pushes.push(ScheduledPush {
+            at_step: (args.push_at_s / dt).round() as u64,
+            force_n: [f[0], f[1], f[2]],
+            duration_s: args.push_s,
+        });
+    }
+    let mut served = ServedPlant::new(plant, pushes);
+    let interrupt = match install_interrupt_flag() {
+        Ok(f) => f,
+        Err(e) => return fail(&e.to_string()),
+    };
+    if let Some(p) = args.realtime_priority {
+        let got = request_real_time(p);
+        eprintln!("rehab-sim: SCHED_FIFO {} mlockall {}", got.fifo, got.mlockall);
+    }
+    let mut io = match IpcPlant::connect(&args.namespace, "rehab-sim") {
+        Ok(io) => io,
+        Err(e) => return fail(&e.to_string()),
+    };
+    let cfg = ServerConfig {
+        clock: match args.clock {
+            ClockArg::Lockstep => Clock::Lockstep,
+            ClockArg::Realtime => Clock::RealTime {
+                period: Duration::from_secs_f64(dt),
+            },
+        },
+        command_deadline: Duration::from_secs_f64(args.deadline_ms * 1e-3),
+        limits: model_limits(&model, DEVICE_KP.map(|k| 4.0 * k), DEVICE_KD.map(|k| 4.0 * k)),
+        // Damping fallback: the device's velocity gains (N m s/rad).
+        damping_kd: DEVICE_KD,
+        hold_kp: DEVICE_KP,
+        hold_kd: DEVICE_KD,
+        max_steps: args.duration_s.map(|d| (d.max(0.0) / dt).round() as u64),
+    };
+    println!("{}", json!({"event": "ready", "namespace": args.namespace}));
+    let result = serve(&mut io, &mut served, &cfg, &interrupt, |e| {
+        let line = match e {
+            ServerEvent::Connected { step } => json!({"event": "connected", "step": step}),
+            ServerEvent::Damping {
+                step,
+                after_deadline,
+            } => json!({"event": "damping", "step": step,
+                        "after_deadline_ms": after_deadline.as_secs_f64() * 1e3}),
+            ServerEvent::Resumed { step } => json!({"event": "resumed", "step": step}),
+            ServerEvent::Rejected { step, error } => {
+                json!({"event": "rejected", "step": step, "error": error.to_string()})
+            }
+            ServerEvent::Fell { step } => json!({"event": "fell", "step": step}),
+        };
+        println!("{line}");
+    });
+    match result {
+        Ok(s) => {
+            let state = served.plant().true_state();
+            println!(
+                "{}",
+                json!({
+                    "event": "summary",
+                    "steps": s.steps,
+                    "states": s.states,
+                    "commands": s.commands,
+                    "missed_deadlines": s.missed_deadlines,
+                    "damping_episodes": s.damping_episodes,
+                    "rejected": s.rejected.total(),
+                    "rejected_non_finite": s.rejected.non_finite,
+                    "rejected_duplicate": s.rejected.duplicate,
+                    "rejected_out_of_order": s.rejected.out_of_order,
+                    "rejected_late": s.rejected.late,
+                    "rejected_out_of_range": s.rejected.out_of_range,
+                    "fallen": s.fallen || state.fallen,
+                    "pelvis_height_m": state.pelvis_position_m[2],
+                    "pelvis_tilt_rad": state.pelvis_tilt_rad(),
+                    "period_mean_ms": s.period.mean_s() * 1e3,
+                    "period_max_ms": s.period.max_s * 1e3,
+                    "period_rms_jitter_us": s.period.rms_jitter_s() * 1e6,
+                    "overruns": s.period.overruns,
+                })
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("rehab-sim: {e}");
+            ExitCode::from(5)
+        }
+    }
+}

@@ -1,0 +1,78 @@
+//! The full-body plant as a served plant ([`Actuated`]): its measured
+//! state copied into the wire message, its steps driven by the plant
+//! server of `rehab-hal`, and pushes scheduled by plant step.
+
+use rehab_hal::msg::JointState;
+use rehab_hal::plant_side::Actuated;
+
+use super::FullBodyPlant;
+
+/// A push of the pelvis at a given plant step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScheduledPush {
+    /// Step at which the push starts.
+    pub at_step: u64,
+    /// Force (N, world).
+    pub force_n: [f64; 3],
+    /// Duration (s).
+    pub duration_s: f64,
+}
+
+/// [`FullBodyPlant`] behind the plant server.
+pub struct ServedPlant {
+    plant: FullBodyPlant,
+    steps: u64,
+    pushes: Vec<ScheduledPush>,
+}
+
+impl ServedPlant {
+    /// Serves `plant`, applying `pushes` when their step comes.
+    pub fn new(plant: FullBodyPlant, pushes: Vec<ScheduledPush>) -> Self {
+        Self {
+            plant,
+            steps: 0,
+            pushes,
+        }
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &FullBodyPlant {
+        &self.plant
+    }
+}
+
+impl Actuated for ServedPlant {
+    fn measure(&self, out: &mut JointState) {
+        let s = self.plant.state();
+        out.plant_time_s = s.time_s;
+        out.position_rad = s.joint_positions_rad;
+        out.velocity_rad_s = s.joint_velocities_rad_s;
+        out.torque_nm = s.applied_torques_nm;
+        out.imu_quaternion_wxyz = s.pelvis_quaternion_wxyz;
+        out.imu_gyro_rad_s = s.imu.gyro_rad_s;
+        out.imu_accelerometer_m_s2 = s.imu.accelerometer_m_s2;
+        for (k, foot) in s.feet.iter().enumerate() {
+            out.foot_force_n[k] = foot.normal_force_n.max(0.0);
+            out.foot_cop_m[k] = if foot.in_contact {
+                [foot.cop_world_m[0], foot.cop_world_m[1]]
+            } else {
+                [f64::NAN; 2]
+            };
+        }
+    }
+
+    fn step(&mut self, torque_nm: &[f64; 12]) {
+        for p in &self.pushes {
+            if p.at_step == self.steps {
+                // Inputs were checked when the schedule was built.
+                let _ = self.plant.apply_push(p.force_n, p.duration_s);
+            }
+        }
+        self.plant.step(torque_nm);
+        self.steps += 1;
+    }
+
+    fn fallen(&self) -> bool {
+        self.plant.true_state().fallen
+    }
+}
