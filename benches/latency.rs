@@ -15,6 +15,8 @@ use rehab_core::lip::LipState;
 use rehab_core::planner::{plan, Planner, StepProblem};
 use rehab_core::polygon::SupportPolygon;
 
+mod ipc;
+
 #[path = "../tests/common/qp.rs"]
 #[allow(dead_code)]
 mod qp;
@@ -258,5 +260,20 @@ fn main() {
                 generic.median as f64 / warm.median.max(1) as f64
             );
         }
+    }
+    if on("ipc_roundtrip") {
+        match ipc::roundtrip(100_000) {
+            Some(samples) => report("ipc_roundtrip", &stats(samples)),
+            None => println!("ipc_roundtrip: could not start `rehab-hal echo`"),
+        }
+    }
+    if on("rt_period") {
+        let seconds = std::env::var("REHAB_RT_SECONDS")
+            .ok()
+            .and_then(|s| s.parse::<f64>().ok())
+            .unwrap_or(60.0);
+        let (periods, overruns) = ipc::real_time_periods(seconds);
+        report("rt_period", &stats(periods));
+        println!("rt_period: overruns={overruns} over {seconds} s");
     }
 }

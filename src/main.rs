@@ -30,6 +30,8 @@ enum Command {
     Stability(cli::stability::StabilityArgs),
     /// Run the experiments and write docs/results.md with their figures.
     Results(cli::results::ResultsArgs),
+    /// Run the executive against an in-process plant (the rapier full body).
+    Exec(cli::exec::ExecArgs),
 }
 
 fn main() {
@@ -42,6 +44,7 @@ fn main() {
         Command::Replay(a) => cli::replay::run(&a),
         Command::Stability(a) => cli::stability::run(&a),
         Command::Results(a) => cli::results::run(&a),
+        Command::Exec(a) => cli::exec::run(&a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

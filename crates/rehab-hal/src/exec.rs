@@ -5,7 +5,8 @@
 //! | situation | what the executive does | outcome, exit code |
 //! |---|---|---|
 //! | no first state within `connect_timeout` | nothing was commanded | [`ExecOutcome::NeverConnected`], 3 |
-//! | no valid state for `state_timeout` | stops commanding, logs, flushes | [`ExecOutcome::PlantLost`], 3 |
+//! | no valid state for `state_timeout`, and no plant serves the link any more (its process is gone) | stops commanding, logs, flushes | [`ExecOutcome::PlantLost`], 3 |
+//! | no valid state for `state_timeout`, the plant still there | waits, checking every 0.5 ms, up to `late_limit`; counts a late state | then [`ExecOutcome::PlantLost`], 3 |
 //! | state refused (non-finite, duplicate, out of order, bad ranges) | ignores it, counts it, logs a warning | - |
 //! | plant reports `FALLEN`, or pelvis tilt / CoM height past [`FallLimits`] | commands `Damp`, logs the fall | [`ExecOutcome::Fell`], 4 |
 //! | the law finishes | commands `Hold` | [`ExecOutcome::Finished`], 0 |
@@ -73,8 +74,11 @@ impl Default for FallLimits {
 pub struct ExecConfig {
     /// Longest wait for the first state.
     pub connect_timeout: Duration,
-    /// Longest silence of the plant once connected.
+    /// Silence of the plant after which the executive checks whether the
+    /// plant is still there (its process alive).
     pub state_timeout: Duration,
+    /// Longest silence of a plant that is still there.
+    pub late_limit: Duration,
     /// Ranges enforced on every command.
     pub limits: CommandLimits,
     /// Fall thresholds.
@@ -147,6 +151,8 @@ pub struct ExecSummary {
     pub rejected: RejectCounters,
     /// Longest wait for a state (s) after the first.
     pub max_state_gap_s: f64,
+    /// States that came after `state_timeout` from a plant still there.
+    pub late_states: u64,
 }
 
 /// Fall test from a state: the plant's flag, the IMU tilt, and the CoM
@@ -214,29 +220,36 @@ pub fn run_executive<I: ExecutiveIo, L: ControlLaw, O: ExecObserver>(
         if cfg.max_ticks.is_some_and(|m| summary.ticks >= m) {
             break ExecOutcome::Finished;
         }
-        let budget = if started {
-            cfg.state_timeout
-        } else {
+        let silence = last_valid.elapsed();
+        if !started && silence >= cfg.connect_timeout {
+            break ExecOutcome::NeverConnected;
+        }
+        let overdue = started && silence >= cfg.state_timeout;
+        if overdue && (silence >= cfg.late_limit || !io.plant_present()) {
+            break ExecOutcome::PlantLost {
+                silent_for: last_valid.elapsed(),
+            };
+        }
+        let wait = if !started {
+            // Short waits, so that an interrupt is seen within 50 ms.
             cfg.connect_timeout
+                .saturating_sub(silence)
+                .min(Duration::from_millis(50))
+        } else if overdue {
+            Duration::from_micros(500)
+        } else {
+            cfg.state_timeout.saturating_sub(silence)
         };
-        let left = budget.saturating_sub(last_valid.elapsed());
-        // Short waits, so that an interrupt is seen within 50 ms even
-        // before the plant connects.
-        let wait = left.min(Duration::from_millis(50));
         let received = match io.receive_state(wait) {
             Ok(r) => r,
+            Err(crate::io::ReceiveError::Disconnected) if started => {
+                break ExecOutcome::PlantLost {
+                    silent_for: last_valid.elapsed(),
+                }
+            }
             Err(e) => break ExecOutcome::Io(e.to_string()),
         };
         let Some(state) = received else {
-            if last_valid.elapsed() >= budget {
-                break if started {
-                    ExecOutcome::PlantLost {
-                        silent_for: last_valid.elapsed(),
-                    }
-                } else {
-                    ExecOutcome::NeverConnected
-                };
-            }
             continue;
         };
         if let Err(e) = validate_state(&state, &mut states) {
@@ -245,7 +258,11 @@ pub fn run_executive<I: ExecutiveIo, L: ControlLaw, O: ExecObserver>(
             continue;
         }
         if started {
-            summary.max_state_gap_s = summary.max_state_gap_s.max(last_valid.elapsed().as_secs_f64());
+            let gap = last_valid.elapsed();
+            summary.max_state_gap_s = summary.max_state_gap_s.max(gap.as_secs_f64());
+            if gap >= cfg.state_timeout {
+                summary.late_states += 1;
+            }
         }
         last_valid = Instant::now();
         if !started {
@@ -349,6 +366,33 @@ impl ControlLaw for StandingLaw {
             LawStep::Continue
         }
     }
+}
+
+/// The standing law with the device's gains: ramps to the model's default
+/// standing posture in `ramp_s`, finishes after `duration_s`.
+pub fn device_standing_law(
+    model: &Model,
+    ramp_s: f64,
+    duration_s: f64,
+) -> Result<StandingLaw, rehab_core::kinematics::PostureError> {
+    use rehab_core::kinematics::{STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M};
+    let q = model.standing_posture(STANDING_PELVIS_LOWERING_M, STANDING_PELVIS_FORWARD_M)?;
+    Ok(StandingLaw::new(
+        q,
+        crate::device::DEVICE_KP,
+        crate::device::DEVICE_KD,
+        ramp_s,
+        duration_s,
+    ))
+}
+
+/// [`model_limits`] with gains up to 4x the device's.
+pub fn device_limits(model: &Model) -> CommandLimits {
+    model_limits(
+        model,
+        crate::device::DEVICE_KP.map(|k| 4.0 * k),
+        crate::device::DEVICE_KD.map(|k| 4.0 * k),
+    )
 }
 
 /// Command limits from the model: its joint ranges and efforts, velocity

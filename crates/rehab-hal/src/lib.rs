@@ -9,6 +9,7 @@
 
 pub mod check;
 pub mod clock;
+pub mod device;
 pub mod exec;
 pub mod exec_log;
 pub mod gait_gen;

@@ -7,35 +7,20 @@
 //!
 //! ```text
 //! rehab-exec [--namespace atalante] [--urdf assets/atalante.urdf]
-//!            [--duration-s 5] [--log run.mcap] [--state-timeout-ms 2]
+//!            [--duration-s 5] [--log run.mcap] [--state-timeout-ms 1.5]
 //! ```
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
 use clap::Parser;
-use rehab_core::kinematics::{STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M};
 use rehab_hal::clock::request_real_time;
 use rehab_hal::exec::{
-    model_limits, run_executive, ExecConfig, ExecOutcome, FallLimits, Silent,
-    StandingLaw,
+    device_limits, device_standing_law, run_executive, ExecConfig, ExecOutcome, FallLimits, Silent,
 };
 use rehab_hal::exec_log::LogObserver;
 use rehab_hal::io::ipc::{IpcExecutive, DEFAULT_NAMESPACE};
 use rehab_hal::log::{install_interrupt_flag, LogConfig, Logger};
-use rehab_hal::msg::JOINTS;
-
-/// Device position gains (N m/rad), one leg, proximal to distal.
-const KP_LEG: [f64; 6] = [41000.0, 16000.0, 16000.0, 32000.0, 4500.0, 3500.0];
-/// Device velocity gains (N m s/rad), one leg.
-const KD_LEG: [f64; 6] = [500.0, 160.0, 120.0, 270.0, 15.0, 20.0];
-
-fn both(leg: [f64; 6]) -> [f64; JOINTS] {
-    let mut out = [0.0; JOINTS];
-    out[..6].copy_from_slice(&leg);
-    out[6..].copy_from_slice(&leg);
-    out
-}
 
 #[derive(Parser, Debug)]
 #[command(version, about = "rehab executive: control law over iceoryx2 joint IO")]
@@ -55,9 +40,13 @@ struct Args {
     /// MCAP log of the run.
     #[arg(long)]
     log: Option<PathBuf>,
-    /// Longest silence of the plant (ms) before the executive gives up.
-    #[arg(long, default_value_t = 2.0)]
+    /// Silence of the plant (ms) after which the executive checks that the
+    /// plant process is still there; a dead plant is given up at once.
+    #[arg(long, default_value_t = 1.5)]
     state_timeout_ms: f64,
+    /// Longest silence (ms) of a plant that is still there.
+    #[arg(long, default_value_t = 20.0)]
+    late_limit_ms: f64,
     /// Longest wait for the plant to appear (s).
     #[arg(long, default_value_t = 10.0)]
     connect_timeout_s: f64,
@@ -74,7 +63,7 @@ fn fail(message: &str) -> ExitCode {
 fn main() -> ExitCode {
     let args = Args::parse();
     let valid_time = |v: f64| v.is_finite() && v > 0.0;
-    if !(valid_time(args.state_timeout_ms) && valid_time(args.connect_timeout_s))
+    if !(valid_time(args.state_timeout_ms) && valid_time(args.connect_timeout_s) && valid_time(args.late_limit_ms))
         || !(args.duration_s.is_finite() && args.ramp_s.is_finite())
     {
         return fail("timeouts must be positive and durations finite");
@@ -83,8 +72,8 @@ fn main() -> ExitCode {
         Ok(m) => m,
         Err(e) => return fail(&format!("{}: {e}", args.urdf.display())),
     };
-    let standing = match model.standing_posture(STANDING_PELVIS_LOWERING_M, STANDING_PELVIS_FORWARD_M) {
-        Ok(q) => q,
+    let mut law = match device_standing_law(&model, args.ramp_s, args.duration_s) {
+        Ok(l) => l,
         Err(e) => return fail(&e.to_string()),
     };
     let interrupt = match install_interrupt_flag() {
@@ -95,11 +84,11 @@ fn main() -> ExitCode {
         let got = request_real_time(p);
         eprintln!("rehab-exec: SCHED_FIFO {} mlockall {}", got.fifo, got.mlockall);
     }
-    let (kp, kd) = (both(KP_LEG), both(KD_LEG));
     let cfg = ExecConfig {
         connect_timeout: Duration::from_secs_f64(args.connect_timeout_s),
         state_timeout: Duration::from_secs_f64(args.state_timeout_ms * 1e-3),
-        limits: model_limits(&model, kp.map(|k| 4.0 * k), kd.map(|k| 4.0 * k)),
+        late_limit: Duration::from_secs_f64(args.late_limit_ms * 1e-3),
+        limits: device_limits(&model),
         fall: FallLimits::default(),
         max_ticks: None,
     };
@@ -107,7 +96,6 @@ fn main() -> ExitCode {
         Ok(io) => io,
         Err(e) => return fail(&e.to_string()),
     };
-    let mut law = StandingLaw::new(standing, kp, kd, args.ramp_s, args.duration_s);
     let (outcome, summary) = match &args.log {
         Some(path) => {
             let mut config = LogConfig::default();
@@ -151,6 +139,7 @@ fn main() -> ExitCode {
             "ticks": summary.ticks,
             "rejected_states": summary.rejected.total(),
             "max_state_gap_ms": summary.max_state_gap_s * 1e3,
+            "late_states": summary.late_states,
             "silent_for_ms": silent_ms,
         })
     );

@@ -2,7 +2,11 @@
 //!
 //! ```text
 //! rehab-hal check [--namespace atalante] [--states 1000] [--deadline-ms 2]
+//! rehab-hal echo  [--namespace atalante] [--idle-exit-s 1]
 //! ```
+//! `echo` answers every state at once with a `Hold` command and nothing
+//! else: the far end of the `ipc_roundtrip` benchmark. It exits after
+//! `idle-exit-s` without a state.
 //! `check` runs the conformance checker (`rehab_hal::check`) against the
 //! plant process serving `namespace`, prints a JSON report, and exits 0
 //! when the plant conforms, 1 when it does not, 2 on bad arguments or when
@@ -13,6 +17,8 @@ use std::time::Duration;
 use clap::{Parser, Subcommand};
 use rehab_hal::check::{check_plant, CheckConfig};
 use rehab_hal::io::ipc::{IpcExecutive, DEFAULT_NAMESPACE};
+use rehab_hal::io::ExecutiveIo;
+use rehab_hal::msg::{JointCommand, Mode};
 
 #[derive(Parser, Debug)]
 #[command(version, about = "rehab hardware-abstraction tools")]
@@ -38,15 +44,65 @@ enum Command {
         #[arg(long, default_value_t = 10.0)]
         connect_timeout_s: f64,
     },
+    /// Answer every state at once (the far end of the round-trip benchmark).
+    Echo {
+        /// Robot namespace of the iceoryx2 services.
+        #[arg(long, default_value = DEFAULT_NAMESPACE)]
+        namespace: String,
+        /// Exit after this long without a state (s).
+        #[arg(long, default_value_t = 1.0)]
+        idle_exit_s: f64,
+    },
+}
+
+fn echo(namespace: &str, idle_exit_s: f64) -> ExitCode {
+    if !(idle_exit_s.is_finite() && idle_exit_s > 0.0) {
+        eprintln!("rehab-hal: --idle-exit-s must be positive");
+        return ExitCode::from(2);
+    }
+    let mut io = match IpcExecutive::connect(namespace, "rehab-hal-echo") {
+        Ok(io) => io,
+        Err(e) => {
+            eprintln!("rehab-hal: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let idle = Duration::from_secs_f64(idle_exit_s);
+    let mut answered = 0u64;
+    loop {
+        match io.receive_state(idle) {
+            Ok(Some(s)) => {
+                let c = JointCommand::passive(s.sequence, Mode::Hold);
+                if let Err(e) = io.send_command(&c) {
+                    eprintln!("rehab-hal: {e}");
+                    return ExitCode::from(5);
+                }
+                answered += 1;
+            }
+            Ok(None) => break,
+            Err(e) => {
+                eprintln!("rehab-hal: {e}");
+                return ExitCode::from(5);
+            }
+        }
+    }
+    println!("{}", serde_json::json!({"answered": answered}));
+    ExitCode::SUCCESS
 }
 
 fn main() -> ExitCode {
-    let Command::Check {
-        namespace,
-        states,
-        deadline_ms,
-        connect_timeout_s,
-    } = Cli::parse().command;
+    let (namespace, states, deadline_ms, connect_timeout_s) = match Cli::parse().command {
+        Command::Echo {
+            namespace,
+            idle_exit_s,
+        } => return echo(&namespace, idle_exit_s),
+        Command::Check {
+            namespace,
+            states,
+            deadline_ms,
+            connect_timeout_s,
+        } => (namespace, states, deadline_ms, connect_timeout_s),
+    };
     let positive = |v: f64| v.is_finite() && v > 0.0;
     if !(positive(deadline_ms) && positive(connect_timeout_s)) {
         eprintln!("rehab-hal: --deadline-ms and --connect-timeout-s must be positive");

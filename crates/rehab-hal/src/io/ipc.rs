@@ -244,8 +244,8 @@ pub struct IpcExecutive {
     commands: Publisher<ipc::Service, JointCommand, ()>,
     state_ready: Listener<ipc::Service>,
     command_ready: Notifier<ipc::Service>,
-    _services: Services,
-    _node: Node<ipc::Service>,
+    services: Services,
+    node: Node<ipc::Service>,
 }
 
 impl IpcExecutive {
@@ -277,8 +277,8 @@ impl IpcExecutive {
                 .notifier_builder()
                 .create()
                 .map_err(|e| port(&e))?,
-            _services: services,
-            _node: node,
+            services,
+            node,
         })
     }
 }
@@ -290,6 +290,29 @@ impl ExecutiveIo for IpcExecutive {
     }
     fn send_command(&mut self, command: &JointCommand) -> Result<(), SendError> {
         publish(&self.commands, &self.command_ready, command)
+    }
+    /// Whether another live process is attached to the state service.
+    /// iceoryx2 tells a dead node from a live one by its monitor lock,
+    /// which the kernel releases when the process dies, so a SIGKILLed
+    /// plant shows as dead at once (checked here in well under a
+    /// millisecond). Removing its stale resources takes several
+    /// milliseconds, so it is left to the next node created, not done on
+    /// the clock. A checker or a second subscriber also counts as present:
+    /// the contract allows one plant per namespace.
+    fn plant_present(&mut self) -> bool {
+        use iceoryx2::node::NodeView;
+        let own = self.node.id().clone();
+        let mut present = false;
+        let _ = self.services.state.nodes(|state| {
+            if let NodeState::Alive(view) = &state {
+                if *view.id() != own {
+                    present = true;
+                    return CallbackProgression::Stop;
+                }
+            }
+            CallbackProgression::Continue
+        });
+        present
     }
 }
 

@@ -98,6 +98,14 @@ pub trait ExecutiveIo {
     fn receive_state(&mut self, timeout: Duration) -> Result<Option<JointState>, ReceiveError>;
     /// Publishes a command and wakes the plant.
     fn send_command(&mut self, command: &JointCommand) -> Result<(), SendError>;
+    /// Whether a plant still serves the link, after removing the resources
+    /// of dead processes: asked when a state is late, to tell a dead plant
+    /// (act now) from a late one (wait a little longer). The default, for
+    /// links that report a vanished peer as [`ReceiveError::Disconnected`],
+    /// is `true`.
+    fn plant_present(&mut self) -> bool {
+        true
+    }
 }
 
 /// The plant's side of the link.

@@ -15,14 +15,10 @@ use std::time::Duration;
 
 use clap::{Parser, ValueEnum};
 use rehab_hal::clock::{request_real_time, Clock};
-use rehab_hal::exec::model_limits;
 use rehab_hal::io::ipc::{IpcPlant, DEFAULT_NAMESPACE};
 use rehab_hal::log::install_interrupt_flag;
-use rehab_hal::plant_side::{serve, ServerConfig, ServerEvent};
-use rehab_sim::rapier::{
-    standing_posture, FullBodyPlant, PlantConfig, ScheduledPush, ServedPlant, DEVICE_KD,
-    DEVICE_KP, STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M,
-};
+use rehab_hal::plant_side::{serve, ServerEvent};
+use rehab_sim::rapier::{device_server_config, standing_plant, ScheduledPush, ServedPlant};
 use serde_json::json;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -52,7 +48,7 @@ struct Args {
     #[arg(long)]
     duration_s: Option<f64>,
     /// Pelvis push force (N, world), as FX,FY,FZ.
-    #[arg(long, value_delimiter = ',', num_args = 3)]
+    #[arg(long, value_delimiter = ',', num_args = 1..)]
     push_n: Option<Vec<f64>>,
     /// Plant time of the push (s).
     #[arg(long, default_value_t = 1.0)]
@@ -79,19 +75,11 @@ fn main() -> ExitCode {
         Ok(m) => m,
         Err(e) => return fail(&format!("{}: {e}", args.urdf.display())),
     };
-    let q = match standing_posture(&model, STANDING_PELVIS_LOWERING_M, STANDING_PELVIS_FORWARD_M) {
-        Ok(q) => q,
-        Err(e) => return fail(&e.to_string()),
-    };
-    let config = PlantConfig {
-        initial_q_rad: q,
-        ..PlantConfig::default()
-    };
-    let dt = config.dt_s;
-    let plant = match FullBodyPlant::new(&model, &config) {
+    let plant = match standing_plant(&model) {
         Ok(p) => p,
         Err(e) => return fail(&e.to_string()),
     };
+    let dt = plant.config().dt_s;
     let mut pushes = Vec::new();
     if let Some(f) = &args.push_n {
         let ok = f.len() == 3
@@ -122,21 +110,18 @@ fn main() -> ExitCode {
         Ok(io) => io,
         Err(e) => return fail(&e.to_string()),
     };
-    let cfg = ServerConfig {
-        clock: match args.clock {
-            ClockArg::Lockstep => Clock::Lockstep,
-            ClockArg::Realtime => Clock::RealTime {
-                period: Duration::from_secs_f64(dt),
-            },
+    let clock = match args.clock {
+        ClockArg::Lockstep => Clock::Lockstep,
+        ClockArg::Realtime => Clock::RealTime {
+            period: Duration::from_secs_f64(dt),
         },
-        command_deadline: Duration::from_secs_f64(args.deadline_ms * 1e-3),
-        limits: model_limits(&model, DEVICE_KP.map(|k| 4.0 * k), DEVICE_KD.map(|k| 4.0 * k)),
-        // Damping fallback: the device's velocity gains (N m s/rad).
-        damping_kd: DEVICE_KD,
-        hold_kp: DEVICE_KP,
-        hold_kd: DEVICE_KD,
-        max_steps: args.duration_s.map(|d| (d.max(0.0) / dt).round() as u64),
     };
+    let cfg = device_server_config(
+        &model,
+        clock,
+        Duration::from_secs_f64(args.deadline_ms * 1e-3),
+        args.duration_s.map(|d| (d.max(0.0) / dt).round() as u64),
+    );
     println!("{}", json!({"event": "ready", "namespace": args.namespace}));
     let result = serve(&mut io, &mut served, &cfg, &interrupt, |e| {
         let line = match e {

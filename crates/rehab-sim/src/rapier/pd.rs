@@ -8,21 +8,7 @@ use rehab_core::kinematics::JOINT_COUNT;
 
 use super::PlantState;
 
-/// Device position gains, both legs (N m/rad).
-pub const DEVICE_KP: [f64; JOINT_COUNT] = [
-    41000.0, 16000.0, 16000.0, 32000.0, 4500.0, 3500.0, //
-    41000.0, 16000.0, 16000.0, 32000.0, 4500.0, 3500.0,
-];
-/// Device velocity gains, both legs (N m s/rad).
-pub const DEVICE_KD: [f64; JOINT_COUNT] = [
-    500.0, 160.0, 120.0, 270.0, 15.0, 20.0, //
-    500.0, 160.0, 120.0, 270.0, 15.0, 20.0,
-];
-/// Device torque limits, both legs (N m), as in the model.
-pub const DEVICE_EFFORT_NM: [f64; JOINT_COUNT] = [
-    350.0, 180.0, 219.0, 219.0, 184.0, 82.0, //
-    350.0, 180.0, 219.0, 219.0, 184.0, 82.0,
-];
+pub use rehab_hal::device::{DEVICE_EFFORT_NM, DEVICE_KD, DEVICE_KP};
 
 /// `tau_j = clamp(kp_j (q*_j - q_j) + kd_j (qd*_j - qd_j), +-DEVICE_EFFORT_NM_j)`
 /// from the measured joint state; a non-finite result gives 0 N m.

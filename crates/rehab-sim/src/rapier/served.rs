@@ -76,3 +76,36 @@ impl Actuated for ServedPlant {
         self.plant.true_state().fallen
     }
 }
+
+/// The plant server's settings for this robot: the model's ranges and
+/// efforts, the device's gains for `Hold` and as the damping fallback.
+pub fn device_server_config(
+    model: &rehab_core::kinematics::Model,
+    clock: rehab_hal::clock::Clock,
+    command_deadline: std::time::Duration,
+    max_steps: Option<u64>,
+) -> rehab_hal::plant_side::ServerConfig {
+    use rehab_hal::device::{DEVICE_KD, DEVICE_KP};
+    rehab_hal::plant_side::ServerConfig {
+        clock,
+        command_deadline,
+        limits: rehab_hal::exec::device_limits(model),
+        damping_kd: DEVICE_KD,
+        hold_kp: DEVICE_KP,
+        hold_kd: DEVICE_KD,
+        max_steps,
+    }
+}
+
+/// The full-body plant standing in the default standing posture.
+pub fn standing_plant(
+    model: &rehab_core::kinematics::Model,
+) -> Result<FullBodyPlant, super::PlantError> {
+    use rehab_core::kinematics::{STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M};
+    let q = super::standing_posture(model, STANDING_PELVIS_LOWERING_M, STANDING_PELVIS_FORWARD_M)?;
+    let config = super::PlantConfig {
+        initial_q_rad: q,
+        ..super::PlantConfig::default()
+    };
+    FullBodyPlant::new(model, &config)
+}

@@ -1,0 +1,147 @@
+//! Real processes for the multi-process tests: the plant process
+//! `rehab-sim`, the executive `rehab-exec` and the checker `rehab-hal`,
+//! built once per test binary by `cargo build` (they belong to other
+//! packages, so Cargo does not build them for the root package's tests),
+//! with their JSON stdout lines collected on a channel.
+#![allow(dead_code)]
+
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+/// The directory holding the binaries of this build profile.
+fn bin_dir() -> PathBuf {
+    // target/<profile>/deps/<test binary>
+    let exe = std::env::current_exe().expect("test binary path");
+    exe.parent()
+        .and_then(|d| d.parent())
+        .expect("target/<profile>")
+        .to_path_buf()
+}
+
+/// Path of a workspace binary, built on first use.
+pub fn bin(name: &str) -> PathBuf {
+    static BUILT: OnceLock<()> = OnceLock::new();
+    BUILT.get_or_init(|| {
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let profile_dir = bin_dir();
+        let release = profile_dir.file_name().is_some_and(|n| n == "release");
+        let mut cmd = Command::new(cargo);
+        cmd.args(["build", "-p", "rehab-hal", "-p", "rehab-sim", "--bins"])
+            .current_dir(env!("CARGO_MANIFEST_DIR"));
+        if release {
+            cmd.arg("--release");
+        }
+        let status = cmd.status().expect("cargo build of the plant and executive");
+        assert!(status.success(), "cargo build -p rehab-hal -p rehab-sim --bins failed");
+    });
+    let path = bin_dir().join(name);
+    assert!(path.exists(), "{} missing", path.display());
+    path
+}
+
+/// A unique namespace per test and process.
+pub fn namespace(test: &str) -> String {
+    format!("t{}-{test}", std::process::id())
+}
+
+/// A child process whose stdout JSON lines arrive on a channel.
+pub struct Proc {
+    pub child: Child,
+    lines: Receiver<Value>,
+    pub seen: Vec<Value>,
+}
+
+impl Proc {
+    /// Starts `name` with `args`.
+    pub fn spawn(name: &str, args: &[&str]) -> Proc {
+        let mut child = Command::new(bin(name))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap_or_else(|e| panic!("spawn {name}: {e}"));
+        let stdout = child.stdout.take().expect("piped stdout");
+        let (tx, rx) = channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+                if let Ok(v) = serde_json::from_str::<Value>(&line) {
+                    if tx.send(v).is_err() {
+                        break;
+                    }
+                }
+            }
+        });
+        Proc {
+            child,
+            lines: rx,
+            seen: Vec::new(),
+        }
+    }
+
+    /// Waits up to `timeout` for a line whose `key` equals `value`.
+    pub fn wait_for(&mut self, key: &str, value: &str, timeout: Duration) -> Option<Value> {
+        if let Some(v) = self.seen.iter().find(|v| v[key] == value) {
+            return Some(v.clone());
+        }
+        let start = Instant::now();
+        loop {
+            let left = timeout.checked_sub(start.elapsed())?;
+            match self.lines.recv_timeout(left) {
+                Ok(v) => {
+                    self.seen.push(v.clone());
+                    if v[key] == value {
+                        return Some(v);
+                    }
+                }
+                Err(RecvTimeoutError::Timeout) | Err(RecvTimeoutError::Disconnected) => {
+                    return None
+                }
+            }
+        }
+    }
+
+    /// Waits for the process to exit (killing it after `timeout`); its exit
+    /// code (`None` when killed by a signal) and every line it printed.
+    pub fn finish(mut self, timeout: Duration) -> (Option<i32>, Vec<Value>) {
+        let start = Instant::now();
+        let code = loop {
+            if let Some(status) = self.child.try_wait().expect("wait") {
+                break status.code();
+            }
+            if start.elapsed() > timeout {
+                let _ = self.child.kill();
+                let _ = self.child.wait();
+                panic!("process did not exit within {timeout:?}; lines: {:?}", self.seen);
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        };
+        while let Ok(v) = self.lines.recv_timeout(Duration::from_millis(200)) {
+            self.seen.push(v);
+        }
+        (code, std::mem::take(&mut self.seen))
+    }
+
+    /// Sends SIGINT (a clean stop).
+    pub fn interrupt(&self) {
+        // SAFETY: signalling our own child by its pid.
+        unsafe {
+            libc::kill(self.child.id() as i32, libc::SIGINT);
+        }
+    }
+}
+
+impl Drop for Proc {
+    /// A failed test must not leave its processes running.
+    fn drop(&mut self) {
+        if let Ok(None) = self.child.try_wait() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}

@@ -1,0 +1,208 @@
+//! Fail-safe behaviour of the joint IO with the real processes: the plant
+//! process `rehab-sim` (rapier full-body plant) and the executive
+//! `rehab-exec` over iceoryx2 shared memory, killed, restarted and fed bad
+//! commands (issue 6).
+//!
+//! Each test uses its own robot namespace, so they run in parallel.
+
+mod common;
+
+use std::time::Duration;
+
+use common::procs::{namespace, Proc};
+
+const LONG: Duration = Duration::from_secs(60);
+
+/// The tests share two cores: one pair of processes at a time, so that a
+/// test's deadlines measure the link, not the other tests.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn f(v: &serde_json::Value, key: &str) -> f64 {
+    v[key].as_f64().unwrap_or_else(|| panic!("{key} in {v}"))
+}
+
+#[test]
+fn a_killed_executive_gets_damping_within_5_ms_and_a_restarted_one_resumes() {
+    let _serial = serial();
+    let ns = namespace("killexec");
+    let mut plant = Proc::spawn("rehab-sim", &["--namespace", &ns]);
+    plant.wait_for("event", "ready", LONG).expect("plant ready");
+    let mut exec = Proc::spawn(
+        "rehab-exec",
+        &[
+            "--namespace", &ns, "--duration-s", "30", "--ramp-s", "0.2",
+            // This test is about the plant's watchdog: a generous one here.
+            "--late-limit-ms", "50",
+        ],
+    );
+    plant.wait_for("event", "connected", LONG).expect("executive connected");
+    std::thread::sleep(Duration::from_millis(400));
+    exec.child.kill().expect("SIGKILL the executive");
+    let (code, _) = exec.finish(LONG);
+    assert_eq!(code, None, "killed by a signal");
+
+    let damping = plant
+        .wait_for("event", "damping", Duration::from_secs(5))
+        .expect("the plant damps");
+    let after = f(&damping, "after_deadline_ms");
+    assert!(after < 5.0, "damping {after} ms after the missed deadline");
+
+    // A new executive: stale resources of the killed one are cleaned, it
+    // connects, ramps back to the standing posture and holds.
+    let restarted = Proc::spawn(
+        "rehab-exec",
+        &[
+            "--namespace", &ns, "--duration-s", "1.5", "--ramp-s", "0.5",
+            "--late-limit-ms", "50",
+        ],
+    );
+    plant
+        .wait_for("event", "resumed", Duration::from_secs(20))
+        .expect("the plant obeys the restarted executive");
+    let (code, lines) = restarted.finish(LONG);
+    let summary = lines.last().expect("executive summary").clone();
+    assert_eq!(code, Some(0), "{summary}");
+    assert_eq!(summary["outcome"], "finished");
+    assert!(f(&summary, "ticks") > 1000.0, "{summary}");
+
+    plant.interrupt();
+    let (code, lines) = plant.finish(LONG);
+    assert_eq!(code, Some(0));
+    let summary = lines
+        .iter()
+        .find(|v| v["event"] == "summary")
+        .expect("plant summary");
+    assert_eq!(summary["fallen"], false, "{summary}");
+    assert!(f(summary, "pelvis_height_m") > 0.9, "{summary}");
+    assert!(f(summary, "damping_episodes") >= 1.0);
+}
+
+#[test]
+fn a_killed_plant_is_detected_within_3_ms_and_the_log_is_flushed() {
+    let _serial = serial();
+    let ns = namespace("killplant");
+    let dir = std::env::temp_dir().join(format!("rehab-ipc-{ns}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let log = dir.join("exec.mcap");
+    let log_arg = log.to_string_lossy().to_string();
+    let mut plant = Proc::spawn("rehab-sim", &["--namespace", &ns]);
+    plant.wait_for("event", "ready", LONG).expect("plant ready");
+    let exec = Proc::spawn(
+        "rehab-exec",
+        &["--namespace", &ns, "--duration-s", "30", "--log", &log_arg],
+    );
+    plant.wait_for("event", "connected", LONG).expect("connected");
+    std::thread::sleep(Duration::from_millis(300));
+    plant.child.kill().expect("SIGKILL the plant");
+    let _ = plant.finish(LONG);
+
+    let (code, lines) = exec.finish(LONG);
+    let summary = lines.last().expect("executive summary").clone();
+    assert_eq!(code, Some(3), "distinct exit code: {summary}");
+    assert_eq!(summary["outcome"], "plant_lost");
+    let silent = f(&summary, "silent_for_ms");
+    assert!(silent < 3.0, "detected after {silent} ms of silence");
+
+    // The log is complete: states, commands and the final event.
+    let bytes = std::fs::read(&log).expect("log written");
+    let mut topics = std::collections::BTreeMap::<String, usize>::new();
+    let mut last_event = String::new();
+    for message in mcap::MessageStream::new(&bytes).expect("valid MCAP") {
+        let message = message.expect("readable message");
+        *topics.entry(message.channel.topic.clone()).or_default() += 1;
+        if message.channel.topic == "/events" {
+            last_event = String::from_utf8_lossy(&message.data).to_string();
+        }
+    }
+    assert!(topics["/joint_state"] > 100, "{topics:?}");
+    assert_eq!(topics["/joint_state"], topics["/joint_command"]);
+    assert!(last_event.contains("plant lost"), "{last_event}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_conformance_checker_passes_the_simulator_and_bad_commands_are_refused() {
+    let _serial = serial();
+    let ns = namespace("check");
+    let mut plant = Proc::spawn("rehab-sim", &["--namespace", &ns]);
+    plant.wait_for("event", "ready", LONG).expect("plant ready");
+    let check = Proc::spawn("rehab-hal", &["check", "--namespace", &ns, "--states", "500"]);
+    let (code, lines) = check.finish(LONG);
+    let report = lines.last().expect("report").clone();
+    assert_eq!(code, Some(0), "{report}");
+    assert_eq!(report["passed"], true);
+    assert!(f(&report, "damping_after_ms") < 2.0 + 5.0 + 1.0, "{report}");
+
+    plant.interrupt();
+    let (_, lines) = plant.finish(LONG);
+    let summary = lines
+        .iter()
+        .find(|v| v["event"] == "summary")
+        .expect("plant summary");
+    // The NaN command and the duplicate were refused, by reason.
+    assert!(f(summary, "rejected_non_finite") >= 1.0, "{summary}");
+    assert!(f(summary, "rejected_duplicate") >= 1.0, "{summary}");
+    let rejected: Vec<_> = lines.iter().filter(|v| v["event"] == "rejected").collect();
+    assert!(rejected
+        .iter()
+        .any(|v| v["error"].as_str().unwrap_or("").contains("non-finite")));
+}
+
+#[test]
+fn a_fall_stops_the_run_with_damping() {
+    let _serial = serial();
+    let ns = namespace("fall");
+    // A 400 N push for 0.5 s from behind, 1 s into the run: beyond what
+    // the standing PD can reject (the 15 N s push of the plant tests is
+    // survived; this one is 200 N s).
+    let mut plant = Proc::spawn(
+        "rehab-sim",
+        &[
+            "--namespace", &ns, "--push-n", "400,0,0", "--push-at-s", "1.0", "--push-s", "0.5",
+        ],
+    );
+    plant.wait_for("event", "ready", LONG).expect("plant ready");
+    let exec = Proc::spawn("rehab-exec", &["--namespace", &ns, "--duration-s", "20"]);
+    let (code, lines) = exec.finish(LONG);
+    let summary = lines.last().expect("executive summary").clone();
+    assert_eq!(code, Some(4), "{summary}");
+    assert_eq!(summary["outcome"], "fell");
+    // The executive's last command was `Damp`; then its silence, or the
+    // plant's own fall detection, latches the plant's damping.
+    plant.interrupt();
+    let (_, lines) = plant.finish(LONG);
+    assert!(
+        lines
+            .iter()
+            .any(|v| v["event"] == "damping" || v["event"] == "fell"),
+        "{lines:?}"
+    );
+}
+
+#[test]
+fn the_real_time_plant_reports_its_measured_period() {
+    let _serial = serial();
+    let ns = namespace("realtime");
+    let mut plant = Proc::spawn(
+        "rehab-sim",
+        &["--namespace", &ns, "--clock", "realtime", "--duration-s", "1.5"],
+    );
+    plant.wait_for("event", "ready", LONG).expect("plant ready");
+    let exec = Proc::spawn("rehab-exec", &["--namespace", &ns, "--duration-s", "1.0"]);
+    let (code, lines) = exec.finish(LONG);
+    assert_eq!(code, Some(0), "{lines:?}");
+    let (code, lines) = plant.finish(LONG);
+    assert_eq!(code, Some(0));
+    let summary = lines
+        .iter()
+        .find(|v| v["event"] == "summary")
+        .expect("plant summary");
+    // Absolute deadlines: the mean period cannot be shorter than 1 ms.
+    let mean = f(summary, "period_mean_ms");
+    assert!(mean >= 0.99, "mean period {mean} ms");
+    assert!(f(summary, "steps") >= 1400.0, "{summary}");
+}
