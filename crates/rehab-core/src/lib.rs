@@ -19,3 +19,4 @@ pub mod path;
 pub mod planner;
 pub mod polygon;
 pub mod reference;
+pub mod wbc;

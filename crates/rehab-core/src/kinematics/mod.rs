@@ -38,7 +38,7 @@ mod ik;
 mod model;
 
 #[cfg(test)]
-mod fixture;
+pub(crate) mod fixture;
 #[cfg(test)]
 mod tests;
 

@@ -1,0 +1,170 @@
+//! Strict hierarchy of least-squares tasks by successive nullspace
+//! projections (the classic prioritised inverse of Siciliano and Slotine,
+//! as in the Stack of Tasks of Mansard et al.).
+//!
+//! Level `k` (0 = highest priority) is `J_k x = r_k`. With `x_{-1} = 0`,
+//! `N_{-1} = I`:
+//!
+//! ```text
+//! A_k = J_k N_{k-1},  b_k = r_k - J_k x_{k-1}
+//! A_k = U S V^T                       (bounded SVD, one per level)
+//! z_k = sum_{s_i > s_min} s_i / (s_i^2 + lambda^2) v_i u_i^T b_k
+//! x_k = x_{k-1} + z_k
+//! N_k = N_{k-1} - sum_{s_i > s_min} v_i v_i^T
+//! ```
+//!
+//! `z_k` lies in the row space of `A_k`, itself inside the range of the
+//! orthogonal projector `N_{k-1}`, so the higher levels' task values
+//! `J_i x` (i < k) are unchanged by level `k`. When no singular value is
+//! truncated this is exactly the problem
+//!
+//! ```text
+//! x_k = argmin ||J_k x - r_k||^2 + lambda^2 ||x - x_{k-1}||^2
+//!       subject to J_i x = J_i x_i  for all i < k
+//! ```
+//!
+//! that the Clarabel oracle (`tests/sot_oracle.rs`) solves.
+//!
+//! # Damping and rank threshold
+//!
+//! - [`WBC_DAMPING`] `lambda = 1e-6`: bounds the gain `s/(s^2+lambda^2)` by
+//!   `1/(2 lambda)` on nearly singular directions that pass the threshold,
+//!   and costs a relative task error `lambda^2/s^2` (below `1e-9` for
+//!   `s > 0.03`, the smallest singular values met on the fixture model away
+//!   from straight knees are about `0.05`). It is kept tiny so that a
+//!   feasible level is met to about `1e-9` and the strict hierarchy is not
+//!   blurred; it is a safety net, not a regulariser of the motion.
+//! - [`WBC_RANK_THRESHOLD`] `s_min = 1e-7`: singular values at or below it
+//!   are treated as zero (direction neither used nor removed from the
+//!   nullspace). Padded zero rows give exactly zero singular values.
+//!
+//! Mixed units: rows are m/s^2 (positions) or rad/s^2 (angles), columns
+//! m/s^2 (base linear) or rad/s^2 (base angular, joints); the singular
+//! values and the residual norms mix them, as the paper's stacks do.
+
+use nalgebra::{SMatrix, SVector};
+
+use super::WbcError;
+use crate::kinematics::DOF;
+
+/// Maximum rows of one level (two 6D soles, or 12 joints).
+pub const MAX_ROWS: usize = 12;
+/// Number of priority levels of both stacks (Appendix A: levels 0 to 3).
+pub const LEVELS: usize = 4;
+/// Damping `lambda` of the per-level least squares (see the module docs).
+pub const WBC_DAMPING: f64 = 1e-6;
+/// Singular values at or below this are treated as zero.
+pub const WBC_RANK_THRESHOLD: f64 = 1e-7;
+/// Convergence tolerance handed to nalgebra's SVD.
+pub const SVD_EPS: f64 = 1e-15;
+/// Iteration bound of one SVD (nalgebra counts QR sweeps); a 12 x 18 SVD
+/// converges in well under 100.
+pub const SVD_MAX_ITERATIONS: usize = 1000;
+
+/// One priority level: `rows` task rows `J x = r`; rows `rows..MAX_ROWS`
+/// are zero (padding, they do not change the solution).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Level {
+    /// Task Jacobian (rows x 18), zero-padded.
+    pub jacobian: SMatrix<f64, MAX_ROWS, DOF>,
+    /// Task target `r = a_des - Jdot nu`, zero-padded.
+    pub target: SVector<f64, MAX_ROWS>,
+    /// Number of meaningful rows.
+    pub rows: usize,
+}
+
+impl Default for Level {
+    fn default() -> Self {
+        Self {
+            jacobian: SMatrix::zeros(),
+            target: SVector::zeros(),
+            rows: 0,
+        }
+    }
+}
+
+/// The four levels of a stack, highest priority first.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Tasks {
+    /// Levels 0 to 3 of Appendix A.
+    pub levels: [Level; LEVELS],
+}
+
+/// Result of [`solve_hierarchy`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HierarchySolution {
+    /// Generalized acceleration `nu_dot` (18): base linear (m/s^2), base
+    /// angular (rad/s^2), both world frame, then 12 joints (rad/s^2).
+    pub acceleration: SVector<f64, DOF>,
+    /// `||J_k nu_dot - r_k||` per level (mixed units, see module docs).
+    pub residuals: [f64; LEVELS],
+    /// Number of singular values kept per level (rank used).
+    pub ranks: [usize; LEVELS],
+}
+
+impl Default for HierarchySolution {
+    fn default() -> Self {
+        Self {
+            acceleration: SVector::zeros(),
+            residuals: [0.0; LEVELS],
+            ranks: [0; LEVELS],
+        }
+    }
+}
+
+/// Solves the strict hierarchy `tasks` (see the module docs). Bounded work:
+/// four SVDs of 12 x 18 with at most [`SVD_MAX_ITERATIONS`] each.
+///
+/// # Errors
+/// [`WbcError::NonFiniteTask`] if a Jacobian or target is not finite,
+/// [`WbcError::DecompositionFailed`] if an SVD does not converge,
+/// [`WbcError::NonFiniteSolution`] if the result is not finite.
+pub fn solve_hierarchy(tasks: &Tasks, out: &mut HierarchySolution) -> Result<(), WbcError> {
+    for (level, l) in tasks.levels.iter().enumerate() {
+        let finite =
+            l.jacobian.iter().all(|v| v.is_finite()) && l.target.iter().all(|v| v.is_finite());
+        if !finite {
+            return Err(WbcError::NonFiniteTask { level });
+        }
+    }
+    let lambda2 = WBC_DAMPING * WBC_DAMPING;
+    let mut x = SVector::<f64, DOF>::zeros();
+    let mut nullspace = SMatrix::<f64, DOF, DOF>::identity();
+    let mut ranks = [0usize; LEVELS];
+    for ((level, l), rank) in tasks.levels.iter().enumerate().zip(ranks.iter_mut()) {
+        let a = l.jacobian * nullspace;
+        let b = l.target - l.jacobian * x;
+        let svd = a
+            .try_svd_unordered(true, true, SVD_EPS, SVD_MAX_ITERATIONS)
+            .ok_or(WbcError::DecompositionFailed { level })?;
+        let (Some(u), Some(v_t)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
+            return Err(WbcError::DecompositionFailed { level });
+        };
+        let mut dz = SVector::<f64, DOF>::zeros();
+        for ((s, u_i), v_i) in svd
+            .singular_values
+            .iter()
+            .zip(u.column_iter())
+            .zip(v_t.row_iter())
+        {
+            if *s > WBC_RANK_THRESHOLD {
+                let v = v_i.transpose();
+                dz += v * (*s / (*s * *s + lambda2) * u_i.dot(&b));
+                nullspace -= v * v.transpose();
+                *rank += 1;
+            }
+        }
+        x += dz;
+    }
+    let mut residuals = [0.0; LEVELS];
+    for (r, l) in residuals.iter_mut().zip(tasks.levels.iter()) {
+        *r = (l.jacobian * x - l.target).norm();
+    }
+    if !x.iter().chain(residuals.iter()).all(|v| v.is_finite()) {
+        return Err(WbcError::NonFiniteSolution);
+    }
+    out.acceleration = x;
+    out.residuals = residuals;
+    out.ranks = ranks;
+    Ok(())
+}
