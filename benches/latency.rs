@@ -3,6 +3,7 @@
 //!
 //! ```text
 //! planner_cold: n=1000000 min=… median=… p99=… p999=… max=…
+//! sot: n=100000 min=… median=… p99=… p999=… max=…
 //! ```
 //!
 //! Each sample is one call timed with `Instant` (about 20 ns of overhead
@@ -236,6 +237,81 @@ fn bench_tick(n: usize) -> Stats {
     stats(samples)
 }
 
+/// One solve of SoT2 (single support, `StackOfTasks::process`: task
+/// construction with the drift by central differences, four bounded SVDs,
+/// target integration) on the committed model, at varied configurations.
+fn bench_sot(n: usize) -> Stats {
+    use rehab_core::kinematics::{split_legs, Side, DOF, JOINT_COUNT};
+    use rehab_core::wbc::{
+        BalanceReference, FootReference, SingleSupportStack, Stack, StackOfTasks, WbcGains,
+        WbcInput, WbcOutput,
+    };
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/atalante.urdf");
+    let model = rehab_hal::load_model_file(path).expect("model");
+    let (lo, hi) = model.limits_rad();
+    let mut rng = SplitMix(11);
+    let mut inputs = Vec::with_capacity(1000);
+    while inputs.len() < 1000 {
+        let q: [f64; JOINT_COUNT] =
+            std::array::from_fn(|j| lo[j] + (hi[j] - lo[j]) * (0.1 + 0.8 * rng.next()));
+        let pelvis = nalgebra::Isometry3::from_parts(
+            nalgebra::Translation3::new(0.0, 0.0, 1.0),
+            nalgebra::UnitQuaternion::from_euler_angles(
+                0.2 * rng.next() - 0.1,
+                0.2 * rng.next() - 0.1,
+                rng.next(),
+            ),
+        );
+        let nu: [f64; DOF] = std::array::from_fn(|_| rng.next() - 0.5);
+        let kin = model.forward(&pelvis, &q).expect("kinematics");
+        let support = if inputs.len() % 2 == 0 {
+            Side::Left
+        } else {
+            Side::Right
+        };
+        let (l, r) = split_legs(&q);
+        let c = kin.com();
+        inputs.push(WbcInput {
+            pelvis,
+            q,
+            nu,
+            stack: Stack::SingleSupport(SingleSupportStack {
+                support,
+                support_foot: FootReference::fixed(*kin.foot_pose(support)),
+                swing_position_rad: if support == Side::Left { r } else { l },
+                swing_velocity_rad_s: [0.1; 6],
+                swing_acceleration_rad_s2: [0.0; 6],
+            }),
+            balance: BalanceReference {
+                desired_cop: [c.x + 0.01, c.y],
+                omega: 3.3,
+                com_height_m: c.z,
+                com_height_velocity_m_s: 0.0,
+                pelvis_roll_pitch_rad: [0.0; 2],
+                pelvis_rate_rad_s: [0.0; 2],
+                standing_configuration_rad: q,
+            },
+            dt_s: 1e-3,
+        });
+    }
+    let mut sot = StackOfTasks::new(
+        WbcGains::default(),
+        &[0.0; JOINT_COUNT],
+        &[0.0; JOINT_COUNT],
+    )
+    .expect("stack");
+    let mut out = WbcOutput::default();
+    let mut samples = Vec::with_capacity(n);
+    for k in 0..n {
+        let input = &inputs[k % inputs.len()];
+        let t0 = Instant::now();
+        let r = sot.process(&model, black_box(input), &mut out);
+        samples.push(t0.elapsed().as_nanos() as u64);
+        black_box((r, &out));
+    }
+    stats(samples)
+}
+
 fn main() {
     // `cargo bench` passes `--bench`; a filter argument selects lines.
     let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with('-'));
@@ -246,6 +322,9 @@ fn main() {
     }
     if on("tick") {
         report("tick", &bench_tick(300_000));
+    }
+    if on("sot") {
+        report("sot", &bench_sot(100_000));
     }
     if on("planner_warm") || on("planner_clarabel") {
         let (warm, problems) = bench_warm(1_000_000, 2_000);

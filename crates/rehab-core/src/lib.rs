@@ -9,6 +9,11 @@
 #![forbid(unsafe_code)]
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+// The property tests (proptest's macros name `::std`) need std in the
+// extern prelude; the library itself stays no_std.
+#[cfg(test)]
+extern crate std;
+
 pub mod admittance;
 pub mod controller;
 pub mod gait;

@@ -1,7 +1,7 @@
 //! Tests of the parent module, compiled only under `#[cfg(test)]` (see its `mod tests;`).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use nalgebra::{Isometry3, SVector, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, SVector, Translation3, UnitQuaternion};
 use proptest::prelude::*;
 
 use super::tasks::displace;
@@ -303,9 +303,9 @@ fn non_finite_inputs_are_errors() {
     );
     // And the valid input still works afterwards.
     assert!(sot.process(&m, &base, &mut out).is_ok());
-    let _ = Vector3::<f64>::zeros();
-    let e: &dyn core::error::Error = &WbcError::NonFiniteSolution;
-    let _ = e;
+    use std::string::ToString;
+    let e: &dyn core::error::Error = &WbcError::DecompositionFailed { level: 3 };
+    assert!(e.to_string().contains("level 3"));
 }
 
 proptest! {
