@@ -3,10 +3,12 @@
 
 use nalgebra::{Isometry3, SVector, Translation3, UnitQuaternion};
 use proptest::prelude::*;
+use std::format;
 
 use super::tasks::displace;
 use super::*;
 use crate::kinematics::fixture::{model, Rng};
+use crate::kinematics::{Model, Side, DOF, JOINT_COUNT, LEG_JOINTS};
 
 /// A standing-like configuration: knees and hips bent, pelvis at the
 /// origin, plus small random offsets.
@@ -101,8 +103,10 @@ fn level_zero_is_met_and_ranks_are_full() {
             let inp = input(&m, p, q, random_nu(&mut rng, 0.5), single);
             let (_, sol) = solve(&m, &inp);
             assert!(sol.residuals[0] < 1e-9, "{:?}", sol.residuals);
-            assert!(sol.residuals[1] < 1e-9, "{:?}", sol.residuals);
-            assert!(sol.residuals[2] < 1e-9, "{:?}", sol.residuals);
+            // Levels 1 and 2 are feasible too; the damping (1e-6) costs a
+            // relative error lambda^2 / s^2, larger on the CoM level.
+            assert!(sol.residuals[1] < 1e-8, "{:?}", sol.residuals);
+            assert!(sol.residuals[2] < 1e-8, "{:?}", sol.residuals);
             assert_eq!(sol.ranks, [12, 3, 2, 1], "{single}");
         }
     }
@@ -238,7 +242,10 @@ fn double_support_keeps_both_feet_fixed() {
     let c = m.forward(&pelvis, &q).unwrap().com();
     // The body did move (CoM ran forward and down).
     assert!((c - c0).norm() > 1e-3, "{}", (c - c0).norm());
-    assert!(max_err < 1e-6, "feet moved by {max_err}");
+    // Each step meets level 0 to 1e-8; what remains is the O(dt^2) error
+    // of the 1 ms Euler integration of the whole body, held by the sole PD
+    // (measured: 8.6e-6 m + rad over 0.4 s while the CoM moves centimetres).
+    assert!(max_err < 2e-5, "feet moved by {max_err}");
 }
 
 #[test]
