@@ -307,7 +307,8 @@ fn bench_sot(n: usize) -> Stats {
         let t0 = Instant::now();
         let r = sot.process(&model, black_box(input), &mut out);
         samples.push(t0.elapsed().as_nanos() as u64);
-        black_box((r, &out));
+        black_box(&r);
+        black_box(&out);
     }
     stats(samples)
 }
