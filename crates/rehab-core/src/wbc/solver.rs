@@ -30,8 +30,8 @@
 //! - [`WBC_DAMPING`] `lambda = 1e-6`: bounds the gain `s/(s^2+lambda^2)` by
 //!   `1/(2 lambda)` on nearly singular directions that pass the threshold,
 //!   and costs a relative task error `lambda^2/s^2` (below `1e-9` for
-//!   `s > 0.03`, the smallest singular values met on the fixture model away
-//!   from straight knees are about `0.05`). It is kept tiny so that a
+//!   `s > 0.03`; measured in the tests: level 0 met to about `1e-10`,
+//!   levels 1 and 2 to about `2e-9` on the fixture model). It is kept tiny so that a
 //!   feasible level is met to about `1e-9` and the strict hierarchy is not
 //!   blurred; it is a safety net, not a regulariser of the motion.
 //! - [`WBC_RANK_THRESHOLD`] `s_min = 1e-7`: singular values at or below it
