@@ -39,7 +39,7 @@ mod model;
 mod standing;
 
 #[cfg(test)]
-mod fixture;
+pub(crate) mod fixture;
 #[cfg(test)]
 mod tests;
 
