@@ -34,12 +34,20 @@ fn a_killed_executive_gets_damping_within_5_ms_and_a_restarted_one_resumes() {
     let mut exec = Proc::spawn(
         "rehab-exec",
         &[
-            "--namespace", &ns, "--duration-s", "30", "--ramp-s", "0.2",
+            "--namespace",
+            &ns,
+            "--duration-s",
+            "30",
+            "--ramp-s",
+            "0.2",
             // This test is about the plant's watchdog: a generous one here.
-            "--late-limit-ms", "50",
+            "--late-limit-ms",
+            "50",
         ],
     );
-    plant.wait_for("event", "connected", LONG).expect("executive connected");
+    plant
+        .wait_for("event", "connected", LONG)
+        .expect("executive connected");
     std::thread::sleep(Duration::from_millis(400));
     exec.child.kill().expect("SIGKILL the executive");
     let (code, _) = exec.finish(LONG);
@@ -56,8 +64,14 @@ fn a_killed_executive_gets_damping_within_5_ms_and_a_restarted_one_resumes() {
     let restarted = Proc::spawn(
         "rehab-exec",
         &[
-            "--namespace", &ns, "--duration-s", "1.5", "--ramp-s", "0.5",
-            "--late-limit-ms", "50",
+            "--namespace",
+            &ns,
+            "--duration-s",
+            "1.5",
+            "--ramp-s",
+            "0.5",
+            "--late-limit-ms",
+            "50",
         ],
     );
     plant
@@ -95,7 +109,9 @@ fn a_killed_plant_is_detected_within_3_ms_and_the_log_is_flushed() {
         "rehab-exec",
         &["--namespace", &ns, "--duration-s", "30", "--log", &log_arg],
     );
-    plant.wait_for("event", "connected", LONG).expect("connected");
+    plant
+        .wait_for("event", "connected", LONG)
+        .expect("connected");
     std::thread::sleep(Duration::from_millis(300));
     plant.child.kill().expect("SIGKILL the plant");
     let _ = plant.finish(LONG);
@@ -130,7 +146,10 @@ fn the_conformance_checker_passes_the_simulator_and_bad_commands_are_refused() {
     let ns = namespace("check");
     let mut plant = Proc::spawn("rehab-sim", &["--namespace", &ns]);
     plant.wait_for("event", "ready", LONG).expect("plant ready");
-    let check = Proc::spawn("rehab-hal", &["check", "--namespace", &ns, "--states", "500"]);
+    let check = Proc::spawn(
+        "rehab-hal",
+        &["check", "--namespace", &ns, "--states", "500"],
+    );
     let (code, lines) = check.finish(LONG);
     let report = lines.last().expect("report").clone();
     assert_eq!(code, Some(0), "{report}");
@@ -162,7 +181,14 @@ fn a_fall_stops_the_run_with_damping() {
     let mut plant = Proc::spawn(
         "rehab-sim",
         &[
-            "--namespace", &ns, "--push-n", "400,0,0", "--push-at-s", "1.0", "--push-s", "0.5",
+            "--namespace",
+            &ns,
+            "--push-n",
+            "400,0,0",
+            "--push-at-s",
+            "1.0",
+            "--push-s",
+            "0.5",
         ],
     );
     plant.wait_for("event", "ready", LONG).expect("plant ready");
@@ -189,7 +215,14 @@ fn the_real_time_plant_reports_its_measured_period() {
     let ns = namespace("realtime");
     let mut plant = Proc::spawn(
         "rehab-sim",
-        &["--namespace", &ns, "--clock", "realtime", "--duration-s", "1.5"],
+        &[
+            "--namespace",
+            &ns,
+            "--clock",
+            "realtime",
+            "--duration-s",
+            "1.5",
+        ],
     );
     plant.wait_for("event", "ready", LONG).expect("plant ready");
     let exec = Proc::spawn("rehab-exec", &["--namespace", &ns, "--duration-s", "1.0"]);

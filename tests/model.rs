@@ -3,33 +3,11 @@
 //! finite-difference Jacobians, IK round trips and left/right symmetry.
 
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
-use rehab::core::kinematics::{
-    join_legs, mirror_configuration, split_legs, Model, Side, DOF, JOINT_COUNT,
-};
+use rehab::core::kinematics::{join_legs, mirror_configuration, split_legs, Side, DOF};
 
-fn model() -> Model {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/atalante.urdf");
-    rehab_hal::load_model_file(path).unwrap()
-}
+mod common;
 
-/// xorshift64*: deterministic uniform numbers in [lo, hi).
-struct Rng(u64);
-impl Rng {
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let u = (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * u
-    }
-    fn q(&mut self, m: &Model, margin: f64) -> [f64; JOINT_COUNT] {
-        let (lo, hi) = m.limits_rad();
-        std::array::from_fn(|j| {
-            let d = (hi[j] - lo[j]) * margin;
-            self.range(lo[j] + d, hi[j] - d)
-        })
-    }
-}
+use common::fixture::{model, Rng};
 
 #[test]
 fn standing_com_matches_the_note() {

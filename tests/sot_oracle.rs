@@ -23,7 +23,7 @@ use clarabel::solver::{
     DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT::ZeroConeT,
 };
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion};
-use rehab::core::kinematics::{split_legs, Model, Side, DOF, JOINT_COUNT};
+use rehab::core::kinematics::{split_legs, Model, Side, DOF};
 use rehab::core::wbc::{
     build_tasks, solve_hierarchy, BalanceReference, DoubleSupportStack, FootReference,
     HierarchySolution, SingleSupportStack, Stack, Tasks, WbcGains, WbcInput, LEVELS, WBC_DAMPING,
@@ -31,28 +31,17 @@ use rehab::core::wbc::{
 
 const QP_TOL: f64 = 1e-10;
 
-fn model() -> Model {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/atalante.urdf");
-    rehab_hal::load_model_file(path).unwrap()
+mod common;
+
+use common::fixture::{model, Rng};
+
+/// Random sole references around a pose.
+trait RandomReference {
+    fn pose_offset(&mut self, pose: &Isometry3<f64>, d: f64) -> Isometry3<f64>;
+    fn foot(&mut self, pose: &Isometry3<f64>) -> FootReference;
 }
 
-/// xorshift64*: deterministic uniform numbers in [lo, hi).
-struct Rng(u64);
-impl Rng {
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let u = (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * u
-    }
-    fn q(&mut self, m: &Model, margin: f64) -> [f64; JOINT_COUNT] {
-        let (lo, hi) = m.limits_rad();
-        std::array::from_fn(|j| {
-            let d = (hi[j] - lo[j]) * margin;
-            self.range(lo[j] + d, hi[j] - d)
-        })
-    }
+impl RandomReference for Rng {
     fn pose_offset(&mut self, pose: &Isometry3<f64>, d: f64) -> Isometry3<f64> {
         Isometry3::from_parts(
             Translation3::new(self.range(-d, d), self.range(-d, d), self.range(-d, d)),

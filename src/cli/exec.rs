@@ -46,7 +46,8 @@ pub fn run(a: &ExecArgs) -> Result<(), String> {
     if !(a.duration_s.is_finite() && a.duration_s > 0.0) {
         return Err("--duration-s must be positive".into());
     }
-    let model = rehab_hal::load_model_file(&a.urdf).map_err(|e| format!("{}: {e}", a.urdf.display()))?;
+    let model =
+        rehab_hal::load_model_file(&a.urdf).map_err(|e| format!("{}: {e}", a.urdf.display()))?;
     let ExecPlant::Rapier = a.plant;
     let plant = standing_plant(&model).map_err(|e| e.to_string())?;
     let server_cfg = device_server_config(&model, Clock::Lockstep, Duration::from_millis(50), None);
@@ -75,16 +76,32 @@ pub fn run(a: &ExecArgs) -> Result<(), String> {
         Some(path) => {
             let logger = Logger::create(path, &LogConfig::default()).map_err(|e| e.to_string())?;
             let mut observer = LogObserver::new(&logger).map_err(|e| e.to_string())?;
-            let r = run_executive(&mut exec_io, &mut law, &model, &cfg, &interrupt, &mut observer);
+            let r = run_executive(
+                &mut exec_io,
+                &mut law,
+                &model,
+                &cfg,
+                &interrupt,
+                &mut observer,
+            );
             drop(observer);
             logger.finish().map_err(|e| e.to_string())?;
             r
         }
-        None => run_executive(&mut exec_io, &mut law, &model, &cfg, &interrupt, &mut Silent),
+        None => run_executive(
+            &mut exec_io,
+            &mut law,
+            &model,
+            &cfg,
+            &interrupt,
+            &mut Silent,
+        ),
     };
     let wall = started.elapsed().as_secs_f64();
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
-    let (server_summary, truth) = server.join().map_err(|_| "plant thread panicked".to_string())?;
+    let (server_summary, truth) = server
+        .join()
+        .map_err(|_| "plant thread panicked".to_string())?;
     drop(exec_io);
     let server_summary = server_summary.map_err(|e| e.to_string())?;
     println!(

@@ -37,8 +37,13 @@ pub fn bin(name: &str) -> PathBuf {
         if release {
             cmd.arg("--release");
         }
-        let status = cmd.status().expect("cargo build of the plant and executive");
-        assert!(status.success(), "cargo build -p rehab-hal -p rehab-sim --bins failed");
+        let status = cmd
+            .status()
+            .expect("cargo build of the plant and executive");
+        assert!(
+            status.success(),
+            "cargo build -p rehab-hal -p rehab-sim --bins failed"
+        );
     });
     let path = bin_dir().join(name);
     assert!(path.exists(), "{} missing", path.display());
@@ -117,7 +122,10 @@ impl Proc {
             if start.elapsed() > timeout {
                 let _ = self.child.kill();
                 let _ = self.child.wait();
-                panic!("process did not exit within {timeout:?}; lines: {:?}", self.seen);
+                panic!(
+                    "process did not exit within {timeout:?}; lines: {:?}",
+                    self.seen
+                );
             }
             std::thread::sleep(Duration::from_millis(5));
         };

@@ -130,9 +130,10 @@ pub fn check_plant<I: ExecutiveIo>(io: &mut I, cfg: &CheckConfig) -> CheckReport
             Some(next) => {
                 trips.push(u64::try_from(sent.elapsed().as_nanos()).unwrap_or(u64::MAX));
                 if next.status & status::DAMPING != 0 {
-                    s.report
-                        .violations
-                        .push(format!("state {}: damping although answered", next.sequence));
+                    s.report.violations.push(format!(
+                        "state {}: damping although answered",
+                        next.sequence
+                    ));
                 }
                 state = next;
             }

@@ -88,7 +88,9 @@ pub struct Periodic {
 impl Periodic {
     /// A timer whose first deadline is one `period` from now.
     pub fn new(period: Duration) -> Self {
-        let period_ns = i128::try_from(period.as_nanos()).unwrap_or(1_000_000).max(1);
+        let period_ns = i128::try_from(period.as_nanos())
+            .unwrap_or(1_000_000)
+            .max(1);
         Self {
             period_ns,
             next_ns: now_ns() + period_ns,
@@ -116,7 +118,8 @@ impl Periodic {
         }
         let woke = now_ns();
         if let Some(last) = self.last_wake_ns {
-            self.stats.record((woke - last) as f64 * 1e-9, self.period_ns as f64 * 1e-9);
+            self.stats
+                .record((woke - last) as f64 * 1e-9, self.period_ns as f64 * 1e-9);
         }
         self.last_wake_ns = Some(woke);
         self.next_ns += self.period_ns;

@@ -187,8 +187,8 @@ pub fn detect_fall(model: &Model, state: &JointState, limits: &FallLimits) -> Op
 /// Clamps PD targets into the joint range and torques into the efforts.
 pub fn enforce_limits(command: &mut JointCommand, limits: &CommandLimits) {
     for j in 0..JOINTS {
-        command.position_rad[j] = command.position_rad[j]
-            .clamp(limits.position_min_rad[j], limits.position_max_rad[j]);
+        command.position_rad[j] =
+            command.position_rad[j].clamp(limits.position_min_rad[j], limits.position_max_rad[j]);
         let v = limits.velocity_max_rad_s[j];
         command.velocity_rad_s[j] = command.velocity_rad_s[j].clamp(-v, v);
         command.kp_nm_rad[j] = command.kp_nm_rad[j].clamp(0.0, limits.kp_max_nm_rad[j]);
@@ -359,7 +359,14 @@ impl ControlLaw for StandingLaw {
         for (j, qj) in q.iter_mut().enumerate() {
             *qj = self.from[j] + (self.target[j] - self.from[j]) * blend;
         }
-        *command = JointCommand::pd(state.sequence, q, [0.0; JOINTS], self.kp, self.kd, [0.0; JOINTS]);
+        *command = JointCommand::pd(
+            state.sequence,
+            q,
+            [0.0; JOINTS],
+            self.kp,
+            self.kd,
+            [0.0; JOINTS],
+        );
         if t >= self.duration_s {
             LawStep::Finished
         } else {

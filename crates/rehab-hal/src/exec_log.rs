@@ -54,7 +54,10 @@ fn array_schema(n: usize, unit: &str) -> String {
 }
 
 fn object_schema(title: &str, fields: &[(&str, String)]) -> String {
-    let props: Vec<String> = fields.iter().map(|(k, v)| format!(r#""{k}": {v}"#)).collect();
+    let props: Vec<String> = fields
+        .iter()
+        .map(|(k, v)| format!(r#""{k}": {v}"#))
+        .collect();
     let required: Vec<String> = fields.iter().map(|(k, _)| format!(r#""{k}""#)).collect();
     format!(
         r#"{{"$schema": "https://json-schema.org/draft/2020-12/schema", "title": "{title}", "type": "object", "properties": {{{}}}, "required": [{}]}}"#,
@@ -193,7 +196,10 @@ impl ExecObserver for LogObserver {
             ExecOutcome::NeverConnected => (EventKind::Error, "no plant connected".to_string()),
             ExecOutcome::PlantLost { silent_for } => (
                 EventKind::Error,
-                format!("plant lost after {:.2} ms of silence", silent_for.as_secs_f64() * 1e3),
+                format!(
+                    "plant lost after {:.2} ms of silence",
+                    silent_for.as_secs_f64() * 1e3
+                ),
             ),
             ExecOutcome::Fell { reason } => (EventKind::Fall, format!("fall: {reason}")),
             ExecOutcome::Interrupted => (EventKind::Info, "interrupted: damping".to_string()),

@@ -25,8 +25,8 @@ use std::time::{Duration, Instant};
 use crate::clock::{Clock, PeriodStats, Periodic};
 use crate::io::PlantIo;
 use crate::msg::{
-    status, validate_command, CommandLimits, ControlKind, JointState, MessageError,
-    Mode, RejectCounters, SequenceCheck, ValidCommand, JOINTS,
+    status, validate_command, CommandLimits, ControlKind, JointState, MessageError, Mode,
+    RejectCounters, SequenceCheck, ValidCommand, JOINTS,
 };
 
 /// A plant the server can drive: a simulator or the hardware's drives.
@@ -304,7 +304,9 @@ pub fn serve<P: PlantIo, A: Actuated>(
                     status_bits |= status::DEADLINE_MISSED;
                     let expired = match cfg.clock {
                         Clock::Lockstep => true,
-                        Clock::RealTime { .. } => now.duration_since(last_valid) > cfg.command_deadline,
+                        Clock::RealTime { .. } => {
+                            now.duration_since(last_valid) > cfg.command_deadline
+                        }
                     };
                     if expired {
                         let missed_at = match cfg.clock {
@@ -427,9 +429,13 @@ mod tests {
             last_tau: [0.0; JOINTS],
         };
         let mut events = Vec::new();
-        let summary = serve(&mut plant_io, &mut toy, &cfg, &AtomicBool::new(false), |e| {
-            events.push(*e)
-        })
+        let summary = serve(
+            &mut plant_io,
+            &mut toy,
+            &cfg,
+            &AtomicBool::new(false),
+            |e| events.push(*e),
+        )
         .unwrap();
         let _ = handle.join();
         assert_eq!(summary.commands, 10);
@@ -458,7 +464,13 @@ mod tests {
         c.feedforward_nm[1] = -10.0;
         let valid = validate_command(&c, 1, &cfg.limits, &mut SequenceCheck::new()).unwrap();
         let mut bits = 0;
-        let tau = torques(&Active::Command(valid), &[0.0; JOINTS], &state, &cfg, &mut bits);
+        let tau = torques(
+            &Active::Command(valid),
+            &[0.0; JOINTS],
+            &state,
+            &cfg,
+            &mut bits,
+        );
         assert_eq!(tau[0], 0.0);
         assert_eq!(tau[1], -10.0);
         assert_eq!(tau[2], 50.0);

@@ -129,7 +129,11 @@ fn bad_states_are_refused_counted_and_never_answered() {
     // Every answer is to a good state, inside the limits.
     let limits = device_limits(&model);
     for c in answers.iter().filter(|c| c.mode == Mode::Run.code()) {
-        assert!([1, 2, 5].contains(&c.state_sequence), "{}", c.state_sequence);
+        assert!(
+            [1, 2, 5].contains(&c.state_sequence),
+            "{}",
+            c.state_sequence
+        );
         for j in 0..12 {
             assert!(c.position_rad[j] <= limits.position_max_rad[j]);
             assert!(c.feedforward_nm[j].abs() <= limits.effort_nm[j]);
@@ -138,7 +142,10 @@ fn bad_states_are_refused_counted_and_never_answered() {
         }
     }
     assert_eq!(
-        answers.iter().filter(|c| c.mode == Mode::Run.code()).count(),
+        answers
+            .iter()
+            .filter(|c| c.mode == Mode::Run.code())
+            .count(),
         3
     );
 }
@@ -165,7 +172,10 @@ fn a_vanished_plant_ends_the_run_as_plant_lost() {
         &mut Silent,
     );
     feeder.join().unwrap();
-    assert!(matches!(outcome, ExecOutcome::PlantLost { .. }), "{outcome:?}");
+    assert!(
+        matches!(outcome, ExecOutcome::PlantLost { .. }),
+        "{outcome:?}"
+    );
     assert_eq!(outcome.exit_code(), 3);
     assert_eq!(summary.ticks, 1);
 }
@@ -192,8 +202,14 @@ fn a_tilted_pelvis_is_a_fall_and_gets_damping() {
         &mut Silent,
     );
     assert!(matches!(outcome, ExecOutcome::Fell { .. }), "{outcome:?}");
-    assert!(law.seen.is_empty(), "the law must not run on a fallen robot");
-    let c = plant.receive_command(Duration::from_millis(10)).unwrap().unwrap();
+    assert!(
+        law.seen.is_empty(),
+        "the law must not run on a fallen robot"
+    );
+    let c = plant
+        .receive_command(Duration::from_millis(10))
+        .unwrap()
+        .unwrap();
     assert_eq!(c.mode, Mode::Damp.code());
     assert_eq!(c.state_sequence, 1);
 }

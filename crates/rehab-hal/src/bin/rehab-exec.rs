@@ -63,7 +63,9 @@ fn fail(message: &str) -> ExitCode {
 fn main() -> ExitCode {
     let args = Args::parse();
     let valid_time = |v: f64| v.is_finite() && v > 0.0;
-    if !(valid_time(args.state_timeout_ms) && valid_time(args.connect_timeout_s) && valid_time(args.late_limit_ms))
+    if !(valid_time(args.state_timeout_ms)
+        && valid_time(args.connect_timeout_s)
+        && valid_time(args.late_limit_ms))
         || !(args.duration_s.is_finite() && args.ramp_s.is_finite())
     {
         return fail("timeouts must be positive and durations finite");
@@ -82,7 +84,10 @@ fn main() -> ExitCode {
     };
     if let Some(p) = args.realtime_priority {
         let got = request_real_time(p);
-        eprintln!("rehab-exec: SCHED_FIFO {} mlockall {}", got.fifo, got.mlockall);
+        eprintln!(
+            "rehab-exec: SCHED_FIFO {} mlockall {}",
+            got.fifo, got.mlockall
+        );
     }
     let cfg = ExecConfig {
         connect_timeout: Duration::from_secs_f64(args.connect_timeout_s),
@@ -99,9 +104,15 @@ fn main() -> ExitCode {
     let (outcome, summary) = match &args.log {
         Some(path) => {
             let mut config = LogConfig::default();
-            config.metadata.insert("program".into(), "rehab-exec".into());
-            config.metadata.insert("namespace".into(), args.namespace.clone());
-            config.metadata.insert("duration_s".into(), args.duration_s.to_string());
+            config
+                .metadata
+                .insert("program".into(), "rehab-exec".into());
+            config
+                .metadata
+                .insert("namespace".into(), args.namespace.clone());
+            config
+                .metadata
+                .insert("duration_s".into(), args.duration_s.to_string());
             let logger = match Logger::create(path, &config) {
                 Ok(l) => l,
                 Err(e) => return fail(&format!("{}: {e}", path.display())),

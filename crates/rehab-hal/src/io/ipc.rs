@@ -94,52 +94,39 @@ fn node(name: &str) -> Result<Node<ipc::Service>, ConnectError> {
 }
 
 struct Services {
-    state: iceoryx2::service::port_factory::publish_subscribe::PortFactory<
-        ipc::Service,
-        JointState,
-        (),
-    >,
-    command: iceoryx2::service::port_factory::publish_subscribe::PortFactory<
-        ipc::Service,
-        JointCommand,
-        (),
-    >,
-    state_ready: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
-    command_ready: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+    state: PubSub<JointState>,
+    command: PubSub<JointCommand>,
+    state_ready: EventFactory,
+    command_ready: EventFactory,
+}
+
+fn pub_sub<T: Copy + core::fmt::Debug + ZeroCopySend>(
+    node: &Node<ipc::Service>,
+    name: &str,
+) -> Result<PubSub<T>, ConnectError> {
+    node.service_builder(&service_name(name)?)
+        .publish_subscribe::<T>()
+        .history_size(0)
+        .subscriber_max_buffer_size(BUFFER_SIZE)
+        .max_publishers(MAX_PUBLISHERS)
+        .max_subscribers(MAX_SUBSCRIBERS)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| ConnectError::Service(format!("{name}: {e:?}")))
+}
+
+fn event(node: &Node<ipc::Service>, name: &str) -> Result<EventFactory, ConnectError> {
+    node.service_builder(&service_name(name)?)
+        .event()
+        .open_or_create()
+        .map_err(|e| ConnectError::Service(format!("{name}: {e:?}")))
 }
 
 fn services(node: &Node<ipc::Service>, names: &ServiceNames) -> Result<Services, ConnectError> {
-    let svc = |e: &dyn core::fmt::Debug| ConnectError::Service(format!("{e:?}"));
-    let state = node
-        .service_builder(&service_name(&names.joint_state)?)
-        .publish_subscribe::<JointState>()
-        .history_size(0)
-        .subscriber_max_buffer_size(BUFFER_SIZE)
-        .max_publishers(MAX_PUBLISHERS)
-        .max_subscribers(MAX_SUBSCRIBERS)
-        .enable_safe_overflow(true)
-        .open_or_create()
-        .map_err(|e| svc(&e))?;
-    let command = node
-        .service_builder(&service_name(&names.joint_command)?)
-        .publish_subscribe::<JointCommand>()
-        .history_size(0)
-        .subscriber_max_buffer_size(BUFFER_SIZE)
-        .max_publishers(MAX_PUBLISHERS)
-        .max_subscribers(MAX_SUBSCRIBERS)
-        .enable_safe_overflow(true)
-        .open_or_create()
-        .map_err(|e| svc(&e))?;
-    let state_ready = node
-        .service_builder(&service_name(&names.state_ready)?)
-        .event()
-        .open_or_create()
-        .map_err(|e| svc(&e))?;
-    let command_ready = node
-        .service_builder(&service_name(&names.command_ready)?)
-        .event()
-        .open_or_create()
-        .map_err(|e| svc(&e))?;
+    let state = pub_sub(node, &names.joint_state)?;
+    let command = pub_sub(node, &names.joint_command)?;
+    let state_ready = event(node, &names.state_ready)?;
+    let command_ready = event(node, &names.command_ready)?;
     Ok(Services {
         state,
         command,
@@ -237,6 +224,34 @@ fn publish<T: Copy + core::fmt::Debug + ZeroCopySend>(
     Ok(())
 }
 
+type PubSub<T> =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>;
+type EventFactory = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
+
+fn subscriber<T: Copy + core::fmt::Debug + ZeroCopySend>(
+    factory: &PubSub<T>,
+) -> Result<Subscriber<ipc::Service, T, ()>, ConnectError> {
+    factory
+        .subscriber_builder()
+        .buffer_size(BUFFER_SIZE)
+        .create()
+        .map_err(|e| port(&e))
+}
+
+fn publisher<T: Copy + core::fmt::Debug + ZeroCopySend>(
+    factory: &PubSub<T>,
+) -> Result<Publisher<ipc::Service, T, ()>, ConnectError> {
+    factory.publisher_builder().create().map_err(|e| port(&e))
+}
+
+fn listener(factory: &EventFactory) -> Result<Listener<ipc::Service>, ConnectError> {
+    factory.listener_builder().create().map_err(|e| port(&e))
+}
+
+fn notifier(factory: &EventFactory) -> Result<Notifier<ipc::Service>, ConnectError> {
+    factory.notifier_builder().create().map_err(|e| port(&e))
+}
+
 /// The executive's end: subscribes to states, publishes commands.
 pub struct IpcExecutive {
     // Field order is drop order: ports before the node.
@@ -256,27 +271,10 @@ impl IpcExecutive {
         let node = node(node_name)?;
         let services = services(&node, &names)?;
         Ok(Self {
-            states: services
-                .state
-                .subscriber_builder()
-                .buffer_size(BUFFER_SIZE)
-                .create()
-                .map_err(|e| port(&e))?,
-            commands: services
-                .command
-                .publisher_builder()
-                .create()
-                .map_err(|e| port(&e))?,
-            state_ready: services
-                .state_ready
-                .listener_builder()
-                .create()
-                .map_err(|e| port(&e))?,
-            command_ready: services
-                .command_ready
-                .notifier_builder()
-                .create()
-                .map_err(|e| port(&e))?,
+            states: subscriber(&services.state)?,
+            commands: publisher(&services.command)?,
+            state_ready: listener(&services.state_ready)?,
+            command_ready: notifier(&services.command_ready)?,
             services,
             node,
         })
@@ -334,27 +332,10 @@ impl IpcPlant {
         let node = node(node_name)?;
         let services = services(&node, &names)?;
         Ok(Self {
-            states: services
-                .state
-                .publisher_builder()
-                .create()
-                .map_err(|e| port(&e))?,
-            commands: services
-                .command
-                .subscriber_builder()
-                .buffer_size(BUFFER_SIZE)
-                .create()
-                .map_err(|e| port(&e))?,
-            command_ready: services
-                .command_ready
-                .listener_builder()
-                .create()
-                .map_err(|e| port(&e))?,
-            state_ready: services
-                .state_ready
-                .notifier_builder()
-                .create()
-                .map_err(|e| port(&e))?,
+            states: publisher(&services.state)?,
+            commands: subscriber(&services.command)?,
+            command_ready: listener(&services.command_ready)?,
+            state_ready: notifier(&services.state_ready)?,
             _services: services,
             _node: node,
         })
@@ -413,7 +394,10 @@ mod tests {
             .unwrap()
             .unwrap();
         assert_eq!((cmd.state_sequence, cmd.mode), (7, Mode::Hold.code()));
-        assert!(exec.receive_state(Duration::from_millis(2)).unwrap().is_none());
+        assert!(exec
+            .receive_state(Duration::from_millis(2))
+            .unwrap()
+            .is_none());
     }
 
     #[test]

@@ -1,7 +1,9 @@
 //! In-process link: two bounded channels (preallocated, no allocation per
 //! message), for a plant running in the executive's process or thread.
 
-use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, SyncSender, TryRecvError, TrySendError};
+use std::sync::mpsc::{
+    sync_channel, Receiver, RecvTimeoutError, SyncSender, TryRecvError, TrySendError,
+};
 use std::time::Duration;
 
 use super::{ExecutiveIo, PlantIo, ReceiveError, SendError};
@@ -99,10 +101,18 @@ mod tests {
             let s = exec.receive_state(Duration::ZERO).unwrap().unwrap();
             assert_eq!(s.sequence, k);
         }
-        assert!(exec.receive_state(Duration::from_millis(1)).unwrap().is_none());
-        exec.send_command(&JointCommand::passive(3, Mode::Hold)).unwrap();
+        assert!(exec
+            .receive_state(Duration::from_millis(1))
+            .unwrap()
+            .is_none());
+        exec.send_command(&JointCommand::passive(3, Mode::Hold))
+            .unwrap();
         assert_eq!(
-            plant.receive_command(Duration::ZERO).unwrap().unwrap().state_sequence,
+            plant
+                .receive_command(Duration::ZERO)
+                .unwrap()
+                .unwrap()
+                .state_sequence,
             3
         );
         drop(exec);

@@ -206,7 +206,10 @@ pub const STATE_RATE_LIMIT_RAD_S: f64 = 100.0;
 pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-3;
 
 /// Checks a state from the plant and accepts its sequence number.
-pub fn validate_state(state: &JointState, sequence: &mut SequenceCheck) -> Result<(), MessageError> {
+pub fn validate_state(
+    state: &JointState,
+    sequence: &mut SequenceCheck,
+) -> Result<(), MessageError> {
     finite("plant_time_s", &[state.plant_time_s])?;
     finite("position_rad", &state.position_rad)?;
     finite("velocity_rad_s", &state.velocity_rad_s)?;
@@ -223,9 +226,24 @@ pub fn validate_state(state: &JointState, sequence: &mut SequenceCheck) -> Resul
     }
     let angle = [STATE_ANGLE_LIMIT_RAD; JOINTS];
     let rate = [STATE_RATE_LIMIT_RAD_S; JOINTS];
-    within("position_rad", &state.position_rad, &angle.map(|a| -a), &angle)?;
-    within("velocity_rad_s", &state.velocity_rad_s, &rate.map(|a| -a), &rate)?;
-    within("foot_force_n", &state.foot_force_n, &[0.0; 2], &[f64::MAX; 2])?;
+    within(
+        "position_rad",
+        &state.position_rad,
+        &angle.map(|a| -a),
+        &angle,
+    )?;
+    within(
+        "velocity_rad_s",
+        &state.velocity_rad_s,
+        &rate.map(|a| -a),
+        &rate,
+    )?;
+    within(
+        "foot_force_n",
+        &state.foot_force_n,
+        &[0.0; 2],
+        &[f64::MAX; 2],
+    )?;
     let norm = state
         .imu_quaternion_wxyz
         .iter()
@@ -306,9 +324,8 @@ pub fn validate_command(
     limits: &CommandLimits,
     sequence: &mut SequenceCheck,
 ) -> Result<ValidCommand, MessageError> {
-    let mode = Mode::from_code(command.mode).ok_or(MessageError::UnknownMode {
-        code: command.mode,
-    })?;
+    let mode =
+        Mode::from_code(command.mode).ok_or(MessageError::UnknownMode { code: command.mode })?;
     let control = ControlKind::from_code(command.control).ok_or(MessageError::UnknownControl {
         code: command.control,
     })?;
@@ -466,7 +483,14 @@ mod tests {
     #[test]
     fn bad_codes_ranges_and_numbers_are_refused() {
         let mut seq = SequenceCheck::new();
-        let mut c = JointCommand::pd(1, [0.0; JOINTS], [0.0; JOINTS], [10.0; JOINTS], [1.0; JOINTS], [0.0; JOINTS]);
+        let mut c = JointCommand::pd(
+            1,
+            [0.0; JOINTS],
+            [0.0; JOINTS],
+            [10.0; JOINTS],
+            [1.0; JOINTS],
+            [0.0; JOINTS],
+        );
         c.mode = 9;
         assert_eq!(
             validate_command(&c, 1, &limits(), &mut seq),

@@ -30,7 +30,10 @@ enum ClockArg {
 }
 
 #[derive(Parser, Debug)]
-#[command(version, about = "rehab plant process: the rapier full-body simulator over iceoryx2")]
+#[command(
+    version,
+    about = "rehab plant process: the rapier full-body simulator over iceoryx2"
+)]
 struct Args {
     /// Robot namespace of the iceoryx2 services.
     #[arg(long, default_value = DEFAULT_NAMESPACE)]
@@ -104,7 +107,10 @@ fn main() -> ExitCode {
     };
     if let Some(p) = args.realtime_priority {
         let got = request_real_time(p);
-        eprintln!("rehab-sim: SCHED_FIFO {} mlockall {}", got.fifo, got.mlockall);
+        eprintln!(
+            "rehab-sim: SCHED_FIFO {} mlockall {}",
+            got.fifo, got.mlockall
+        );
     }
     let mut io = match IpcPlant::connect(&args.namespace, "rehab-sim") {
         Ok(io) => io,

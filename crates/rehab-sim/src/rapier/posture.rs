@@ -21,7 +21,9 @@ pub fn standing_posture(
                 what: "standing posture offsets",
             },
             PostureError::Kinematics(k) => PlantError::Kinematics(k),
-            PostureError::Unreachable { side } => PlantError::PostureUnreachable { side: side.index() },
+            PostureError::Unreachable { side } => {
+                PlantError::PostureUnreachable { side: side.index() }
+            }
         })
 }
 
