@@ -63,11 +63,11 @@ fn fail(message: &str) -> ExitCode {
 fn main() -> ExitCode {
     let args = Args::parse();
     let valid_time = |v: f64| v.is_finite() && v > 0.0;
-    if !(valid_time(args.state_timeout_ms)
+    let times_ok = valid_time(args.state_timeout_ms)
         && valid_time(args.connect_timeout_s)
-        && valid_time(args.late_limit_ms))
-        || !(args.duration_s.is_finite() && args.ramp_s.is_finite())
-    {
+        && valid_time(args.late_limit_ms);
+    let durations_ok = args.duration_s.is_finite() && args.ramp_s.is_finite();
+    if !times_ok || !durations_ok {
         return fail("timeouts must be positive and durations finite");
     }
     let model = match rehab_hal::load_model_file(&args.urdf) {

@@ -299,7 +299,7 @@ impl ExecutiveIo for IpcExecutive {
     /// the contract allows one plant per namespace.
     fn plant_present(&mut self) -> bool {
         use iceoryx2::node::NodeView;
-        let own = self.node.id().clone();
+        let own = *self.node.id();
         let mut present = false;
         let _ = self.services.state.nodes(|state| {
             if let NodeState::Alive(view) = &state {
