@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mkdir -p out
-cargo build --release --locked --quiet --bin rehab
+cargo build --release --locked --quiet -p rehab -p rehab-hal -p rehab-sim --bins
 bin=./target/release/rehab
 
 echo "== 1. The planner: one single support replanned at 1 kHz, target velocity down to 60 %"
@@ -27,7 +27,17 @@ for s in tr op; do
 done
 
 echo
-echo "== 4. Figures"
+echo "== 4. The full-body rapier plant and the executive as two processes over iceoryx2"
+ns="demo-$$"
+./target/release/rehab-sim --namespace "$ns" > out/plant.jsonl &
+plant=$!
+./target/release/rehab-exec --namespace "$ns" --duration-s 3 --log out/exec.mcap | tee out/exec.json
+./target/release/rehab-hal check --namespace "$ns" --states 1000 | tee out/check.json
+kill -INT "$plant"; wait "$plant" || true
+echo "plant events: out/plant.jsonl; executive log: out/exec.mcap; conformance report: out/check.json"
+
+echo
+echo "== 5. Figures"
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi

@@ -27,8 +27,31 @@ from ._rehab import (
 from .gait import JOINT_NAMES, load_gait
 from .log import read_events, read_log, read_metadata
 
+# The figure functions need matplotlib: imported on first use, so that
+# ``import rehab`` stays numpy-only.
+_FIGURES = {
+    "load_walk": "figures",
+    "plot_log_figures": "figures",
+    "plot_stability": "figures",
+    "plot_gait": "plots",
+}
+
+
+def __getattr__(name):
+    module = _FIGURES.get(name)
+    if module is None:
+        raise AttributeError(f"module 'rehab' has no attribute {name!r}")
+    import importlib
+
+    return getattr(importlib.import_module(f".{module}", __name__), name)
+
+
 __all__ = [
     "InfeasibleStepError",
+    "load_walk",
+    "plot_gait",
+    "plot_log_figures",
+    "plot_stability",
     "JOINT_NAMES",
     "load_gait",
     "read_events",

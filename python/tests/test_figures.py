@@ -13,6 +13,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 pytest.importorskip("matplotlib")
@@ -94,3 +95,39 @@ def test_stability_map_and_critical_losses(tmp_path: Path) -> None:
 def test_not_a_walk_log_is_refused(tmp_path: Path) -> None:
     with pytest.raises(ValueError):
         figures.plot_log_figures(tmp_path, tmp_path)
+
+
+def test_figure_functions_are_exported_lazily() -> None:
+    import rehab
+
+    assert rehab.plot_log_figures is figures.plot_log_figures
+    assert rehab.plot_stability is figures.plot_stability
+    assert callable(rehab.plot_gait)
+    with pytest.raises(AttributeError):
+        rehab.no_such_figure  # noqa: B018
+
+
+def test_the_executive_log_of_a_full_body_run_reads_as_arrays(tmp_path: Path) -> None:
+    """`rehab exec --plant rapier` (executive + rapier plant in one process)
+    logs /joint_state and /joint_command; they read back as (n, 12) arrays,
+    one command per state, the robot standing."""
+    import rehab
+
+    exe = _binary()
+    log = tmp_path / "exec.mcap"
+    subprocess.run(
+        [str(exe), "exec", "--plant", "rapier", "--duration-s", "0.5", "--log", str(log),
+         "--urdf", str(ROOT / "assets" / "atalante.urdf")],
+        check=True,
+        capture_output=True,
+    )
+    channels = rehab.read_log(log)
+    state, command = channels["/joint_state"], channels["/joint_command"]
+    assert state["position_rad"].shape[1] == 12
+    n = len(state["sequence"])
+    assert n > 400
+    np.testing.assert_array_equal(state["sequence"], command["state_sequence"])
+    # Standing: both feet carry the weight (about 150 kg), the pelvis level.
+    total = state["foot_force_n"].sum(axis=1)[-100:]
+    assert np.all(np.abs(total / (150.0 * 9.81) - 1.0) < 0.1)
+    assert np.all(np.abs(state["imu_quaternion_wxyz"][-100:, 0]) > 0.99)
