@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The main job, from a fresh checkout: the planner demo, then a 10-step
 # patient-driven walk on the reduced plant (the best simulator wired to the
-# controller today), logged to out/walk.mcap, with the seed's figures.
+# controller today), logged to out/walk.mcap, with the seed's figures; then
+# the full-body rapier plant and the executive as two processes over iceoryx2.
 # Installs what it needs: a release build, and a .venv with the Python side.
 set -euo pipefail
 cd "$(dirname "$0")/.."
