@@ -8,6 +8,7 @@
 //! ```text
 //! rehab-sim [--namespace atalante] [--clock lockstep|realtime]
 //!           [--deadline-ms 2] [--duration-s 10] [--push-n FX,FY,FZ --push-at-s T --push-s D]
+//!           [--noise Q,QD,GYRO,ACC,FORCE,COP --noise-seed S] [--delay-ticks N]
 //! ```
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -18,7 +19,10 @@ use rehab_hal::clock::{request_real_time, Clock};
 use rehab_hal::io::ipc::{IpcPlant, DEFAULT_NAMESPACE};
 use rehab_hal::log::install_interrupt_flag;
 use rehab_hal::plant_side::{serve, ServerEvent};
-use rehab_sim::rapier::{device_server_config, standing_plant, ScheduledPush, ServedPlant};
+use rehab_sim::rapier::{
+    device_server_config, standing_posture, FullBodyPlant, PlantConfig, ScheduledPush,
+    SensorNoise, ServedPlant, STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M,
+};
 use serde_json::json;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -59,6 +63,16 @@ struct Args {
     /// Push duration (s).
     #[arg(long, default_value_t = 0.2)]
     push_s: f64,
+    /// Sensor noise standard deviations: joint angle (rad), joint rate
+    /// (rad/s), gyro (rad/s), accelerometer (m/s^2), foot force (N), CoP (m).
+    #[arg(long, value_delimiter = ',', num_args = 1..)]
+    noise: Option<Vec<f64>>,
+    /// Seed of the sensor noise.
+    #[arg(long, default_value_t = 1)]
+    noise_seed: u64,
+    /// Sensor delay (plant steps).
+    #[arg(long, default_value_t = 0)]
+    delay_ticks: usize,
     /// Ask for SCHED_FIFO at this priority and mlockall (when permitted).
     #[arg(long)]
     realtime_priority: Option<i32>,
@@ -78,7 +92,32 @@ fn main() -> ExitCode {
         Ok(m) => m,
         Err(e) => return fail(&format!("{}: {e}", args.urdf.display())),
     };
-    let plant = match standing_plant(&model) {
+    let noise = match args.noise.as_deref() {
+        None => SensorNoise::default(),
+        Some([a, b, c, d, e, f]) => SensorNoise {
+            joint_position_rad: *a,
+            joint_velocity_rad_s: *b,
+            gyro_rad_s: *c,
+            accelerometer_m_s2: *d,
+            foot_force_n: *e,
+            cop_m: *f,
+        },
+        Some(_) => return fail("--noise takes six standard deviations"),
+    };
+    let q = match standing_posture(&model, STANDING_PELVIS_LOWERING_M, STANDING_PELVIS_FORWARD_M) {
+        Ok(q) => q,
+        Err(e) => return fail(&e.to_string()),
+    };
+    let config = PlantConfig {
+        initial_q_rad: q,
+        noise,
+        noise_seed: args.noise_seed,
+        sensor_delay_ticks: args.delay_ticks,
+        ..PlantConfig::default()
+    };
+    // The plant validates the settings (non-negative finite noise, delay
+    // within its buffer) and says which one is wrong.
+    let plant = match FullBodyPlant::new(&model, &config) {
         Ok(p) => p,
         Err(e) => return fail(&e.to_string()),
     };
