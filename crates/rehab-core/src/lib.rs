@@ -15,6 +15,7 @@
 extern crate std;
 
 pub mod admittance;
+pub mod balance;
 pub mod controller;
 pub mod gait;
 pub mod guide;

@@ -1,0 +1,441 @@
+//! Full-body standing balance in double support: the seed paper's
+//! support-leg chain of section II-C and Appendix A, with both feet on the
+//! ground.
+//!
+//! Each tick ([`StandingBalance::step`]):
+//!
+//! 1. [`FloatingBaseEstimator`]: pelvis pose from the IMU orientation and
+//!    the anchored soles, base twist from the contact constraint
+//!    `J_foot nu = 0`, CoM `c` (m), `c' = J_c nu` (m/s), DCM
+//!    `xi = c + c'/omega` (m), measured CoP (m).
+//! 2. DCM admittance, Eq. (7) ([`DcmAdmittance`]), world frame: reference
+//!    DCM `xi*` = reference CoP `u*` = the CoM's ground projection latched
+//!    at [`StandingBalance::start`], `xi*' = 0`; the desired CoP `u_d` is
+//!    clamped into the double-support polygon (bounding rectangle of both
+//!    anchored soles, shrunk by [`BalanceGains::cop_margin_m`]).
+//! 3. SoT1 ([`crate::wbc`], [`Stack::DoubleSupport`]): both soles fixed at
+//!    their anchored poses; CoM task `c_xy'' = omega^2 (c_xy - u_d)` (LIP,
+//!    Eq. 6), CoM height held at its initial value; pelvis roll and pitch
+//!    held at their initial values; the standing configuration last. Its
+//!    accelerations are integrated into joint targets `(q*, q*')` (rad,
+//!    rad/s).
+//! 4. The caller tracks `(q*, q*')` with the joint PD of Eq. (8) at the
+//!    device gains (`tau = Kp (q* - q) + Kd (q*' - q')`).
+//!
+//! `omega = sqrt(g / h)` (rad/s), `h` the initial CoM height above the
+//! anchored ground (m), fixed for the run.
+//!
+//! # Failure
+//!
+//! Any failure (non-finite or unusable measurement, bad time step, a fault
+//! of the admittance, an error of the stack of tasks) makes the tick hold
+//! the last good targets, `q*` unchanged and `q*' = 0`, and is reported in
+//! [`BalanceOutput::fault`]; the next good tick resumes from the stack's
+//! own targets (left untouched by a failed call). Before
+//! [`StandingBalance::start`] succeeds, the output holds the targets given
+//! to [`StandingBalance::new`].
+//!
+//! # Gains ([`BalanceGains`])
+//!
+//! | gain | default | effect |
+//! |---|---|---|
+//! | `admittance.kp` | 3.0 1/s (x, y) | DCM error convergence rate of Eq. (7). Higher recovers from a push faster but moves the CoP further (saturates sooner) and amplifies DCM noise. |
+//! | `admittance.ki` | 1.0 1/s^2 | Removes steady DCM offsets (model error, CoM bias). Too high oscillates. |
+//! | `admittance.kd` | 0.0 s | DCM-rate feedback; must stay below `1/omega` (about 0.3 s). Off: `xi'` needs the CoM acceleration. |
+//! | `admittance.integral_limit_m_s` | 0.05 m s | Anti-windup bound of the integral per axis. |
+//! | `cop_margin_m` | 0.02 m | Distance kept between `u_d` and the edges of the double-support rectangle: the feet tip when the real CoP reaches an edge. |
+//! | `foot` | heel -0.073 m, toe 0.2275 m, half width 0.0358 m | Contact rectangle of a sole (sole frame), from the model's URDF. |
+//! | `wbc` | [`WbcGains::default`] | Task gains of the stack of tasks (see its table). |
+//!
+//! Bounded work: one estimate (three forward kinematics, three Jacobians),
+//! one admittance update, one SoT process (fixed-size SVDs); no loops
+//! depend on the input.
+
+mod estimator;
+
+#[cfg(test)]
+mod tests;
+
+use core::fmt;
+
+use nalgebra::{Isometry3, Point3};
+
+pub use estimator::{
+    measured_cop, BalanceMeasurement, EstimatorError, FloatingBaseEstimate,
+    FloatingBaseEstimator, MIN_COP_FORCE_N, MIN_FOOT_FORCE_N,
+};
+
+use crate::admittance::{
+    AdmittanceError, AdmittanceFault, AdmittanceGains, AdmittanceInput, DcmAdmittance,
+};
+use crate::kinematics::{Model, JOINT_COUNT};
+use crate::lip::GRAVITY;
+use crate::polygon::SupportPolygon;
+use crate::wbc::{
+    BalanceReference, DoubleSupportStack, FootReference, Stack, StackOfTasks, WbcError, WbcGains,
+    WbcInput, WbcOutput,
+};
+
+/// Lowest CoM height above the ground (m) accepted at start: below it the
+/// LIP frequency is meaningless for this robot.
+pub const MIN_COM_HEIGHT_M: f64 = 0.3;
+
+/// Contact rectangle of one sole, in its sole frame (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FootGeometry {
+    /// Heel edge (sole x, m), < `toe_m`.
+    pub heel_m: f64,
+    /// Toe edge (sole x, m).
+    pub toe_m: f64,
+    /// Half width (sole y, m), > 0.
+    pub half_width_m: f64,
+}
+
+impl Default for FootGeometry {
+    /// The model's contact rectangle: x -0.073..0.2275 m, y +-0.0358 m.
+    fn default() -> Self {
+        Self {
+            heel_m: -0.073,
+            toe_m: 0.2275,
+            half_width_m: 0.0358,
+        }
+    }
+}
+
+/// Gains and settings of [`StandingBalance`] (see the module table).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BalanceGains {
+    /// Eq. (7) gains.
+    pub admittance: AdmittanceGains,
+    /// Stack-of-tasks gains.
+    pub wbc: WbcGains,
+    /// Margin between `u_d` and the double-support rectangle's edges (m).
+    pub cop_margin_m: f64,
+    /// Sole contact rectangle.
+    pub foot: FootGeometry,
+}
+
+impl Default for BalanceGains {
+    fn default() -> Self {
+        Self {
+            admittance: AdmittanceGains {
+                kp: [3.0; 2],
+                ki: [1.0; 2],
+                kd: [0.0; 2],
+                integral_limit_m_s: 0.05,
+            },
+            wbc: WbcGains::default(),
+            cop_margin_m: 0.02,
+            foot: FootGeometry::default(),
+        }
+    }
+}
+
+/// Why a tick (or the start) failed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BalanceError {
+    /// [`StandingBalance::step`] before a successful start.
+    NotStarted,
+    /// Invalid admittance gains.
+    AdmittanceGains(AdmittanceError),
+    /// Invalid margin or foot geometry, or an empty support rectangle.
+    InvalidSupport,
+    /// The initial CoM is below [`MIN_COM_HEIGHT_M`] above the ground.
+    InvalidComHeight,
+    /// A standing configuration or initial target is not finite.
+    NonFiniteReference,
+    /// The time step is not finite or not > 0.
+    InvalidTimeStep,
+    /// The estimator refused the measurement.
+    Estimator(EstimatorError),
+    /// The admittance fell back on its reference.
+    Admittance(AdmittanceFault),
+    /// The stack of tasks failed.
+    Wbc(WbcError),
+}
+
+impl fmt::Display for BalanceError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NotStarted => write!(f, "standing balance not started"),
+            Self::AdmittanceGains(e) => write!(f, "{e}"),
+            Self::InvalidSupport => write!(f, "invalid foot geometry or CoP margin"),
+            Self::InvalidComHeight => write!(f, "initial CoM too low"),
+            Self::NonFiniteReference => write!(f, "standing configuration is not finite"),
+            Self::InvalidTimeStep => write!(f, "time step must be finite and > 0"),
+            Self::Estimator(e) => write!(f, "{e}"),
+            Self::Admittance(e) => write!(f, "{e}"),
+            Self::Wbc(e) => write!(f, "stack of tasks: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for BalanceError {}
+
+/// What one tick produces.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BalanceOutput {
+    /// Joint position targets `q*` (rad) for the PD of Eq. (8).
+    pub joint_position_target_rad: [f64; JOINT_COUNT],
+    /// Joint velocity targets `q*'` (rad/s); 0 when holding.
+    pub joint_velocity_target_rad_s: [f64; JOINT_COUNT],
+    /// The estimate of this tick, if the estimator succeeded.
+    pub estimate: Option<FloatingBaseEstimate>,
+    /// `u_d` after the clamp (m, world x, y).
+    pub desired_cop_m: [f64; 2],
+    /// The clamp changed `u_d` on some axis.
+    pub cop_saturated: bool,
+    /// `Some` when this tick held the last good targets.
+    pub fault: Option<BalanceError>,
+}
+
+/// Latched at start: the references of the run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Latched {
+    estimator: FloatingBaseEstimator,
+    polygon: SupportPolygon,
+    omega: f64,
+    /// `xi* = u*` (m).
+    reference_xy_m: [f64; 2],
+    com_height_m: f64,
+    roll_pitch_rad: [f64; 2],
+}
+
+/// The standing balance controller (see the module docs).
+#[derive(Clone, Debug)]
+pub struct StandingBalance {
+    gains: BalanceGains,
+    standing_rad: [f64; JOINT_COUNT],
+    admittance: DcmAdmittance,
+    sot: StackOfTasks,
+    wbc_out: WbcOutput,
+    latched: Option<Latched>,
+    held_q_rad: [f64; JOINT_COUNT],
+    last_desired_cop_m: [f64; 2],
+}
+
+impl StandingBalance {
+    /// A controller whose standing configuration (posture task reference)
+    /// is `standing_rad` and whose targets start at `initial_targets_rad`
+    /// (e.g. the posture the plant was held in).
+    ///
+    /// # Errors
+    /// Invalid gains, geometry or non-finite configurations.
+    pub fn new(
+        gains: BalanceGains,
+        standing_rad: [f64; JOINT_COUNT],
+        initial_targets_rad: [f64; JOINT_COUNT],
+    ) -> Result<Self, BalanceError> {
+        let admittance = DcmAdmittance::new(gains.admittance).map_err(BalanceError::AdmittanceGains)?;
+        let f = &gains.foot;
+        let geometry_ok = [f.heel_m, f.toe_m, f.half_width_m, gains.cop_margin_m]
+            .iter()
+            .all(|v| v.is_finite())
+            && f.heel_m < f.toe_m
+            && f.half_width_m > 0.0
+            && gains.cop_margin_m >= 0.0;
+        if !geometry_ok {
+            return Err(BalanceError::InvalidSupport);
+        }
+        if !standing_rad
+            .iter()
+            .chain(initial_targets_rad.iter())
+            .all(|v| v.is_finite())
+        {
+            return Err(BalanceError::NonFiniteReference);
+        }
+        let sot = StackOfTasks::new(gains.wbc, &initial_targets_rad, &[0.0; JOINT_COUNT])
+            .map_err(BalanceError::Wbc)?;
+        Ok(Self {
+            gains,
+            standing_rad,
+            admittance,
+            sot,
+            wbc_out: WbcOutput::default(),
+            latched: None,
+            held_q_rad: initial_targets_rad,
+            last_desired_cop_m: [0.0; 2],
+        })
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> &BalanceGains {
+        &self.gains
+    }
+
+    /// Whether [`Self::start`] succeeded.
+    pub fn is_started(&self) -> bool {
+        self.latched.is_some()
+    }
+
+    /// The anchored sole poses, once started.
+    pub fn anchor(&self) -> Option<&[Isometry3<f64>; 2]> {
+        self.latched.as_ref().map(|l| l.estimator.anchor())
+    }
+
+    /// The double-support rectangle `u_d` is clamped into, once started.
+    pub fn support_polygon(&self) -> Option<SupportPolygon> {
+        self.latched.map(|l| l.polygon)
+    }
+
+    /// `xi* = u*` (m), once started.
+    pub fn reference_xy_m(&self) -> Option<[f64; 2]> {
+        self.latched.map(|l| l.reference_xy_m)
+    }
+
+    /// `omega` (rad/s), once started.
+    pub fn omega(&self) -> Option<f64> {
+        self.latched.map(|l| l.omega)
+    }
+
+    /// The last stack-of-tasks output (residuals, ranks, accelerations).
+    pub fn wbc_output(&self) -> &WbcOutput {
+        &self.wbc_out
+    }
+
+    /// Latches the anchor (soles flat on `z = ground_z_m`, pelvis at
+    /// `pelvis_xy_m`), the CoM reference, `omega`, the pelvis attitude and
+    /// the support rectangle from a first measurement; zeroes the
+    /// admittance integral.
+    ///
+    /// # Errors
+    /// See [`BalanceError`]; the controller then stays (or becomes) not
+    /// started.
+    pub fn start(
+        &mut self,
+        model: &Model,
+        m: &BalanceMeasurement,
+        pelvis_xy_m: [f64; 2],
+        ground_z_m: f64,
+    ) -> Result<(), BalanceError> {
+        self.latched = None;
+        let estimator = FloatingBaseEstimator::anchored(model, m, pelvis_xy_m, ground_z_m)
+            .map_err(BalanceError::Estimator)?;
+        // omega does not change c: any positive value gives the CoM.
+        let e = estimator
+            .estimate(model, m, 1.0)
+            .map_err(BalanceError::Estimator)?;
+        let height = e.com_m[2] - ground_z_m;
+        if !(height.is_finite() && height >= MIN_COM_HEIGHT_M) {
+            return Err(BalanceError::InvalidComHeight);
+        }
+        let omega = libm::sqrt(GRAVITY / height);
+        let polygon = self.polygon(estimator.anchor())?;
+        let (roll, pitch, _) = e.pelvis.rotation.euler_angles();
+        self.admittance.reset();
+        self.latched = Some(Latched {
+            estimator,
+            polygon,
+            omega,
+            reference_xy_m: [e.com_m[0], e.com_m[1]],
+            com_height_m: e.com_m[2],
+            roll_pitch_rad: [roll, pitch],
+        });
+        self.last_desired_cop_m = [e.com_m[0], e.com_m[1]];
+        Ok(())
+    }
+
+    /// Bounding rectangle of both soles' contact rectangles, shrunk.
+    fn polygon(&self, soles: &[Isometry3<f64>; 2]) -> Result<SupportPolygon, BalanceError> {
+        let f = &self.gains.foot;
+        let mut min = [f64::INFINITY; 2];
+        let mut max = [f64::NEG_INFINITY; 2];
+        for sole in soles {
+            for (x, y) in [
+                (f.heel_m, -f.half_width_m),
+                (f.heel_m, f.half_width_m),
+                (f.toe_m, -f.half_width_m),
+                (f.toe_m, f.half_width_m),
+            ] {
+                let p = sole.transform_point(&Point3::new(x, y, 0.0));
+                min = [min[0].min(p.x), min[1].min(p.y)];
+                max = [max[0].max(p.x), max[1].max(p.y)];
+            }
+        }
+        SupportPolygon::new(min, max)
+            .shrunk(self.gains.cop_margin_m)
+            .ok_or(BalanceError::InvalidSupport)
+    }
+
+    /// One tick over `dt_s` (s); always returns targets (see the module's
+    /// "Failure").
+    pub fn step(&mut self, model: &Model, m: &BalanceMeasurement, dt_s: f64) -> BalanceOutput {
+        let mut out = BalanceOutput {
+            joint_position_target_rad: self.held_q_rad,
+            joint_velocity_target_rad_s: [0.0; JOINT_COUNT],
+            estimate: None,
+            desired_cop_m: self.last_desired_cop_m,
+            cop_saturated: false,
+            fault: None,
+        };
+        if let Err(e) = self.try_step(model, m, dt_s, &mut out) {
+            out.joint_position_target_rad = self.held_q_rad;
+            out.joint_velocity_target_rad_s = [0.0; JOINT_COUNT];
+            out.fault = Some(e);
+        }
+        out
+    }
+
+    fn try_step(
+        &mut self,
+        model: &Model,
+        m: &BalanceMeasurement,
+        dt_s: f64,
+        out: &mut BalanceOutput,
+    ) -> Result<(), BalanceError> {
+        let l = self.latched.ok_or(BalanceError::NotStarted)?;
+        if !(dt_s.is_finite() && dt_s > 0.0) {
+            return Err(BalanceError::InvalidTimeStep);
+        }
+        let e = l
+            .estimator
+            .estimate(model, m, l.omega)
+            .map_err(BalanceError::Estimator)?;
+        out.estimate = Some(e);
+        let adm = self.admittance.update(
+            &AdmittanceInput {
+                reference_dcm: l.reference_xy_m,
+                reference_dcm_rate: [0.0; 2],
+                reference_cop: l.reference_xy_m,
+                dcm: e.dcm_m,
+                dcm_rate: [0.0; 2],
+                omega: l.omega,
+                support_polygon: l.polygon,
+            },
+            dt_s,
+        );
+        if let Some(fault) = adm.fault {
+            return Err(BalanceError::Admittance(fault));
+        }
+        out.desired_cop_m = adm.desired_cop;
+        out.cop_saturated = adm.is_saturated();
+        self.last_desired_cop_m = adm.desired_cop;
+        let [left, right] = *l.estimator.anchor();
+        let input = WbcInput {
+            pelvis: e.pelvis,
+            q: m.q_rad,
+            nu: e.nu,
+            stack: Stack::DoubleSupport(DoubleSupportStack {
+                left: FootReference::fixed(left),
+                right: FootReference::fixed(right),
+            }),
+            balance: BalanceReference {
+                desired_cop: adm.desired_cop,
+                omega: l.omega,
+                com_height_m: l.com_height_m,
+                com_height_velocity_m_s: 0.0,
+                pelvis_roll_pitch_rad: l.roll_pitch_rad,
+                pelvis_rate_rad_s: [0.0; 2],
+                standing_configuration_rad: self.standing_rad,
+            },
+            dt_s,
+        };
+        self.sot
+            .process(model, &input, &mut self.wbc_out)
+            .map_err(BalanceError::Wbc)?;
+        self.held_q_rad = self.wbc_out.joint_position_target_rad;
+        out.joint_position_target_rad = self.wbc_out.joint_position_target_rad;
+        out.joint_velocity_target_rad_s = self.wbc_out.joint_velocity_target_rad_s;
+        Ok(())
+    }
+}
