@@ -58,7 +58,7 @@ mod tests;
 
 use core::fmt;
 
-use nalgebra::{Isometry3, Point3};
+use nalgebra::{Isometry3, Point3, SVector, Translation3, Vector3};
 
 pub use estimator::{
     measured_cop, BalanceMeasurement, EstimatorError, FloatingBaseEstimate,
@@ -68,7 +68,7 @@ pub use estimator::{
 use crate::admittance::{
     AdmittanceError, AdmittanceFault, AdmittanceGains, AdmittanceInput, DcmAdmittance,
 };
-use crate::kinematics::{Model, JOINT_COUNT};
+use crate::kinematics::{Model, Side, DOF, JOINT_COUNT};
 use crate::lip::GRAVITY;
 use crate::polygon::SupportPolygon;
 use crate::wbc::{
@@ -113,6 +113,11 @@ pub struct BalanceGains {
     pub cop_margin_m: f64,
     /// Sole contact rectangle.
     pub foot: FootGeometry,
+    /// CoM admittance `A` (1/s^2): reference CoM acceleration per metre
+    /// of CoP error `u_measured - u_d`.
+    pub com_admittance_gain: f64,
+    /// Damping `b` (1/s) of the reference CoM velocity.
+    pub com_admittance_damping: f64,
 }
 
 impl Default for BalanceGains {
@@ -127,6 +132,8 @@ impl Default for BalanceGains {
             wbc: WbcGains::default(),
             cop_margin_m: 0.02,
             foot: FootGeometry::default(),
+            com_admittance_gain: 50.0,
+            com_admittance_damping: 20.0,
         }
     }
 }
@@ -185,6 +192,9 @@ pub struct BalanceOutput {
     pub desired_cop_m: [f64; 2],
     /// The clamp changed `u_d` on some axis.
     pub cop_saturated: bool,
+    /// The CoP handed to the SoT's CoM row (m), encoding the CoM
+    /// admittance acceleration (see the module docs).
+    pub sot_cop_m: [f64; 2],
     /// `Some` when this tick held the last good targets.
     pub fault: Option<BalanceError>,
 }
@@ -211,7 +221,76 @@ pub struct StandingBalance {
     wbc_out: WbcOutput,
     latched: Option<Latched>,
     held_q_rad: [f64; JOINT_COUNT],
+    /// The SoT's integrated targets `(q*, q*')`, the reference model's
+    /// joint state.
+    target_q_rad: [f64; JOINT_COUNT],
+    target_qd_rad_s: [f64; JOINT_COUNT],
     last_desired_cop_m: [f64; 2],
+}
+
+/// Pelvis pose and generalized velocity of the reference model: joints at
+/// `(q*, q*')`, both soles at their anchors. Each leg's closed chain gives
+/// a pelvis pose `a_k T_k(q*)^-1` and a base twist (sole twist zero); the
+/// two are averaged (they agree while the SoT keeps level 0).
+pub fn reference_base(
+    model: &Model,
+    anchor: &[Isometry3<f64>; 2],
+    q_rad: &[f64; JOINT_COUNT],
+    qd_rad_s: &[f64; JOINT_COUNT],
+) -> Result<ReferenceBase, BalanceError> {
+    let kin0 = model
+        .forward(&Isometry3::identity(), q_rad)
+        .map_err(|e| BalanceError::Wbc(WbcError::Kinematics(e)))?;
+    let [al, ar] = *anchor;
+    let pl = al * kin0.foot_pose(Side::Left).inverse();
+    let pr = ar * kin0.foot_pose(Side::Right).inverse();
+    let rotation = pl.rotation.nlerp(&pr.rotation, 0.5);
+    let translation = 0.5 * (pl.translation.vector + pr.translation.vector);
+    let pelvis = Isometry3::from_parts(Translation3::from(translation), rotation);
+    let kin = model
+        .forward(&pelvis, q_rad)
+        .map_err(|e| BalanceError::Wbc(WbcError::Kinematics(e)))?;
+    let mut nu = [0.0; DOF];
+    for (n, x) in nu.iter_mut().skip(6).zip(qd_rad_s.iter()) {
+        *n = *x;
+    }
+    let nu_joints = SVector::<f64, DOF>::from_row_slice(&nu);
+    let (mut v, mut w) = (Vector3::zeros(), Vector3::zeros());
+    for side in [Side::Left, Side::Right] {
+        let t = model.foot_jacobian(&kin, side) * nu_joints;
+        let wk = -Vector3::new(t[3], t[4], t[5]);
+        let r = kin.foot_pose(side).translation.vector - translation;
+        let vk = -Vector3::new(t[0], t[1], t[2]) - wk.cross(&r);
+        v += 0.5 * vk;
+        w += 0.5 * wk;
+    }
+    for (n, x) in nu.iter_mut().zip(v.iter().chain(w.iter())) {
+        *n = *x;
+    }
+    let c = kin.com();
+    let cd = model.com_jacobian(&kin) * SVector::<f64, DOF>::from_row_slice(&nu);
+    if !(nu.iter().chain(c.iter()).chain(cd.iter()).all(|x| x.is_finite())) {
+        return Err(BalanceError::Wbc(WbcError::NonFiniteState));
+    }
+    Ok(ReferenceBase {
+        pelvis,
+        nu,
+        com_m: [c.x, c.y, c.z],
+        com_velocity_m_s: [cd.x, cd.y, cd.z],
+    })
+}
+
+/// The reference model's floating base and CoM ([`reference_base`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReferenceBase {
+    /// Pelvis pose (world).
+    pub pelvis: Isometry3<f64>,
+    /// Generalized velocity (18).
+    pub nu: [f64; DOF],
+    /// CoM (m).
+    pub com_m: [f64; 3],
+    /// CoM velocity (m/s).
+    pub com_velocity_m_s: [f64; 3],
 }
 
 impl StandingBalance {
@@ -228,6 +307,12 @@ impl StandingBalance {
     ) -> Result<Self, BalanceError> {
         let admittance = DcmAdmittance::new(gains.admittance).map_err(BalanceError::AdmittanceGains)?;
         let f = &gains.foot;
+        let admittance_ok = [gains.com_admittance_gain, gains.com_admittance_damping]
+            .iter()
+            .all(|v| v.is_finite() && *v >= 0.0);
+        if !admittance_ok {
+            return Err(BalanceError::InvalidSupport);
+        }
         let geometry_ok = [f.heel_m, f.toe_m, f.half_width_m, gains.cop_margin_m]
             .iter()
             .all(|v| v.is_finite())
@@ -254,6 +339,8 @@ impl StandingBalance {
             wbc_out: WbcOutput::default(),
             latched: None,
             held_q_rad: initial_targets_rad,
+            target_q_rad: initial_targets_rad,
+            target_qd_rad_s: [0.0; JOINT_COUNT],
             last_desired_cop_m: [0.0; 2],
         })
     }
@@ -321,14 +408,20 @@ impl StandingBalance {
         }
         let omega = libm::sqrt(GRAVITY / height);
         let polygon = self.polygon(estimator.anchor())?;
-        let (roll, pitch, _) = e.pelvis.rotation.euler_angles();
+        let reference = reference_base(
+            model,
+            estimator.anchor(),
+            &self.target_q_rad,
+            &self.target_qd_rad_s,
+        )?;
+        let (roll, pitch, _) = reference.pelvis.rotation.euler_angles();
         self.admittance.reset();
         self.latched = Some(Latched {
             estimator,
             polygon,
             omega,
             reference_xy_m: [e.com_m[0], e.com_m[1]],
-            com_height_m: e.com_m[2],
+            com_height_m: reference.com_m[2],
             roll_pitch_rad: [roll, pitch],
         });
         self.last_desired_cop_m = [e.com_m[0], e.com_m[1]];
@@ -366,6 +459,7 @@ impl StandingBalance {
             estimate: None,
             desired_cop_m: self.last_desired_cop_m,
             cop_saturated: false,
+            sot_cop_m: self.last_desired_cop_m,
             fault: None,
         };
         if let Err(e) = self.try_step(model, m, dt_s, &mut out) {
@@ -410,17 +504,33 @@ impl StandingBalance {
         out.desired_cop_m = adm.desired_cop;
         out.cop_saturated = adm.is_saturated();
         self.last_desired_cop_m = adm.desired_cop;
-        let [left, right] = *l.estimator.anchor();
+        let anchor = l.estimator.anchor();
+        let r = reference_base(model, anchor, &self.target_q_rad, &self.target_qd_rad_s)?;
+        // CoM admittance: the reference CoM accelerates towards the
+        // measured CoP error, damped; encoded as the CoP of the SoT's LIP
+        // row `c'' = omega^2 (c - u)`.
+        let measured = e.cop_m.unwrap_or(adm.desired_cop);
+        let g = &self.gains;
+        let mut sot_cop = [0.0; 2];
+        for (k, u) in sot_cop.iter_mut().enumerate() {
+            let (um, ud) = (get(&measured, k), get(&adm.desired_cop, k));
+            let (c, cd) = (get3(&r.com_m, k), get3(&r.com_velocity_m_s, k));
+            let a = g.com_admittance_gain * (um - ud) - g.com_admittance_damping * cd;
+            *u = c - a / (l.omega * l.omega);
+        }
+        out.sot_cop_m = sot_cop;
+        let (pelvis, nu) = (r.pelvis, r.nu);
+        let [left, right] = *anchor;
         let input = WbcInput {
-            pelvis: e.pelvis,
-            q: m.q_rad,
-            nu: e.nu,
+            pelvis,
+            q: self.target_q_rad,
+            nu,
             stack: Stack::DoubleSupport(DoubleSupportStack {
                 left: FootReference::fixed(left),
                 right: FootReference::fixed(right),
             }),
             balance: BalanceReference {
-                desired_cop: adm.desired_cop,
+                desired_cop: sot_cop,
                 omega: l.omega,
                 com_height_m: l.com_height_m,
                 com_height_velocity_m_s: 0.0,
@@ -434,8 +544,18 @@ impl StandingBalance {
             .process(model, &input, &mut self.wbc_out)
             .map_err(BalanceError::Wbc)?;
         self.held_q_rad = self.wbc_out.joint_position_target_rad;
+        self.target_q_rad = self.wbc_out.joint_position_target_rad;
+        self.target_qd_rad_s = self.wbc_out.joint_velocity_target_rad_s;
         out.joint_position_target_rad = self.wbc_out.joint_position_target_rad;
         out.joint_velocity_target_rad_s = self.wbc_out.joint_velocity_target_rad_s;
         Ok(())
     }
+}
+
+fn get(v: &[f64; 2], k: usize) -> f64 {
+    v.get(k).copied().unwrap_or(0.0)
+}
+
+fn get3(v: &[f64; 3], k: usize) -> f64 {
+    v.get(k).copied().unwrap_or(0.0)
 }

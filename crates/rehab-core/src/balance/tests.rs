@@ -117,6 +117,10 @@ fn started() -> (Model, StandingBalance, BalanceMeasurement) {
     let mut b = StandingBalance::new(BalanceGains::default(), q, q).unwrap();
     let meas = measurement(q, [0.0; JOINT_COUNT], &Isometry3::identity(), Vector3::zeros());
     b.start(&m, &meas, [0.0, 0.0], 0.0).unwrap();
+    // Standing still: the CoP under the CoM.
+    let mut meas = meas;
+    let c = b.reference_xy_m().unwrap();
+    meas.foot_cop_m = [c, c];
     (m, b, meas)
 }
 

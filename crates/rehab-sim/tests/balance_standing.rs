@@ -1,0 +1,215 @@
+//! The full-body standing balance ([`BalanceLaw`]: floating-base estimate,
+//! DCM admittance Eq. 7, SoT1, device PD Eq. 8) on the rapier plant, in
+//! lockstep in-process: standing, 50 N x 0.2 s pushes in four directions,
+//! the estimator against the plant's truth, and the PD-only baseline.
+
+mod common;
+
+use nalgebra::Vector3;
+use rehab_hal::balance_law::BalanceLaw;
+use rehab_hal::exec::{device_standing_law, ControlLaw};
+use rehab_hal::msg::{JointCommand, JointState};
+use rehab_hal::plant_side::Actuated;
+use rehab_sim::rapier::{joint_pd, PlantState, ScheduledPush, ServedPlant};
+
+/// What a run measured.
+#[derive(Debug, Default)]
+struct Run {
+    fell: bool,
+    /// Seconds until the fall, if any.
+    fall_time_s: Option<f64>,
+    /// Largest horizontal CoM distance from its initial position (m).
+    max_com_excursion_m: f64,
+    /// Horizontal CoM distance from its initial position at the end (m).
+    final_com_drift_m: f64,
+    /// Largest estimator errors against the truth: pelvis position (m),
+    /// CoM (m), CoM velocity (m/s), pelvis linear velocity (m/s).
+    max_pelvis_error_m: f64,
+    max_com_error_m: f64,
+    max_com_velocity_error_m_s: f64,
+    max_pelvis_velocity_error_m_s: f64,
+    /// Mean of the same over the run (m, m/s).
+    mean_pelvis_error_m: f64,
+    mean_com_error_m: f64,
+    /// Ticks the balance law held its targets.
+    fault_ticks: u64,
+    /// Ticks the desired CoP was clamped.
+    saturated_ticks: u64,
+}
+
+/// Runs `law` on the standing plant for `seconds` with `pushes`
+/// (force N, start s, duration s); `estimates` compares the balance law's
+/// estimate with the truth when `law` is a [`BalanceLaw`].
+fn run_law<L: ControlLaw>(
+    law: &mut L,
+    seconds: f64,
+    pushes: &[([f64; 3], f64, f64)],
+    mut estimate: impl FnMut(&L) -> Option<rehab_core::balance::BalanceOutput>,
+) -> Run {
+    let model = common::model();
+    let plant = common::standing_plant(&model);
+    let dt = plant.config().dt_s;
+    let schedule = pushes
+        .iter()
+        .map(|(f, start, duration)| ScheduledPush {
+            at_step: (start / dt).round() as u64,
+            force_n: *f,
+            duration_s: *duration,
+        })
+        .collect();
+    let mut served = ServedPlant::new(plant, schedule);
+    let ticks = (seconds / dt).round() as u64;
+    let mut state = JointState::default();
+    let mut command = JointCommand::default();
+    let c0 = Vector3::from(served.plant().true_state().com_position_m);
+    let mut out = Run::default();
+    let (mut sum_pelvis, mut sum_com) = (0.0, 0.0);
+    let trace = std::env::var_os("BALANCE_TRACE").is_some();
+    for k in 0..ticks {
+        served.measure(&mut state);
+        state.sequence = k + 1;
+        if k == 0 {
+            law.start(&state);
+        }
+        law.step(&state, &mut command);
+        let measured = served.plant().state();
+        let tau = joint_pd(
+            &command.kp_nm_rad,
+            &command.kd_nm_s_rad,
+            &command.position_rad,
+            &command.velocity_rad_s,
+            &measured,
+        );
+        // The estimate of this tick is of the state before the step.
+        let truth: PlantState = served.plant().true_state().clone();
+        if let Some(o) = estimate(law) {
+            if o.fault.is_some() {
+                out.fault_ticks += 1;
+            }
+            if o.cop_saturated {
+                out.saturated_ticks += 1;
+            }
+            if trace && k % 50 == 0 {
+                let e = o.estimate;
+                println!(
+                    "t {:.3} c_true ({:.4} {:.4} {:.4}) c_est {:?} dcm {:?} u_d ({:.4} {:.4}) cop {:?} sat {} q*-q knee {:.4} ankle {:.4} tilt {:.4}",
+                    truth.time_s,
+                    truth.com_position_m[0],
+                    truth.com_position_m[1],
+                    truth.com_position_m[2],
+                    e.map(|e| e.com_m),
+                    e.map(|e| e.dcm_m),
+                    o.desired_cop_m[0],
+                    o.desired_cop_m[1],
+                    e.and_then(|e| e.cop_m),
+                    o.cop_saturated,
+                    command.position_rad[3] - truth.joint_positions_rad[3],
+                    command.position_rad[4] - truth.joint_positions_rad[4],
+                    truth.pelvis_tilt_rad(),
+                );
+            }
+            if let Some(e) = o.estimate {
+                let dp = (e.pelvis.translation.vector - Vector3::from(truth.pelvis_position_m)).norm();
+                let dc = (Vector3::from(e.com_m) - Vector3::from(truth.com_position_m)).norm();
+                let dcv = (Vector3::from(e.com_velocity_m_s) - Vector3::from(truth.com_velocity_m_s))
+                    .norm();
+                let dv = (Vector3::new(e.nu[0], e.nu[1], e.nu[2])
+                    - Vector3::from(truth.pelvis_linear_velocity_m_s))
+                .norm();
+                out.max_pelvis_error_m = out.max_pelvis_error_m.max(dp);
+                out.max_com_error_m = out.max_com_error_m.max(dc);
+                out.max_com_velocity_error_m_s = out.max_com_velocity_error_m_s.max(dcv);
+                out.max_pelvis_velocity_error_m_s = out.max_pelvis_velocity_error_m_s.max(dv);
+                sum_pelvis += dp;
+                sum_com += dc;
+            }
+        }
+        served.step(&tau);
+        let s = served.plant().true_state();
+        let d = Vector3::from(s.com_position_m) - c0;
+        out.max_com_excursion_m = out.max_com_excursion_m.max(d.xy().norm());
+        out.final_com_drift_m = d.xy().norm();
+        if s.fallen {
+            out.fell = true;
+            out.fall_time_s = Some(s.time_s);
+            break;
+        }
+    }
+    out.mean_pelvis_error_m = sum_pelvis / ticks as f64;
+    out.mean_com_error_m = sum_com / ticks as f64;
+    out
+}
+
+fn balance_run(seconds: f64, pushes: &[([f64; 3], f64, f64)]) -> Run {
+    let model = common::model();
+    let mut law = BalanceLaw::device(&model, 1e3).unwrap();
+    let run = run_law(&mut law, seconds, pushes, |l| l.last_output().copied());
+    assert_eq!(law.start_error(), None);
+    run
+}
+
+fn pd_run(seconds: f64, pushes: &[([f64; 3], f64, f64)]) -> Run {
+    let model = common::model();
+    let mut law = device_standing_law(&model, 0.0, 1e3).unwrap();
+    run_law(&mut law, seconds, pushes, |_| None)
+}
+
+const DIRECTIONS: [(&str, [f64; 3]); 4] = [
+    ("front", [1.0, 0.0, 0.0]),
+    ("back", [-1.0, 0.0, 0.0]),
+    ("left", [0.0, 1.0, 0.0]),
+    ("right", [0.0, -1.0, 0.0]),
+];
+
+#[test]
+fn stands_five_seconds_and_the_estimator_tracks_the_truth() {
+    let r = balance_run(5.0, &[]);
+    println!("standing 5 s: {r:?}");
+    assert!(!r.fell, "fell at {:?}", r.fall_time_s);
+    assert_eq!(r.fault_ticks, 0);
+    assert!(r.final_com_drift_m < 0.005, "CoM drift {} m", r.final_com_drift_m);
+    // Estimator vs truth: the soles sink 0.4-0.5 mm into the soft contact
+    // and the anchor puts them at z = 0, so the position is off by about
+    // that much.
+    assert!(r.max_pelvis_error_m < 2e-3, "pelvis {} m", r.max_pelvis_error_m);
+    assert!(r.max_com_error_m < 2e-3, "CoM {} m", r.max_com_error_m);
+    assert!(r.max_com_velocity_error_m_s < 0.02, "CoM vel {} m/s", r.max_com_velocity_error_m_s);
+}
+
+#[test]
+fn survives_50_n_pushes_of_0_2_s_in_four_directions() {
+    for (name, dir) in DIRECTIONS {
+        let force = dir.map(|d| 50.0 * d);
+        let r = balance_run(4.0, &[(force, 1.0, 0.2)]);
+        println!("balance, 50 N x 0.2 s {name}: {r:?}");
+        assert!(!r.fell, "{name}: fell at {:?}", r.fall_time_s);
+        assert!(r.max_com_excursion_m > 1e-4, "{name}: the push did nothing");
+        assert!(r.max_pelvis_error_m < 5e-3, "{name}: pelvis estimate {} m", r.max_pelvis_error_m);
+    }
+}
+
+/// The push the PD-only law and the balance law survive, by direction:
+/// a scan (0.2 s pushes of increasing force), printed, not asserted.
+/// `cargo test --test balance_standing -- --ignored --nocapture`.
+#[test]
+#[ignore = "slow scan, run by hand for the comparison"]
+fn push_scan_balance_vs_pd_only() {
+    for (name, dir) in DIRECTIONS {
+        for force in [100.0, 150.0, 200.0, 250.0, 300.0, 400.0] {
+            let f = dir.map(|d| force * d);
+            let pd = pd_run(4.0, &[(f, 1.0, 0.2)]);
+            let bal = balance_run(4.0, &[(f, 1.0, 0.2)]);
+            println!(
+                "{name} {force} N x 0.2 s: PD-only fell {} (excursion {:.1} mm), balance fell {} (excursion {:.1} mm, saturated {} ticks)",
+                pd.fell,
+                pd.max_com_excursion_m * 1e3,
+                bal.fell,
+                bal.max_com_excursion_m * 1e3,
+                bal.saturated_ticks
+            );
+            if pd.fell && bal.fell {
+                break;
+            }
+        }
+    }
+}
