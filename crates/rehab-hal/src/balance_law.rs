@@ -12,8 +12,12 @@
 //! step fails holds the last good targets; [`BalanceLaw::fault_ticks`]
 //! counts them and [`BalanceLaw::last_output`] shows the reason.
 
-use rehab_core::balance::{BalanceError, BalanceGains, BalanceMeasurement, BalanceOutput, StandingBalance};
-use rehab_core::kinematics::{Model, PostureError, STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M};
+use rehab_core::balance::{
+    BalanceError, BalanceGains, BalanceMeasurement, BalanceOutput, StandingBalance,
+};
+use rehab_core::kinematics::{
+    Model, PostureError, STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M,
+};
 
 use crate::device::{DEVICE_KD, DEVICE_KP};
 use crate::exec::{ControlLaw, LawStep};
@@ -83,7 +87,8 @@ impl BalanceLaw {
         standing_rad: [f64; JOINTS],
         duration_s: f64,
     ) -> Result<Self, BalanceLawError> {
-        let balance = StandingBalance::new(gains, standing_rad, standing_rad).map_err(BalanceLawError::Balance)?;
+        let balance = StandingBalance::new(gains, standing_rad, standing_rad)
+            .map_err(BalanceLawError::Balance)?;
         Ok(Self {
             model: model.clone(),
             balance,
@@ -147,7 +152,12 @@ impl ControlLaw for BalanceLaw {
         self.last_time_s = None;
         self.start_error = self
             .balance
-            .start(&self.model, &balance_measurement(first), self.pelvis_xy_m, self.ground_z_m)
+            .start(
+                &self.model,
+                &balance_measurement(first),
+                self.pelvis_xy_m,
+                self.ground_z_m,
+            )
             .err();
     }
 
@@ -157,7 +167,9 @@ impl ControlLaw for BalanceLaw {
             None => NOMINAL_PERIOD_S,
         };
         self.last_time_s = Some(state.plant_time_s);
-        let out = self.balance.step(&self.model, &balance_measurement(state), dt);
+        let out = self
+            .balance
+            .step(&self.model, &balance_measurement(state), dt);
         if out.fault.is_some() {
             self.fault_ticks += 1;
         }

@@ -109,10 +109,12 @@ fn run_law<L: ControlLaw>(
                 );
             }
             if let Some(e) = o.estimate {
-                let dp = (e.pelvis.translation.vector - Vector3::from(truth.pelvis_position_m)).norm();
+                let dp =
+                    (e.pelvis.translation.vector - Vector3::from(truth.pelvis_position_m)).norm();
                 let dc = (Vector3::from(e.com_m) - Vector3::from(truth.com_position_m)).norm();
-                let dcv = (Vector3::from(e.com_velocity_m_s) - Vector3::from(truth.com_velocity_m_s))
-                    .norm();
+                let dcv = (Vector3::from(e.com_velocity_m_s)
+                    - Vector3::from(truth.com_velocity_m_s))
+                .norm();
                 let dv = (Vector3::new(e.nu[0], e.nu[1], e.nu[2])
                     - Vector3::from(truth.pelvis_linear_velocity_m_s))
                 .norm();
@@ -167,13 +169,25 @@ fn stands_five_seconds_and_the_estimator_tracks_the_truth() {
     println!("standing 5 s: {r:?}");
     assert!(!r.fell, "fell at {:?}", r.fall_time_s);
     assert_eq!(r.fault_ticks, 0);
-    assert!(r.final_com_drift_m < 0.005, "CoM drift {} m", r.final_com_drift_m);
+    assert!(
+        r.final_com_drift_m < 0.005,
+        "CoM drift {} m",
+        r.final_com_drift_m
+    );
     // Estimator vs truth: the soles sink 0.4-0.5 mm into the soft contact
     // and the anchor puts them at z = 0, so the position is off by about
     // that much.
-    assert!(r.max_pelvis_error_m < 2e-3, "pelvis {} m", r.max_pelvis_error_m);
+    assert!(
+        r.max_pelvis_error_m < 2e-3,
+        "pelvis {} m",
+        r.max_pelvis_error_m
+    );
     assert!(r.max_com_error_m < 2e-3, "CoM {} m", r.max_com_error_m);
-    assert!(r.max_com_velocity_error_m_s < 0.02, "CoM vel {} m/s", r.max_com_velocity_error_m_s);
+    assert!(
+        r.max_com_velocity_error_m_s < 0.02,
+        "CoM vel {} m/s",
+        r.max_com_velocity_error_m_s
+    );
 }
 
 #[test]
@@ -184,7 +198,11 @@ fn survives_50_n_pushes_of_0_2_s_in_four_directions() {
         println!("balance, 50 N x 0.2 s {name}: {r:?}");
         assert!(!r.fell, "{name}: fell at {:?}", r.fall_time_s);
         assert!(r.max_com_excursion_m > 1e-4, "{name}: the push did nothing");
-        assert!(r.max_pelvis_error_m < 5e-3, "{name}: pelvis estimate {} m", r.max_pelvis_error_m);
+        assert!(
+            r.max_pelvis_error_m < 5e-3,
+            "{name}: pelvis estimate {} m",
+            r.max_pelvis_error_m
+        );
     }
 }
 
@@ -195,16 +213,18 @@ fn survives_50_n_pushes_of_0_2_s_in_four_directions() {
 #[ignore = "slow scan, run by hand for the comparison"]
 fn push_scan_balance_vs_pd_only() {
     for (name, dir) in DIRECTIONS {
-        for force in [100.0, 150.0, 200.0, 250.0, 300.0, 400.0] {
+        for force in [50.0, 100.0, 150.0, 200.0, 300.0] {
             let f = dir.map(|d| force * d);
-            let pd = pd_run(4.0, &[(f, 1.0, 0.2)]);
-            let bal = balance_run(4.0, &[(f, 1.0, 0.2)]);
+            let pd = pd_run(3.5, &[(f, 0.5, 0.2)]);
+            let bal = balance_run(3.5, &[(f, 0.5, 0.2)]);
             println!(
-                "{name} {force} N x 0.2 s: PD-only fell {} (excursion {:.1} mm), balance fell {} (excursion {:.1} mm, saturated {} ticks)",
+                "{name} {force} N x 0.2 s: PD-only fell {} (excursion {:.1} mm, final {:.1} mm), balance fell {} (excursion {:.1} mm, final {:.1} mm, saturated {} ticks)",
                 pd.fell,
                 pd.max_com_excursion_m * 1e3,
+                pd.final_com_drift_m * 1e3,
                 bal.fell,
                 bal.max_com_excursion_m * 1e3,
+                bal.final_com_drift_m * 1e3,
                 bal.saturated_ticks
             );
             if pd.fell && bal.fell {
@@ -212,4 +232,18 @@ fn push_scan_balance_vs_pd_only() {
             }
         }
     }
+}
+
+/// From the scan above (gains chosen before it, from a linear one-mode
+/// model): a 200 N x 0.2 s (40 N s) push to the front makes the PD-only
+/// standing law fall and the balance law recover. To the back both fall at
+/// 200 N (the heel is 7.3 cm behind the ankle); see the report.
+#[test]
+fn front_push_of_40_ns_fells_pd_only_not_the_balance_law() {
+    let push = [([200.0, 0.0, 0.0], 0.5, 0.2)];
+    let pd = pd_run(3.5, &push);
+    let bal = balance_run(3.5, &push);
+    println!("200 N x 0.2 s front: PD-only {pd:?}\nbalance {bal:?}");
+    assert!(pd.fell, "PD-only survived");
+    assert!(!bal.fell, "balance fell at {:?}", bal.fall_time_s);
 }

@@ -114,9 +114,7 @@ pub struct FloatingBaseEstimator {
 }
 
 /// The pelvis rotation of a measurement, or why not.
-pub(crate) fn imu_rotation(
-    m: &BalanceMeasurement,
-) -> Result<UnitQuaternion<f64>, EstimatorError> {
+pub(crate) fn imu_rotation(m: &BalanceMeasurement) -> Result<UnitQuaternion<f64>, EstimatorError> {
     let [w, x, y, z] = m.imu_quaternion_wxyz;
     let quat = nalgebra::Quaternion::new(w, x, y, z);
     let norm = quat.norm();
@@ -182,7 +180,8 @@ impl FloatingBaseEstimator {
             return Err(EstimatorError::NonFiniteMeasurement);
         }
         let r = imu_rotation(m)?;
-        let pelvis = Isometry3::from_parts(Translation3::new(pelvis_xy_m[0], pelvis_xy_m[1], 0.0), r);
+        let pelvis =
+            Isometry3::from_parts(Translation3::new(pelvis_xy_m[0], pelvis_xy_m[1], 0.0), r);
         let kin = model.forward(&pelvis, &m.q_rad)?;
         let flat = |side: Side| {
             let s = kin.foot_pose(side);
@@ -219,7 +218,10 @@ impl FloatingBaseEstimator {
         let kin0 = model.forward(&at_origin, &m.q_rad)?;
         let offset = |side: Side| {
             let k = side.index();
-            let a = self.anchor.get(k).map_or(Vector3::zeros(), |a| a.translation.vector);
+            let a = self
+                .anchor
+                .get(k)
+                .map_or(Vector3::zeros(), |a| a.translation.vector);
             a - kin0.foot_pose(side).translation.vector
         };
         let (dl, dr) = (offset(Side::Left), offset(Side::Right));

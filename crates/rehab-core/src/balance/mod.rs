@@ -13,14 +13,40 @@
 //!    at [`StandingBalance::start`], `xi*' = 0`; the desired CoP `u_d` is
 //!    clamped into the double-support polygon (bounding rectangle of both
 //!    anchored soles, shrunk by [`BalanceGains::cop_margin_m`]).
-//! 3. SoT1 ([`crate::wbc`], [`Stack::DoubleSupport`]): both soles fixed at
-//!    their anchored poses; CoM task `c_xy'' = omega^2 (c_xy - u_d)` (LIP,
-//!    Eq. 6), CoM height held at its initial value; pelvis roll and pitch
-//!    held at their initial values; the standing configuration last. Its
-//!    accelerations are integrated into joint targets `(q*, q*')` (rad,
-//!    rad/s).
+//! 3. SoT1 ([`crate::wbc`], [`Stack::DoubleSupport`]) on the *reference
+//!    model*: the joints at the SoT's own integrated targets `(q*, q*')`
+//!    and the pelvis closing both legs' chains onto the anchored soles
+//!    ([`reference_base`]), as in the whole-body admittance of Caron et
+//!    al. (ICRA 2019, ref. 9 of the paper) that Appendix A adapts. Level
+//!    0: both soles fixed at their anchors; level 1: the CoM row
+//!    `c_xy'' = omega^2 (c_xy - u_sot)` (LIP, Eq. 6) and the CoM height
+//!    held at its initial value; level 2: pelvis roll and pitch held;
+//!    level 3: the standing configuration. The accelerations are
+//!    integrated into `(q*, q*')` (rad, rad/s).
 //! 4. The caller tracks `(q*, q*')` with the joint PD of Eq. (8) at the
 //!    device gains (`tau = Kp (q* - q) + Kd (q*' - q')`).
+//!
+//! # CoM admittance (why `u_sot` is not `u_d`)
+//!
+//! The device PD is compliant: the fore-aft sway of the robot on its
+//! ankle springs (ankle `Kp` 4500 N m/rad, `Kd` 15 N m s/rad) is a 1.2 Hz
+//! mode with about 1.5 % damping. Handing `u_d` straight to the SoT's LIP
+//! row makes the reference CoM move *with* `u_d` at that frequency
+//! (`c* = omega^2 u_d / (omega_n^2 + omega^2)`), i.e. it feeds the mode
+//! negative damping: measured on the rapier plant, the robot standing
+//! still diverged in 2.5 s (both with the SoT on the measured state and on
+//! the reference model; a linear one-mode model agrees, and no low-pass
+//! on the DCM fixes it). As in Caron et al. (2019), the CoP the robot
+//! actually produces is closed through a CoM admittance instead: the
+//! reference CoM accelerates by
+//!
+//! ```text
+//! c*'' = A (u_measured - u_d) - b c*'        (m/s^2, per axis x, y)
+//! ```
+//!
+//! which the SoT's row realizes with `u_sot = c* - c*''/omega^2` (so
+//! Eq. 6 is kept as written). When the measured CoP is missing (feet
+//! unloaded), `u_measured = u_d`, leaving only the damping.
 //!
 //! `omega = sqrt(g / h)` (rad/s), `h` the initial CoM height above the
 //! anchored ground (m), fixed for the run.
@@ -45,9 +71,12 @@
 //! | `admittance.integral_limit_m_s` | 0.05 m s | Anti-windup bound of the integral per axis. |
 //! | `cop_margin_m` | 0.02 m | Distance kept between `u_d` and the edges of the double-support rectangle: the feet tip when the real CoP reaches an edge. |
 //! | `foot` | heel -0.073 m, toe 0.2275 m, half width 0.0358 m | Contact rectangle of a sole (sole frame), from the model's URDF. |
+//! | `com_admittance_gain` (`A`) | 50 1/s^2 | Reference-CoM acceleration per metre of CoP error: how hard the body moves to make the measured CoP follow `u_d`. 0 leaves `u_d` unrealized (only the PD's own stiffness acts). Much higher amplifies CoP noise. |
+//! | `com_admittance_damping` (`b`) | 20 1/s | Damping of the reference CoM velocity; below about 5 1/s the sway mode is not damped enough at `kp` = 3 (linear model). |
 //! | `wbc` | [`WbcGains::default`] | Task gains of the stack of tasks (see its table). |
 //!
-//! Bounded work: one estimate (three forward kinematics, three Jacobians),
+//! Bounded work: one estimate (two forward kinematics, three Jacobians),
+//! the reference base (two forward kinematics, three Jacobians),
 //! one admittance update, one SoT process (fixed-size SVDs); no loops
 //! depend on the input.
 
@@ -61,8 +90,8 @@ use core::fmt;
 use nalgebra::{Isometry3, Point3, SVector, Translation3, Vector3};
 
 pub use estimator::{
-    measured_cop, BalanceMeasurement, EstimatorError, FloatingBaseEstimate,
-    FloatingBaseEstimator, MIN_COP_FORCE_N, MIN_FOOT_FORCE_N,
+    measured_cop, BalanceMeasurement, EstimatorError, FloatingBaseEstimate, FloatingBaseEstimator,
+    MIN_COP_FORCE_N, MIN_FOOT_FORCE_N,
 };
 
 use crate::admittance::{
@@ -145,7 +174,8 @@ pub enum BalanceError {
     NotStarted,
     /// Invalid admittance gains.
     AdmittanceGains(AdmittanceError),
-    /// Invalid margin or foot geometry, or an empty support rectangle.
+    /// Invalid margin, foot geometry or CoM admittance gains, or an empty
+    /// support rectangle.
     InvalidSupport,
     /// The initial CoM is below [`MIN_COM_HEIGHT_M`] above the ground.
     InvalidComHeight,
@@ -269,7 +299,12 @@ pub fn reference_base(
     }
     let c = kin.com();
     let cd = model.com_jacobian(&kin) * SVector::<f64, DOF>::from_row_slice(&nu);
-    if !(nu.iter().chain(c.iter()).chain(cd.iter()).all(|x| x.is_finite())) {
+    if !(nu
+        .iter()
+        .chain(c.iter())
+        .chain(cd.iter())
+        .all(|x| x.is_finite()))
+    {
         return Err(BalanceError::Wbc(WbcError::NonFiniteState));
     }
     Ok(ReferenceBase {
@@ -305,7 +340,8 @@ impl StandingBalance {
         standing_rad: [f64; JOINT_COUNT],
         initial_targets_rad: [f64; JOINT_COUNT],
     ) -> Result<Self, BalanceError> {
-        let admittance = DcmAdmittance::new(gains.admittance).map_err(BalanceError::AdmittanceGains)?;
+        let admittance =
+            DcmAdmittance::new(gains.admittance).map_err(BalanceError::AdmittanceGains)?;
         let f = &gains.foot;
         let admittance_ok = [gains.com_admittance_gain, gains.com_admittance_damping]
             .iter()

@@ -11,7 +11,12 @@ fn standing(m: &Model) -> [f64; JOINT_COUNT] {
     m.standing_posture(0.01, 0.04).unwrap()
 }
 
-fn measurement(q: [f64; JOINT_COUNT], qd: [f64; JOINT_COUNT], pelvis: &Isometry3<f64>, gyro: Vector3<f64>) -> BalanceMeasurement {
+fn measurement(
+    q: [f64; JOINT_COUNT],
+    qd: [f64; JOINT_COUNT],
+    pelvis: &Isometry3<f64>,
+    gyro: Vector3<f64>,
+) -> BalanceMeasurement {
     let r = pelvis.rotation;
     BalanceMeasurement {
         q_rad: q,
@@ -24,7 +29,13 @@ fn measurement(q: [f64; JOINT_COUNT], qd: [f64; JOINT_COUNT], pelvis: &Isometry3
 }
 
 /// Joint rates keeping both soles still for a base twist `(v, w)`.
-fn contact_rates(m: &Model, pelvis: &Isometry3<f64>, q: &[f64; JOINT_COUNT], v: Vector3<f64>, w: Vector3<f64>) -> [f64; JOINT_COUNT] {
+fn contact_rates(
+    m: &Model,
+    pelvis: &Isometry3<f64>,
+    q: &[f64; JOINT_COUNT],
+    v: Vector3<f64>,
+    w: Vector3<f64>,
+) -> [f64; JOINT_COUNT] {
     let kin = m.forward(pelvis, q).unwrap();
     let mut qd = [0.0; JOINT_COUNT];
     for side in [Side::Left, Side::Right] {
@@ -52,18 +63,41 @@ fn estimator_recovers_pose_twist_and_com() {
         }
         let pelvis = Isometry3::from_parts(
             Translation3::new(rng.range(-0.1, 0.1), rng.range(-0.1, 0.1), 1.0),
-            UnitQuaternion::from_euler_angles(rng.range(-0.1, 0.1), rng.range(-0.1, 0.1), rng.range(-0.5, 0.5)),
+            UnitQuaternion::from_euler_angles(
+                rng.range(-0.1, 0.1),
+                rng.range(-0.1, 0.1),
+                rng.range(-0.5, 0.5),
+            ),
         );
         let kin = m.forward(&pelvis, &q).unwrap();
-        let est = FloatingBaseEstimator::from_soles([*kin.foot_pose(Side::Left), *kin.foot_pose(Side::Right)]).unwrap();
-        let v = Vector3::new(rng.range(-0.2, 0.2), rng.range(-0.2, 0.2), rng.range(-0.1, 0.1));
-        let w = Vector3::new(rng.range(-0.3, 0.3), rng.range(-0.3, 0.3), rng.range(-0.3, 0.3));
+        let est = FloatingBaseEstimator::from_soles([
+            *kin.foot_pose(Side::Left),
+            *kin.foot_pose(Side::Right),
+        ])
+        .unwrap();
+        let v = Vector3::new(
+            rng.range(-0.2, 0.2),
+            rng.range(-0.2, 0.2),
+            rng.range(-0.1, 0.1),
+        );
+        let w = Vector3::new(
+            rng.range(-0.3, 0.3),
+            rng.range(-0.3, 0.3),
+            rng.range(-0.3, 0.3),
+        );
         let qd = contact_rates(&m, &pelvis, &q, v, w);
         let gyro = pelvis.rotation.inverse() * w;
-        let e = est.estimate(&m, &measurement(q, qd, &pelvis, gyro), 3.3).unwrap();
+        let e = est
+            .estimate(&m, &measurement(q, qd, &pelvis, gyro), 3.3)
+            .unwrap();
         assert!((e.pelvis.translation.vector - pelvis.translation.vector).norm() < 1e-12);
         for k in 0..3 {
-            assert!((e.nu[k] - v[k]).abs() < 1e-10, "v {k}: {} vs {}", e.nu[k], v[k]);
+            assert!(
+                (e.nu[k] - v[k]).abs() < 1e-10,
+                "v {k}: {} vs {}",
+                e.nu[k],
+                v[k]
+            );
             assert!((e.nu[3 + k] - w[k]).abs() < 1e-12);
         }
         let mut nu = [0.0; DOF];
@@ -103,7 +137,12 @@ fn anchor_lays_the_soles_flat_on_the_ground() {
 
 #[test]
 fn cop_needs_load_and_finite_points() {
-    let mut meas = measurement([0.0; JOINT_COUNT], [0.0; JOINT_COUNT], &Isometry3::identity(), Vector3::zeros());
+    let mut meas = measurement(
+        [0.0; JOINT_COUNT],
+        [0.0; JOINT_COUNT],
+        &Isometry3::identity(),
+        Vector3::zeros(),
+    );
     meas.foot_force_n = [5.0, 0.0];
     assert_eq!(measured_cop(&meas), None);
     meas.foot_force_n = [100.0, 100.0];
@@ -115,7 +154,12 @@ fn started() -> (Model, StandingBalance, BalanceMeasurement) {
     let m = model();
     let q = standing(&m);
     let mut b = StandingBalance::new(BalanceGains::default(), q, q).unwrap();
-    let meas = measurement(q, [0.0; JOINT_COUNT], &Isometry3::identity(), Vector3::zeros());
+    let meas = measurement(
+        q,
+        [0.0; JOINT_COUNT],
+        &Isometry3::identity(),
+        Vector3::zeros(),
+    );
     b.start(&m, &meas, [0.0, 0.0], 0.0).unwrap();
     // Standing still: the CoP under the CoM.
     let mut meas = meas;
@@ -149,7 +193,10 @@ fn failures_hold_the_last_good_targets() {
     bad.q_rad[3] = f64::NAN;
     let out = b.step(&m, &bad, 1e-3);
     assert!(matches!(out.fault, Some(BalanceError::Estimator(_))));
-    assert_eq!(out.joint_position_target_rad, good.joint_position_target_rad);
+    assert_eq!(
+        out.joint_position_target_rad,
+        good.joint_position_target_rad
+    );
     assert_eq!(out.joint_velocity_target_rad_s, [0.0; JOINT_COUNT]);
     let out = b.step(&m, &meas, f64::NAN);
     assert_eq!(out.fault, Some(BalanceError::InvalidTimeStep));
@@ -165,17 +212,40 @@ fn not_started_and_bad_settings_are_refused() {
     let m = model();
     let q = standing(&m);
     let mut b = StandingBalance::new(BalanceGains::default(), q, q).unwrap();
-    let meas = measurement(q, [0.0; JOINT_COUNT], &Isometry3::identity(), Vector3::zeros());
+    let meas = measurement(
+        q,
+        [0.0; JOINT_COUNT],
+        &Isometry3::identity(),
+        Vector3::zeros(),
+    );
     let out = b.step(&m, &meas, 1e-3);
     assert_eq!(out.fault, Some(BalanceError::NotStarted));
     assert_eq!(out.joint_position_target_rad, q);
-    let mut g = BalanceGains::default();
-    g.cop_margin_m = f64::NAN;
-    assert_eq!(StandingBalance::new(g, q, q).err(), Some(BalanceError::InvalidSupport));
-    g = BalanceGains::default();
-    g.cop_margin_m = 0.2;
+    let g = BalanceGains {
+        cop_margin_m: f64::NAN,
+        ..BalanceGains::default()
+    };
+    assert_eq!(
+        StandingBalance::new(g, q, q).err(),
+        Some(BalanceError::InvalidSupport)
+    );
+    let g = BalanceGains {
+        cop_margin_m: 0.2,
+        ..BalanceGains::default()
+    };
     let mut b = StandingBalance::new(g, q, q).unwrap();
-    assert_eq!(b.start(&m, &meas, [0.0; 2], 0.0), Err(BalanceError::InvalidSupport));
+    assert_eq!(
+        b.start(&m, &meas, [0.0; 2], 0.0),
+        Err(BalanceError::InvalidSupport)
+    );
+    let g = BalanceGains {
+        com_admittance_damping: -1.0,
+        ..BalanceGains::default()
+    };
+    assert_eq!(
+        StandingBalance::new(g, q, q).err(),
+        Some(BalanceError::InvalidSupport)
+    );
     let mut qn = q;
     qn[0] = f64::INFINITY;
     assert_eq!(
