@@ -239,3 +239,52 @@ fn the_real_time_plant_reports_its_measured_period() {
     assert!(mean >= 0.99, "mean period {mean} ms");
     assert!(f(summary, "steps") >= 1400.0, "{summary}");
 }
+
+#[test]
+fn the_balance_law_over_iceoryx2_rejects_a_50_n_push() {
+    let _serial = serial();
+    let ns = namespace("balance");
+    // The stack-of-tasks controller (DCM admittance + SoT1) in the
+    // executive process, the rapier plant in its own, a 50 N push of
+    // 0.2 s at the pelvis from behind, 1 s in.
+    let mut plant = Proc::spawn(
+        "rehab-sim",
+        &[
+            "--namespace",
+            &ns,
+            "--push-n",
+            "50,0,0",
+            "--push-at-s",
+            "1.0",
+            "--push-s",
+            "0.2",
+        ],
+    );
+    plant.wait_for("event", "ready", LONG).expect("plant ready");
+    let exec = Proc::spawn(
+        "rehab-exec",
+        &[
+            "--namespace",
+            &ns,
+            "--law",
+            "balance",
+            "--duration-s",
+            "3",
+            "--late-limit-ms",
+            "50",
+        ],
+    );
+    let (code, lines) = exec.finish(LONG);
+    let summary = lines.last().expect("executive summary").clone();
+    assert_eq!(code, Some(0), "{summary}");
+    assert_eq!(summary["law_fault_ticks"], 0, "{summary}");
+    assert!(f(&summary, "ticks") >= 3000.0, "{summary}");
+    plant.interrupt();
+    let (_, lines) = plant.finish(LONG);
+    let summary = lines
+        .iter()
+        .find(|v| v["event"] == "summary")
+        .expect("plant summary");
+    assert_eq!(summary["fallen"], false, "{summary}");
+    assert!(f(summary, "pelvis_tilt_rad") < 0.05, "{summary}");
+}

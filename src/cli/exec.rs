@@ -9,15 +9,14 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use clap::{Args, ValueEnum};
+use rehab_hal::balance_law::{ExecutiveLaw, LawKind};
 use rehab_hal::clock::Clock;
-use rehab_hal::exec::{
-    device_limits, device_standing_law, run_executive, ExecConfig, ExecOutcome, FallLimits, Silent,
-};
+use rehab_hal::exec::{device_limits, run_executive, ExecConfig, ExecOutcome, FallLimits, Silent};
 use rehab_hal::exec_log::LogObserver;
 use rehab_hal::io::local::local_link;
 use rehab_hal::log::{install_interrupt_flag, LogConfig, Logger};
 use rehab_hal::plant_side::serve;
-use rehab_sim::rapier::{device_server_config, standing_plant, ServedPlant};
+use rehab_sim::rapier::{device_server_config, standing_plant, ScheduledPush, ServedPlant};
 
 /// Plants the executive can run in-process.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -34,6 +33,12 @@ pub struct ExecArgs {
     /// The robot's URDF.
     #[arg(long, default_value = "assets/atalante.urdf")]
     pub urdf: PathBuf,
+    /// The control law.
+    #[arg(long, value_enum, default_value = "balance")]
+    pub law: LawKind,
+    /// Pelvis push force (N, world) as FX,FY,FZ, 1 s into the run, for 0.2 s.
+    #[arg(long, value_delimiter = ',', num_args = 1..)]
+    pub push_n: Option<Vec<f64>>,
     /// Plant time to stand (s).
     #[arg(long, default_value_t = 3.0)]
     pub duration_s: f64,
@@ -50,17 +55,27 @@ pub fn run(a: &ExecArgs) -> Result<(), String> {
         rehab_hal::load_model_file(&a.urdf).map_err(|e| format!("{}: {e}", a.urdf.display()))?;
     let ExecPlant::Rapier = a.plant;
     let plant = standing_plant(&model).map_err(|e| e.to_string())?;
+    let pushes = match a.push_n.as_deref() {
+        None => Vec::new(),
+        Some([x, y, z]) if x.is_finite() && y.is_finite() && z.is_finite() => vec![ScheduledPush {
+            at_step: 1000,
+            force_n: [*x, *y, *z],
+            duration_s: 0.2,
+        }],
+        Some(_) => return Err("--push-n takes three finite numbers".into()),
+    };
     let server_cfg = device_server_config(&model, Clock::Lockstep, Duration::from_millis(50), None);
     let (mut exec_io, mut plant_io) = local_link();
     let stop = Arc::new(AtomicBool::new(false));
     let plant_stop = Arc::clone(&stop);
     let server = std::thread::spawn(move || {
-        let mut served = ServedPlant::new(plant, Vec::new());
+        let mut served = ServedPlant::new(plant, pushes);
         let summary = serve(&mut plant_io, &mut served, &server_cfg, &plant_stop, |_| {});
         (summary, served.plant().true_state().clone())
     });
     let interrupt = install_interrupt_flag().map_err(|e| e.to_string())?;
-    let mut law = device_standing_law(&model, 0.5, a.duration_s).map_err(|e| e.to_string())?;
+    let mut law =
+        ExecutiveLaw::device(a.law, &model, 0.5, a.duration_s).map_err(|e| e.to_string())?;
     let cfg = ExecConfig {
         connect_timeout: Duration::from_secs(10),
         // In-process and in lockstep: no wall-clock watchdog is meaningful
@@ -110,6 +125,8 @@ pub fn run(a: &ExecArgs) -> Result<(), String> {
             "outcome": format!("{outcome:?}"),
             "ticks": summary.ticks,
             "plant_steps": server_summary.steps,
+            "law": format!("{:?}", a.law).to_lowercase(),
+            "law_fault_ticks": law.fault_ticks(),
             "fallen": truth.fallen,
             "pelvis_height_m": truth.pelvis_position_m[2],
             "real_time_factor": truth.time_s / wall,

@@ -189,3 +189,64 @@ impl ControlLaw for BalanceLaw {
         }
     }
 }
+
+/// The control laws an executive can run, chosen at start-up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum LawKind {
+    /// Joint PD to the standing posture ([`crate::exec::StandingLaw`]).
+    Standing,
+    /// DCM admittance and the stack of tasks SoT1 ([`BalanceLaw`]).
+    Balance,
+}
+
+/// A law of either kind.
+#[derive(Clone, Debug)]
+pub enum ExecutiveLaw {
+    /// See [`LawKind::Standing`].
+    Standing(crate::exec::StandingLaw),
+    /// See [`LawKind::Balance`].
+    Balance(Box<BalanceLaw>),
+}
+
+impl ExecutiveLaw {
+    /// The law of `kind` with the device's gains, for `duration_s` of plant
+    /// time (`ramp_s`: the standing law's ramp to the posture).
+    pub fn device(
+        kind: LawKind,
+        model: &Model,
+        ramp_s: f64,
+        duration_s: f64,
+    ) -> Result<Self, BalanceLawError> {
+        Ok(match kind {
+            LawKind::Standing => Self::Standing(
+                crate::exec::device_standing_law(model, ramp_s, duration_s)
+                    .map_err(BalanceLawError::Posture)?,
+            ),
+            LawKind::Balance => Self::Balance(Box::new(BalanceLaw::device(model, duration_s)?)),
+        })
+    }
+
+    /// Ticks on which the balance law held its targets after a fault (0 for
+    /// the standing law).
+    pub fn fault_ticks(&self) -> u64 {
+        match self {
+            Self::Standing(_) => 0,
+            Self::Balance(b) => b.fault_ticks(),
+        }
+    }
+}
+
+impl ControlLaw for ExecutiveLaw {
+    fn start(&mut self, first: &JointState) {
+        match self {
+            Self::Standing(l) => l.start(first),
+            Self::Balance(l) => l.start(first),
+        }
+    }
+    fn step(&mut self, state: &JointState, command: &mut JointCommand) -> LawStep {
+        match self {
+            Self::Standing(l) => l.step(state, command),
+            Self::Balance(l) => l.step(state, command),
+        }
+    }
+}

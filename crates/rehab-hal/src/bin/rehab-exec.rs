@@ -7,17 +7,16 @@
 //!
 //! ```text
 //! rehab-exec [--namespace atalante] [--urdf assets/atalante.urdf]
-//!            [--duration-s 5] [--log run.mcap] [--state-timeout-ms 1.5]
+//!            [--law standing|balance] [--duration-s 5] [--log run.mcap] [--state-timeout-ms 1.5]
 //! ```
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
 use clap::Parser;
+use rehab_hal::balance_law::{ExecutiveLaw, LawKind};
 use rehab_hal::clock::request_real_time;
-use rehab_hal::exec::{
-    device_limits, device_standing_law, run_executive, ExecConfig, ExecOutcome, FallLimits, Silent,
-};
+use rehab_hal::exec::{device_limits, run_executive, ExecConfig, ExecOutcome, FallLimits, Silent};
 use rehab_hal::exec_log::LogObserver;
 use rehab_hal::io::ipc::{IpcExecutive, DEFAULT_NAMESPACE};
 use rehab_hal::log::{install_interrupt_flag, LogConfig, Logger};
@@ -34,6 +33,9 @@ struct Args {
     /// Plant time to stand (s) before finishing.
     #[arg(long, default_value_t = 5.0)]
     duration_s: f64,
+    /// The control law.
+    #[arg(long, value_enum, default_value = "standing")]
+    law: LawKind,
     /// Ramp from the measured posture to the standing posture (s).
     #[arg(long, default_value_t = 0.5)]
     ramp_s: f64,
@@ -74,7 +76,7 @@ fn main() -> ExitCode {
         Ok(m) => m,
         Err(e) => return fail(&format!("{}: {e}", args.urdf.display())),
     };
-    let mut law = match device_standing_law(&model, args.ramp_s, args.duration_s) {
+    let mut law = match ExecutiveLaw::device(args.law, &model, args.ramp_s, args.duration_s) {
         Ok(l) => l,
         Err(e) => return fail(&e.to_string()),
     };
@@ -151,6 +153,7 @@ fn main() -> ExitCode {
             "rejected_states": summary.rejected.total(),
             "max_state_gap_ms": summary.max_state_gap_s * 1e3,
             "late_states": summary.late_states,
+            "law_fault_ticks": law.fault_ticks(),
             "silent_for_ms": silent_ms,
         })
     );

@@ -20,8 +20,8 @@ use rehab_hal::io::ipc::{IpcPlant, DEFAULT_NAMESPACE};
 use rehab_hal::log::install_interrupt_flag;
 use rehab_hal::plant_side::{serve, ServerEvent};
 use rehab_sim::rapier::{
-    device_server_config, standing_posture, FullBodyPlant, PlantConfig, ScheduledPush,
-    SensorNoise, ServedPlant, STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M,
+    device_server_config, standing_posture, FullBodyPlant, PlantConfig, ScheduledPush, SensorNoise,
+    ServedPlant, STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M,
 };
 use serde_json::json;
 
@@ -104,7 +104,11 @@ fn main() -> ExitCode {
         },
         Some(_) => return fail("--noise takes six standard deviations"),
     };
-    let q = match standing_posture(&model, STANDING_PELVIS_LOWERING_M, STANDING_PELVIS_FORWARD_M) {
+    let q = match standing_posture(
+        &model,
+        STANDING_PELVIS_LOWERING_M,
+        STANDING_PELVIS_FORWARD_M,
+    ) {
         Ok(q) => q,
         Err(e) => return fail(&e.to_string()),
     };
