@@ -44,10 +44,20 @@ fn run_law<L: ControlLaw>(
     law: &mut L,
     seconds: f64,
     pushes: &[([f64; 3], f64, f64)],
+    estimate: impl FnMut(&L) -> Option<rehab_core::balance::BalanceOutput>,
+) -> Run {
+    run_law_on(&common::model(), law, seconds, pushes, estimate)
+}
+
+/// [`run_law`] on the robot of `model` (another patient).
+fn run_law_on<L: ControlLaw>(
+    model: &rehab_core::kinematics::Model,
+    law: &mut L,
+    seconds: f64,
+    pushes: &[([f64; 3], f64, f64)],
     mut estimate: impl FnMut(&L) -> Option<rehab_core::balance::BalanceOutput>,
 ) -> Run {
-    let model = common::model();
-    let plant = common::standing_plant(&model);
+    let plant = common::standing_plant(model);
     let dt = plant.config().dt_s;
     let schedule = pushes
         .iter()
@@ -246,4 +256,26 @@ fn front_push_of_40_ns_fells_pd_only_not_the_balance_law() {
     println!("200 N x 0.2 s front: PD-only {pd:?}\nbalance {bal:?}");
     assert!(pd.fell, "PD-only survived");
     assert!(!bal.fell, "balance fell at {:?}", bal.fall_time_s);
+}
+
+#[test]
+fn the_smallest_and_largest_patients_stand_and_reject_a_50_n_push() {
+    // The URDF generator's patients (Winter's tables) at the ends of the
+    // range the issue names, the same gains as for 1.75 m / 75 kg.
+    for (height_m, mass_kg) in [(1.55, 50.0), (1.95, 110.0)] {
+        let urdf = rehab_hal::generate_urdf(&rehab_hal::Patient { height_m, mass_kg }).unwrap();
+        let model = rehab_hal::load_model_str(&urdf).unwrap();
+        let mut law = BalanceLaw::device(&model, 10.0).unwrap();
+        let r = run_law_on(
+            &model,
+            &mut law,
+            3.0,
+            &[([50.0, 0.0, 0.0], 1.0, 0.2)],
+            |l| l.last_output().copied(),
+        );
+        println!("patient {height_m} m / {mass_kg} kg: {r:?}");
+        assert!(!r.fell, "{height_m} m / {mass_kg} kg fell: {r:?}");
+        assert_eq!(r.fault_ticks, 0);
+        assert!(r.max_com_excursion_m < 0.03, "{r:?}");
+    }
 }
