@@ -21,6 +21,24 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
     ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+/// Interrupts the plant; its `summary` line and every line it printed.
+fn plant_lines(plant: Proc) -> (serde_json::Value, Vec<serde_json::Value>) {
+    plant.interrupt();
+    let (code, lines) = plant.finish(LONG);
+    assert_eq!(code, Some(0), "plant exit: {lines:?}");
+    let summary = lines
+        .iter()
+        .find(|v| v["event"] == "summary")
+        .expect("plant summary")
+        .clone();
+    (summary, lines)
+}
+
+/// Interrupts the plant and returns its `summary` line.
+fn plant_summary(plant: Proc) -> serde_json::Value {
+    plant_lines(plant).0
+}
+
 fn f(v: &serde_json::Value, key: &str) -> f64 {
     v[key].as_f64().unwrap_or_else(|| panic!("{key} in {v}"))
 }
@@ -83,13 +101,7 @@ fn a_killed_executive_gets_damping_within_5_ms_and_a_restarted_one_resumes() {
     assert_eq!(summary["outcome"], "finished");
     assert!(f(&summary, "ticks") > 1000.0, "{summary}");
 
-    plant.interrupt();
-    let (code, lines) = plant.finish(LONG);
-    assert_eq!(code, Some(0));
-    let summary = lines
-        .iter()
-        .find(|v| v["event"] == "summary")
-        .expect("plant summary");
+    let summary = &plant_summary(plant);
     assert_eq!(summary["fallen"], false, "{summary}");
     assert!(f(summary, "pelvis_height_m") > 0.9, "{summary}");
     assert!(f(summary, "damping_episodes") >= 1.0);
@@ -156,12 +168,8 @@ fn the_conformance_checker_passes_the_simulator_and_bad_commands_are_refused() {
     assert_eq!(report["passed"], true);
     assert!(f(&report, "damping_after_ms") < 2.0 + 5.0 + 1.0, "{report}");
 
-    plant.interrupt();
-    let (_, lines) = plant.finish(LONG);
-    let summary = lines
-        .iter()
-        .find(|v| v["event"] == "summary")
-        .expect("plant summary");
+    let (summary, lines) = plant_lines(plant);
+    let summary = &summary;
     // The NaN command and the duplicate were refused, by reason.
     assert!(f(summary, "rejected_non_finite") >= 1.0, "{summary}");
     assert!(f(summary, "rejected_duplicate") >= 1.0, "{summary}");
@@ -234,7 +242,7 @@ fn the_real_time_plant_reports_its_measured_period() {
         .iter()
         .find(|v| v["event"] == "summary")
         .expect("plant summary");
-    // Absolute deadlines: the mean period cannot be shorter than 1 ms.
+    // The plant ran out its --duration-s by itself. Absolute deadlines: the mean period cannot be shorter than 1 ms.
     let mean = f(summary, "period_mean_ms");
     assert!(mean >= 0.99, "mean period {mean} ms");
     assert!(f(summary, "steps") >= 1400.0, "{summary}");
@@ -279,12 +287,7 @@ fn the_balance_law_over_iceoryx2_rejects_a_50_n_push() {
     assert_eq!(code, Some(0), "{summary}");
     assert_eq!(summary["law_fault_ticks"], 0, "{summary}");
     assert!(f(&summary, "ticks") >= 3000.0, "{summary}");
-    plant.interrupt();
-    let (_, lines) = plant.finish(LONG);
-    let summary = lines
-        .iter()
-        .find(|v| v["event"] == "summary")
-        .expect("plant summary");
+    let summary = &plant_summary(plant);
     assert_eq!(summary["fallen"], false, "{summary}");
     assert!(f(summary, "pelvis_tilt_rad") < 0.05, "{summary}");
 }

@@ -73,6 +73,22 @@ fn config(model: &rehab_core::kinematics::Model) -> ExecConfig {
     }
 }
 
+/// Runs `law` against the plant end of `exec`'s link.
+fn run(
+    exec: &mut rehab_hal::io::local::LocalExecutive,
+    law: &mut Greedy,
+    model: &rehab_core::kinematics::Model,
+) -> (ExecOutcome, rehab_hal::exec::ExecSummary) {
+    run_executive(
+        exec,
+        law,
+        model,
+        &config(model),
+        &AtomicBool::new(false),
+        &mut Silent,
+    )
+}
+
 #[test]
 fn bad_states_are_refused_counted_and_never_answered() {
     let model = model();
@@ -110,14 +126,7 @@ fn bad_states_are_refused_counted_and_never_answered() {
         ticks: 3,
         seen: Vec::new(),
     };
-    let (outcome, summary) = run_executive(
-        &mut exec,
-        &mut law,
-        &model,
-        &config(&model),
-        &AtomicBool::new(false),
-        &mut Silent,
-    );
+    let (outcome, summary) = run(&mut exec, &mut law, &model);
     let answers = feeder.join().unwrap();
     assert_eq!(outcome, ExecOutcome::Finished);
     // The law saw only the good states, in order.
@@ -163,14 +172,7 @@ fn a_vanished_plant_ends_the_run_as_plant_lost() {
         ticks: 1000,
         seen: Vec::new(),
     };
-    let (outcome, summary) = run_executive(
-        &mut exec,
-        &mut law,
-        &model,
-        &config(&model),
-        &AtomicBool::new(false),
-        &mut Silent,
-    );
+    let (outcome, summary) = run(&mut exec, &mut law, &model);
     feeder.join().unwrap();
     assert!(
         matches!(outcome, ExecOutcome::PlantLost { .. }),
@@ -193,14 +195,7 @@ fn a_tilted_pelvis_is_a_fall_and_gets_damping() {
         ticks: 10,
         seen: Vec::new(),
     };
-    let (outcome, _) = run_executive(
-        &mut exec,
-        &mut law,
-        &model,
-        &config(&model),
-        &AtomicBool::new(false),
-        &mut Silent,
-    );
+    let (outcome, _) = run(&mut exec, &mut law, &model);
     assert!(matches!(outcome, ExecOutcome::Fell { .. }), "{outcome:?}");
     assert!(
         law.seen.is_empty(),
