@@ -1,6 +1,7 @@
 //! Real processes for the multi-process tests: the plant process
 //! `rehab-sim`, the executive `rehab-exec` and the checker `rehab-hal`,
-//! built once per test binary by `cargo build` (they belong to other
+//! built once per test binary by `cargo build --workspace --bins --tests`
+//! (a no-op after `cargo test --workspace`; they belong to other
 //! packages, so Cargo does not build them for the root package's tests),
 //! with their JSON stdout lines collected on a channel.
 #![allow(dead_code)]
@@ -32,7 +33,9 @@ pub fn bin(name: &str) -> PathBuf {
         let profile_dir = bin_dir();
         let release = profile_dir.file_name().is_some_and(|n| n == "release");
         let mut cmd = Command::new(cargo);
-        cmd.args(["build", "-p", "rehab-hal", "-p", "rehab-sim", "--bins"])
+        // The same target selection as `cargo test --workspace` (dev-dependencies
+        // on), so that features unify the same way and nothing is rebuilt.
+        cmd.args(["build", "--workspace", "--bins", "--tests"])
             .current_dir(env!("CARGO_MANIFEST_DIR"));
         if release {
             cmd.arg("--release");

@@ -166,6 +166,23 @@ impl ControlLaw for BalanceLaw {
             Some(t) => state.plant_time_s - t,
             None => NOMINAL_PERIOD_S,
         };
+        // A plant that has not stepped since the last state (one waiting for
+        // its first command publishes the same instant again) gets the same
+        // targets: no time passed, so nothing is integrated, and it is not a
+        // fault. Time going backwards is left to the stack's own checks.
+        if dt == 0.0 {
+            if let Some(last) = &self.last {
+                *command = JointCommand::pd(
+                    state.sequence,
+                    last.joint_position_target_rad,
+                    last.joint_velocity_target_rad_s,
+                    self.kp,
+                    self.kd,
+                    [0.0; JOINTS],
+                );
+                return LawStep::Continue;
+            }
+        }
         self.last_time_s = Some(state.plant_time_s);
         let out = self
             .balance
@@ -248,5 +265,45 @@ impl ControlLaw for ExecutiveLaw {
             Self::Standing(l) => l.step(state, command),
             Self::Balance(l) => l.step(state, command),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_repeated_instant_repeats_the_targets_without_a_fault() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/atalante.urdf");
+        let model = crate::load_model_file(path).unwrap();
+        let q = model
+            .standing_posture(STANDING_PELVIS_LOWERING_M, STANDING_PELVIS_FORWARD_M)
+            .unwrap();
+        let mut law = BalanceLaw::device(&model, 10.0).unwrap();
+        let mut state = JointState {
+            sequence: 1,
+            plant_time_s: 0.0,
+            position_rad: q,
+            foot_force_n: [735.0, 735.0],
+            foot_cop_m: [[0.05, 0.086], [0.05, -0.086]],
+            ..JointState::default()
+        };
+        law.start(&state);
+        let mut first = JointCommand::default();
+        law.step(&state, &mut first);
+        // The same instant again, as a waiting plant publishes it.
+        state.sequence = 2;
+        let mut again = JointCommand::default();
+        law.step(&state, &mut again);
+        assert_eq!(law.fault_ticks(), 0);
+        assert_eq!(again.state_sequence, 2);
+        assert_eq!(again.position_rad, first.position_rad);
+        assert_eq!(again.velocity_rad_s, first.velocity_rad_s);
+        // Time moves on: a regular tick.
+        state.sequence = 3;
+        state.plant_time_s = 1e-3;
+        let mut next = JointCommand::default();
+        law.step(&state, &mut next);
+        assert_eq!(law.fault_ticks(), 0);
     }
 }
