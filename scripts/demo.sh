@@ -30,12 +30,17 @@ done
 echo
 echo "== 4. The full-body rapier plant and the executive as two processes over iceoryx2"
 ns="demo-$$"
-./target/release/rehab-sim --namespace "$ns" > out/plant.jsonl &
+# The balance law (DCM admittance + the stack of tasks SoT1) in the executive,
+# a 50 N push of 0.2 s at the pelvis 1 s in; then the conformance checker.
+mkdir -p out/processes
+./target/release/rehab-sim --namespace "$ns" --push-n 50,0,0 --push-at-s 1.0 --push-s 0.2 \
+  > out/processes/plant.jsonl &
 plant=$!
-./target/release/rehab-exec --namespace "$ns" --duration-s 3 --log out/exec.mcap | tee out/exec.json
-./target/release/rehab-hal check --namespace "$ns" --states 1000 | tee out/check.json
+./target/release/rehab-exec --namespace "$ns" --law balance --duration-s 3 \
+  --log out/processes/exec.mcap | tee out/processes/exec.json
+./target/release/rehab-hal check --namespace "$ns" --states 1000 | tee out/processes/check.json
 kill -INT "$plant"; wait "$plant" || true
-echo "plant events: out/plant.jsonl; executive log: out/exec.mcap; conformance report: out/check.json"
+echo "in out/processes: plant.jsonl (plant events), exec.mcap (executive log), check.json (conformance)"
 
 echo
 echo "== 5. Figures"

@@ -64,6 +64,7 @@ fn fail(message: &str) -> ExitCode {
 
 fn main() -> ExitCode {
     let args = Args::parse();
+    rehab_hal::io::ipc::log_errors_only();
     let valid_time = |v: f64| v.is_finite() && v > 0.0;
     let times_ok = valid_time(args.state_timeout_ms)
         && valid_time(args.connect_timeout_s)

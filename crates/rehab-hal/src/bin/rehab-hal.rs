@@ -91,6 +91,7 @@ fn echo(namespace: &str, idle_exit_s: f64) -> ExitCode {
 }
 
 fn main() -> ExitCode {
+    rehab_hal::io::ipc::log_errors_only();
     let (namespace, states, deadline_ms, connect_timeout_s) = match Cli::parse().command {
         Command::Echo {
             namespace,

@@ -76,6 +76,13 @@ impl ServiceNames {
     }
 }
 
+/// Sets iceoryx2's own log to errors only, for the whole process. By
+/// default it warns on stderr that no configuration file was found and its
+/// defaults are used, which is what the project wants.
+pub fn log_errors_only() {
+    set_log_level(LogLevel::Error);
+}
+
 fn service_name(name: &str) -> Result<ServiceName, ConnectError> {
     ServiceName::new(name).map_err(|e| ConnectError::InvalidName(format!("{name}: {e:?}")))
 }

@@ -85,6 +85,7 @@ fn fail(message: &str) -> ExitCode {
 
 fn main() -> ExitCode {
     let args = Args::parse();
+    rehab_hal::io::ipc::log_errors_only();
     if !(args.deadline_ms.is_finite() && args.deadline_ms > 0.0) {
         return fail("--deadline-ms must be positive");
     }
