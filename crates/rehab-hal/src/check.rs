@@ -84,19 +84,29 @@ impl<I: ExecutiveIo> Session<'_, I> {
                     return None;
                 }
             };
-            self.report.states += 1;
-            match validate_state(&s, &mut self.sequence) {
-                Ok(()) => {
-                    if s.plant_time_s < self.last_time {
-                        self.report.violations.push(format!(
-                            "state {}: plant time went back from {} to {}",
-                            s.sequence, self.last_time, s.plant_time_s
-                        ));
+            // The newest of the queued states: answering an older one
+            // would (rightly) be refused by the plant as late.
+            let mut newest = None;
+            let mut next = Some(s);
+            while let Some(s) = next {
+                self.report.states += 1;
+                match validate_state(&s, &mut self.sequence) {
+                    Ok(()) => {
+                        if s.plant_time_s < self.last_time {
+                            self.report.violations.push(format!(
+                                "state {}: plant time went back from {} to {}",
+                                s.sequence, self.last_time, s.plant_time_s
+                            ));
+                        }
+                        self.last_time = s.plant_time_s;
+                        newest = Some(s);
                     }
-                    self.last_time = s.plant_time_s;
-                    return Some(s);
+                    Err(e) => self.report.violations.push(format!("state refused: {e}")),
                 }
-                Err(e) => self.report.violations.push(format!("state refused: {e}")),
+                next = self.io.receive_state(Duration::ZERO).unwrap_or(None);
+            }
+            if newest.is_some() {
+                return newest;
             }
         }
     }

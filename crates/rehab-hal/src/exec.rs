@@ -153,6 +153,8 @@ pub struct ExecSummary {
     pub max_state_gap_s: f64,
     /// States that came after `state_timeout` from a plant still there.
     pub late_states: u64,
+    /// Valid states skipped because a newer one was already queued.
+    pub skipped_states: u64,
 }
 
 /// Fall test from a state: the plant's flag, the IMU tilt, and the CoM
@@ -249,14 +251,29 @@ pub fn run_executive<I: ExecutiveIo, L: ControlLaw, O: ExecObserver>(
             }
             Err(e) => break ExecOutcome::Io(e.to_string()),
         };
-        let Some(state) = received else {
+        // Every queued state is validated in order (so that refusals are
+        // counted), and only the newest valid one is answered: answering an
+        // older one would be refused by the plant as late.
+        let mut newest = None;
+        let mut next = received;
+        while let Some(s) = next {
+            match validate_state(&s, &mut states) {
+                Ok(()) => {
+                    if newest.is_some() {
+                        summary.skipped_states += 1;
+                    }
+                    newest = Some(s);
+                }
+                Err(e) => {
+                    summary.rejected.record(&e);
+                    observer.rejected(&e);
+                }
+            }
+            next = io.receive_state(Duration::ZERO).unwrap_or(None);
+        }
+        let Some(state) = newest else {
             continue;
         };
-        if let Err(e) = validate_state(&state, &mut states) {
-            summary.rejected.record(&e);
-            observer.rejected(&e);
-            continue;
-        }
         if started {
             let gap = last_valid.elapsed();
             summary.max_state_gap_s = summary.max_state_gap_s.max(gap.as_secs_f64());

@@ -98,21 +98,28 @@ fn bad_states_are_refused_counted_and_never_answered() {
     nan.velocity_rad_s[5] = f64::NAN;
     let mut bad_quaternion = good(4);
     bad_quaternion.imu_quaternion_wxyz = [2.0, 0.0, 0.0, 0.0];
+    // (state, answered?): a good state is answered before the next one is
+    // sent, so the executive never sees two queued good states (it would
+    // answer only the newest).
     let sent = [
-        good(1),
-        good(1),        // duplicate
-        nan,            // non-finite
-        bad_quaternion, // out of range
-        good(2),
-        good(1), // out of order
-        good(5),
+        (good(1), true),
+        (good(1), false),        // duplicate
+        (nan, false),            // non-finite
+        (bad_quaternion, false), // out of range
+        (good(2), true),
+        (good(1), false), // out of order
+        (good(5), true),
     ];
     let feeder = std::thread::spawn(move || {
         let mut answers = Vec::new();
-        for s in sent {
+        for (s, answered) in sent {
             plant.publish_state(&s).unwrap();
-            std::thread::sleep(Duration::from_millis(2));
-            while let Ok(Some(c)) = plant.receive_command(Duration::ZERO) {
+            let wait = if answered {
+                Duration::from_secs(5)
+            } else {
+                Duration::from_millis(2)
+            };
+            if let Ok(Some(c)) = plant.receive_command(wait) {
                 answers.push(c);
             }
         }

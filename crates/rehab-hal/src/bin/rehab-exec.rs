@@ -154,6 +154,7 @@ fn main() -> ExitCode {
             "rejected_states": summary.rejected.total(),
             "max_state_gap_ms": summary.max_state_gap_s * 1e3,
             "late_states": summary.late_states,
+            "skipped_states": summary.skipped_states,
             "law_fault_ticks": law.fault_ticks(),
             "silent_for_ms": silent_ms,
         })
