@@ -7,6 +7,7 @@
 #![allow(dead_code)]
 
 use std::io::{BufRead, BufReader};
+use std::os::unix::process::CommandExt;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
@@ -66,9 +67,23 @@ pub struct Proc {
 }
 
 impl Proc {
-    /// Starts `name` with `args`.
+    /// Starts `name` with `args`, under SCHED_FIFO when the machine allows
+    /// it (as docs/hardware.md asks of a deployment): the deadlines under
+    /// test then measure the link, not whatever else shares the two cores.
+    /// Without the privilege the child runs with the normal policy.
     pub fn spawn(name: &str, args: &[&str]) -> Proc {
-        let mut child = Command::new(bin(name))
+        let mut command = Command::new(bin(name));
+        // SAFETY: the hook runs in the forked child before exec and calls
+        // only `sched_setscheduler`, which is async-signal-safe; its
+        // failure (no privilege) is ignored on purpose.
+        unsafe {
+            command.pre_exec(|| {
+                let param = libc::sched_param { sched_priority: 40 };
+                let _ = libc::sched_setscheduler(0, libc::SCHED_FIFO, &param);
+                Ok(())
+            });
+        }
+        let mut child = command
             .args(args)
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
