@@ -218,6 +218,7 @@ fn bench_tick(n: usize) -> Stats {
             length_s: 0.1 + 0.6 * rng.next(),
         };
         let start = ctrl.path().point(0.0);
+        let start_velocity = ctrl.path().nominal_velocity(0.0);
         let (mut cmd, mut sensors, mut ss_time) = (Commands::default(), Sensors::default(), 0.0);
         while !ctrl.is_done() && samples.len() < n {
             let x = plant.state.to_array();
@@ -233,7 +234,13 @@ fn bench_tick(n: usize) -> Stats {
             } else {
                 0.0
             };
-            plant.step(cmd.desired_cop, cmd.swing, &[0.0; 6], &[0.0; 6], &start);
+            plant.step(
+                cmd.desired_cop,
+                cmd.swing,
+                &[0.0; 6],
+                &[0.0; 6],
+                (&start, &start_velocity),
+            );
         }
     }
     stats(samples)

@@ -51,15 +51,24 @@ fn command(python: &str, tree: &Option<PathBuf>) -> Command {
 /// printed on stderr) when no interpreter with matplotlib is found.
 pub fn figures(args: &[&str]) -> Result<bool, String> {
     let (python, tree) = interpreter();
-    let usable = command(&python, &tree)
-        .args(["-c", "import matplotlib, rehab.figures"])
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
-    if !usable {
+    let usable = |tree: &Option<PathBuf>| {
+        command(&python, tree)
+            .args(["-c", "import matplotlib, rehab.figures"])
+            .output()
+            .map(|o| o.status.success())
+            .unwrap_or(false)
+    };
+    // An installed wheel first: the source tree's `python/` has no
+    // compiled `_rehab` unless `maturin develop` put one there, and on
+    // PYTHONPATH it would shadow the wheel.
+    let tree = if usable(&None) {
+        None
+    } else if usable(&tree) {
+        tree
+    } else {
         eprintln!("no python with matplotlib and rehab found (set REHAB_PYTHON); run: python -m rehab.figures {}", args.join(" "));
         return Ok(false);
-    }
+    };
     let status = command(&python, &tree)
         .args(["-m", "rehab.figures"])
         .args(args)

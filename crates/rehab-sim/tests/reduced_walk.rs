@@ -119,3 +119,43 @@ fn patient_torque_is_read_by_eq5() {
         );
     }
 }
+
+#[test]
+fn eq5_reads_the_nominal_rate_from_the_first_tick_of_a_single_support() {
+    // A patient pushing at the nominal rate: the leg lifts moving at the
+    // path's start velocity, so Eq. (5) reads about 1 from lift-off on. A
+    // leg re-seated at rest read 2.0 then 0.3 (the rate bounds) over the
+    // first 10 ms of every single support.
+    let r = run_walk(&WalkConfig {
+        steps: 4,
+        strategy: Strategy::OnlinePlanning,
+        patient: Patient::Torque {
+            rates: vec![1.0],
+            gain: 400.0,
+        },
+        record: true,
+        ..WalkConfig::default()
+    })
+    .unwrap();
+    assert!(!r.fell(), "{:?}", r.fall);
+    let single: Vec<_> = r
+        .telemetry
+        .iter()
+        .filter(|(t, _)| t.phase == Some(rehab_core::gait::PhaseKind::Single))
+        .collect();
+    assert!(single.len() > 3000, "{} single-support ticks", single.len());
+    let first_ticks = single.iter().filter(|(t, _)| t.phase_time_s < 0.05).count();
+    assert!(first_ticks >= 4 * 40, "{first_ticks}");
+    // Never at a bound; within 5 % once the first 20 ms have passed (the
+    // first step, launched from standing, has a 1.2 blip at 1 ms).
+    for (t, _) in &single {
+        let tolerance = if t.phase_time_s < 0.02 { 0.25 } else { 0.05 };
+        assert!(
+            (t.target_rate - 1.0).abs() < tolerance,
+            "step {} at {:.3} s: target rate {}",
+            t.step,
+            t.phase_time_s,
+            t.target_rate
+        );
+    }
+}

@@ -154,15 +154,16 @@ impl LipPlant {
 
     /// One tick: the desired CoP (world), the swing leg named by the
     /// controller (lifted at a single support's start, put down at its end on
-    /// the next footstep, re-seated on `swing_start` at lift-off), the swing
-    /// torques (left-leg convention) and the patient's.
+    /// the next footstep, re-seated at lift-off on `swing_start`: joints
+    /// (rad) and rates (rad/s), the path's start and its nominal velocity
+    /// there), the swing torques (left-leg convention) and the patient's.
     pub fn step(
         &mut self,
         desired_cop: [f64; 2],
         swing: Option<Side>,
         torque: &[f64; 6],
         patient: &[f64; 6],
-        swing_start: &[f64; 6],
+        swing_start: (&[f64; 6], &[f64; 6]),
     ) {
         // Lift-off and touchdown.
         if swing != self.swing {
@@ -175,8 +176,8 @@ impl LipPlant {
                 self.check_capture(false);
             }
             if swing.is_some() {
-                self.q = *swing_start;
-                self.q_dot = [0.0; 6];
+                self.q = *swing_start.0;
+                self.q_dot = *swing_start.1;
             }
             self.swing = swing;
         }

@@ -161,7 +161,12 @@ pub fn run_walk_with(
         ..LipPlantConfig::default()
     };
     let mut plant = LipPlant::new(plant_cfg, ctrl.schedule().footsteps());
+    // The leg about to lift sits at the path's start moving at its nominal
+    // start velocity, so that Eq. (5) reads the nominal rate from the first
+    // tick of a single support (a leg re-seated at rest read as a target
+    // rate at the lower bound, then a 25 ms transient).
     let swing_start = ctrl.path().point(0.0);
+    let swing_start_velocity = ctrl.path().nominal_velocity(0.0);
     let mut cmd = Commands::default();
     let mut sensors = Sensors::default();
     let mut report = WalkReport {
@@ -187,13 +192,18 @@ pub fn run_walk_with(
         sensors.com = [x[0], x[1]];
         sensors.com_velocity = [x[2], x[3]];
         sensors.cop = plant.cop;
-        sensors.q = [0.0; 12];
-        sensors.q_dot = [0.0; 12];
-        if let Some(side) = plant.swing {
-            let (q, qd) = if side == Side::Right {
-                (mirror_leg(&plant.q), mirror_leg(&plant.q_dot))
-            } else {
+        // Legs on the ground read as ready to lift (the reduced plant has
+        // no support-leg joints); the swinging one as it moves.
+        for side in [Side::Left, Side::Right] {
+            let (q, qd) = if plant.swing == Some(side) {
                 (plant.q, plant.q_dot)
+            } else {
+                (swing_start, swing_start_velocity)
+            };
+            let (q, qd) = if side == Side::Right {
+                (mirror_leg(&q), mirror_leg(&qd))
+            } else {
+                (q, qd)
             };
             let o = side.index() * 6;
             sensors.q[o..o + 6].copy_from_slice(&q);
@@ -232,7 +242,13 @@ pub fn run_walk_with(
             }
             None => ([0.0; 6], [0.0; 6]),
         };
-        plant.step(cmd.desired_cop, cmd.swing, &torque, &patient, &swing_start);
+        plant.step(
+            cmd.desired_cop,
+            cmd.swing,
+            &torque,
+            &patient,
+            (&swing_start, &swing_start_velocity),
+        );
         let sample = PlantSample {
             com: plant.state.to_array(),
             cop: plant.cop,
