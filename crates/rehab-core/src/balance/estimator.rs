@@ -18,6 +18,10 @@
 //! `J_k nu = 0` have an identity block on `v`, so their least-squares
 //! solution is the mean of the two feet's values (the angular rows do not
 //! involve `v`; `w` is the gyro's).
+//!
+//! In single support ([`Contact::Only`]) the means run over the support
+//! foot alone: the swinging sole's anchor is ignored until
+//! [`FloatingBaseEstimator::set_anchor`] puts it where it landed.
 
 use core::fmt;
 
@@ -105,6 +109,15 @@ pub struct FloatingBaseEstimate {
     pub sole_mismatch_m: f64,
     /// Disagreement of the two feet on the base velocity (m/s).
     pub velocity_mismatch_m_s: f64,
+}
+
+/// The soles the estimate rests on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Contact {
+    /// Both soles on their anchors (double support).
+    Both,
+    /// Only this sole on its anchor (single support).
+    Only(Side),
 }
 
 /// The anchored estimator (see the module docs).
@@ -206,6 +219,39 @@ impl FloatingBaseEstimator {
         m: &BalanceMeasurement,
         omega: f64,
     ) -> Result<FloatingBaseEstimate, EstimatorError> {
+        self.estimate_on(model, m, omega, Contact::Both)
+    }
+
+    /// Moves the anchor of `side` to `sole` (world), e.g. where a swing
+    /// foot landed.
+    ///
+    /// # Errors
+    /// [`EstimatorError::InvalidAnchor`] for a non-finite pose; the anchor
+    /// is then unchanged.
+    pub fn set_anchor(&mut self, side: Side, sole: Isometry3<f64>) -> Result<(), EstimatorError> {
+        let finite = sole.translation.vector.iter().all(|v| v.is_finite())
+            && sole.rotation.coords.iter().all(|v| v.is_finite());
+        if !finite {
+            return Err(EstimatorError::InvalidAnchor);
+        }
+        if let Some(a) = self.anchor.get_mut(side.index()) {
+            *a = sole;
+        }
+        Ok(())
+    }
+
+    /// [`Self::estimate`] resting on the soles of `contact` only. The
+    /// mismatch figures compare both feet whatever `contact` is.
+    ///
+    /// # Errors
+    /// As [`Self::estimate`].
+    pub fn estimate_on(
+        &self,
+        model: &Model,
+        m: &BalanceMeasurement,
+        omega: f64,
+        contact: Contact,
+    ) -> Result<FloatingBaseEstimate, EstimatorError> {
         if !(omega.is_finite() && omega > 0.0) {
             return Err(EstimatorError::InvalidOmega);
         }
@@ -225,7 +271,12 @@ impl FloatingBaseEstimator {
             a - kin0.foot_pose(side).translation.vector
         };
         let (dl, dr) = (offset(Side::Left), offset(Side::Right));
-        let p = 0.5 * (dl + dr);
+        let mean = |l: Vector3<f64>, r: Vector3<f64>| match contact {
+            Contact::Both => 0.5 * (l + r),
+            Contact::Only(Side::Left) => l,
+            Contact::Only(Side::Right) => r,
+        };
+        let p = mean(dl, dr);
         let pelvis = Isometry3::from_parts(Translation3::from(p), r);
         let kin = model.forward(&pelvis, &m.q_rad)?;
 
@@ -245,7 +296,7 @@ impl FloatingBaseEstimator {
             Vector3::new(twist[0], twist[1], twist[2])
         };
         let (vl, vr) = (foot_linear(Side::Left), foot_linear(Side::Right));
-        let v = -0.5 * (vl + vr);
+        let v = -mean(vl, vr);
         for (n, x) in nu.iter_mut().zip(v.iter()) {
             *n = *x;
         }

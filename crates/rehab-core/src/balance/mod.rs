@@ -90,8 +90,8 @@ use core::fmt;
 use nalgebra::{Isometry3, Point3, SVector, Translation3, Vector3};
 
 pub use estimator::{
-    measured_cop, BalanceMeasurement, EstimatorError, FloatingBaseEstimate, FloatingBaseEstimator,
-    MIN_COP_FORCE_N, MIN_FOOT_FORCE_N,
+    measured_cop, BalanceMeasurement, Contact, EstimatorError, FloatingBaseEstimate,
+    FloatingBaseEstimator, MIN_COP_FORCE_N, MIN_FOOT_FORCE_N,
 };
 
 use crate::admittance::{

@@ -118,6 +118,62 @@ fn estimator_recovers_pose_twist_and_com() {
 }
 
 #[test]
+fn single_support_estimate_rests_on_the_support_sole_only() {
+    let m = model();
+    let mut rng = Rng::new(5);
+    let mut q = standing(&m);
+    for x in q.iter_mut() {
+        *x += rng.range(-0.05, 0.05);
+    }
+    let pelvis = Isometry3::from_parts(
+        Translation3::new(0.05, -0.02, 1.0),
+        UnitQuaternion::from_euler_angles(0.03, 0.1, 0.2),
+    );
+    let kin = m.forward(&pelvis, &q).unwrap();
+    let mut est = FloatingBaseEstimator::from_soles([
+        *kin.foot_pose(Side::Left),
+        *kin.foot_pose(Side::Right),
+    ])
+    .unwrap();
+    // The right (swing) leg moves at will; the left sole stays put.
+    let v = Vector3::new(0.1, -0.05, 0.02);
+    let w = Vector3::new(0.1, 0.2, -0.1);
+    let mut qd = contact_rates(&m, &pelvis, &q, v, w);
+    for k in 0..LEG_JOINTS {
+        qd[Side::Right.first_joint() + k] = rng.range(-1.0, 1.0);
+    }
+    // Its anchor is stale (it lifted 5 cm and moved on).
+    est.set_anchor(
+        Side::Right,
+        Isometry3::translation(0.3, -0.2, 0.05) * *kin.foot_pose(Side::Right),
+    )
+    .unwrap();
+    let meas = measurement(q, qd, &pelvis, pelvis.rotation.inverse() * w);
+    let e = est
+        .estimate_on(&m, &meas, 3.3, Contact::Only(Side::Left))
+        .unwrap();
+    assert!((e.pelvis.translation.vector - pelvis.translation.vector).norm() < 1e-12);
+    for k in 0..3 {
+        assert!(
+            (e.nu[k] - v[k]).abs() < 1e-10,
+            "v {k}: {} vs {}",
+            e.nu[k],
+            v[k]
+        );
+    }
+    // Resting on both would be off by half the stale anchor's offset.
+    let both = est.estimate(&m, &meas, 3.3).unwrap();
+    assert!((both.pelvis.translation.x - pelvis.translation.x - 0.15).abs() < 1e-9);
+    // A non-finite anchor is refused and the old one kept.
+    let before = *est.anchor();
+    assert_eq!(
+        est.set_anchor(Side::Left, Isometry3::translation(f64::NAN, 0.0, 0.0)),
+        Err(EstimatorError::InvalidAnchor)
+    );
+    assert_eq!(*est.anchor(), before);
+}
+
+#[test]
 fn anchor_lays_the_soles_flat_on_the_ground() {
     let m = model();
     let q = standing(&m);
