@@ -25,4 +25,5 @@ pub mod path;
 pub mod planner;
 pub mod polygon;
 pub mod reference;
+pub mod walking;
 pub mod wbc;

@@ -268,14 +268,32 @@ pub fn reference_base(
     q_rad: &[f64; JOINT_COUNT],
     qd_rad_s: &[f64; JOINT_COUNT],
 ) -> Result<ReferenceBase, BalanceError> {
+    reference_base_on(model, anchor, q_rad, qd_rad_s, Contact::Both)
+}
+
+/// [`reference_base`] closing only the chains of `contact`: in single
+/// support the pelvis hangs from the support sole alone.
+pub fn reference_base_on(
+    model: &Model,
+    anchor: &[Isometry3<f64>; 2],
+    q_rad: &[f64; JOINT_COUNT],
+    qd_rad_s: &[f64; JOINT_COUNT],
+    contact: Contact,
+) -> Result<ReferenceBase, BalanceError> {
     let kin0 = model
         .forward(&Isometry3::identity(), q_rad)
         .map_err(|e| BalanceError::Wbc(WbcError::Kinematics(e)))?;
     let [al, ar] = *anchor;
     let pl = al * kin0.foot_pose(Side::Left).inverse();
     let pr = ar * kin0.foot_pose(Side::Right).inverse();
-    let rotation = pl.rotation.nlerp(&pr.rotation, 0.5);
-    let translation = 0.5 * (pl.translation.vector + pr.translation.vector);
+    let (rotation, translation) = match contact {
+        Contact::Both => (
+            pl.rotation.nlerp(&pr.rotation, 0.5),
+            0.5 * (pl.translation.vector + pr.translation.vector),
+        ),
+        Contact::Only(Side::Left) => (pl.rotation, pl.translation.vector),
+        Contact::Only(Side::Right) => (pr.rotation, pr.translation.vector),
+    };
     let pelvis = Isometry3::from_parts(Translation3::from(translation), rotation);
     let kin = model
         .forward(&pelvis, q_rad)
@@ -286,13 +304,18 @@ pub fn reference_base(
     }
     let nu_joints = SVector::<f64, DOF>::from_row_slice(&nu);
     let (mut v, mut w) = (Vector3::zeros(), Vector3::zeros());
-    for side in [Side::Left, Side::Right] {
+    let (sides, share): (&[Side], f64) = match contact {
+        Contact::Both => (&[Side::Left, Side::Right], 0.5),
+        Contact::Only(Side::Left) => (&[Side::Left], 1.0),
+        Contact::Only(Side::Right) => (&[Side::Right], 1.0),
+    };
+    for &side in sides {
         let t = model.foot_jacobian(&kin, side) * nu_joints;
         let wk = -Vector3::new(t[3], t[4], t[5]);
         let r = kin.foot_pose(side).translation.vector - translation;
         let vk = -Vector3::new(t[0], t[1], t[2]) - wk.cross(&r);
-        v += 0.5 * vk;
-        w += 0.5 * wk;
+        v += share * vk;
+        w += share * wk;
     }
     for (n, x) in nu.iter_mut().zip(v.iter().chain(w.iter())) {
         *n = *x;

@@ -78,10 +78,12 @@
 
 mod checks;
 mod csv;
+mod stance;
 pub mod swing;
 
 pub use checks::{check_gait, CheckFailure, CheckThresholds, GaitReport};
 pub use csv::CsvError;
+pub use stance::StaggeredStance;
 
 use std::fmt;
 

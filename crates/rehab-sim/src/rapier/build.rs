@@ -92,7 +92,9 @@ pub(crate) fn initial_pelvis(
     config: &PlantConfig,
 ) -> Result<Isometry3<f64>, PlantError> {
     let [x, y] = config.initial_pelvis_xy_m;
-    let at_zero = Isometry3::translation(x, y, 0.0);
+    let pitch =
+        UnitQuaternion::from_axis_angle(&Vector3::y_axis(), config.initial_pelvis_pitch_rad);
+    let at_zero = Isometry3::from_parts(Translation3::new(x, y, 0.0), pitch);
     let kin = model.forward(&at_zero, &config.initial_q_rad)?;
     let mut lowest = f64::INFINITY;
     for side in [Side::Left, Side::Right] {
@@ -101,7 +103,10 @@ pub(crate) fn initial_pelvis(
             lowest = lowest.min(sole.transform_point(&Point3::from(c)).z);
         }
     }
-    Ok(Isometry3::translation(x, y, -lowest))
+    Ok(Isometry3::from_parts(
+        Translation3::new(x, y, -lowest),
+        pitch,
+    ))
 }
 
 /// Builds the world (see the module docs), placed in the initial

@@ -113,8 +113,11 @@ pub struct PlantConfig {
     pub initial_q_rad: [f64; JOINT_COUNT],
     /// Initial pelvis horizontal position (m, world x and y); the height is
     /// derived from forward kinematics so that the lowest foot-box corner
-    /// touches the ground (`z = 0`), the pelvis starts level.
+    /// touches the ground (`z = 0`).
     pub initial_pelvis_xy_m: [f64; 2],
+    /// Initial pelvis pitch (rad, about world y, positive leans forward);
+    /// no roll nor yaw. 0: level.
+    pub initial_pelvis_pitch_rad: f64,
     /// Noise on the measured state.
     pub noise: SensorNoise,
     /// Seed of the noise generator.
@@ -143,6 +146,7 @@ impl Default for PlantConfig {
             foot: FootBox::default(),
             initial_q_rad: [0.0; JOINT_COUNT],
             initial_pelvis_xy_m: [0.0, 0.0],
+            initial_pelvis_pitch_rad: 0.0,
             noise: SensorNoise::default(),
             noise_seed: 0,
             sensor_delay_ticks: 0,
@@ -200,6 +204,10 @@ impl PlantConfig {
         }
         if self.initial_pelvis_xy_m.iter().any(|x| !x.is_finite()) {
             return bad("initial_pelvis_xy_m");
+        }
+        if !(self.initial_pelvis_pitch_rad.is_finite() && self.initial_pelvis_pitch_rad.abs() < 1.0)
+        {
+            return bad("initial_pelvis_pitch_rad");
         }
         if !self.noise.values().iter().all(|s| non_negative(*s)) {
             return bad("noise");

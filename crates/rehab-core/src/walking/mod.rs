@@ -1,0 +1,543 @@
+//! Whole-body walking: the seed paper's full tick on a floating-base robot.
+//! The [`Controller`] (gait phases, Virtual Guides Eqs. 3-5, the planner of
+//! Problem 1 or time rescaling, DCM admittance Eq. 7) decides the swing
+//! leg's path point `P(sigma*)`, its velocity `sigma_dot* T(sigma*)` and the
+//! desired CoP `u_d`; the stacks of tasks of Appendix A turn `u_d` into
+//! support-leg joint targets for the PD of Eq. (8).
+//!
+//! Each tick ([`WholeBodyWalk::step`]):
+//!
+//! 1. Estimate ([`FloatingBaseEstimator`]) on the soles in contact: both
+//!    in double support, the support sole in single support
+//!    ([`Contact::Only`]); CoM `c` (m), `c'` (m/s), DCM, measured CoP (m).
+//! 2. [`Controller::tick`] with these sensors: phase, `sigma*`,
+//!    `sigma_dot*`, reference LIP state `x*` and CoP `u*`, `u_d` (world).
+//! 3. Touchdown (the swing leg of the last tick is no longer swinging):
+//!    the landed sole's anchors are moved where it landed, flat on the
+//!    ground: the measured pose for the estimator, the reference model's
+//!    pose for the stacks of tasks.
+//! 4. The reference model ([`reference_base_on`]): joints at the stack's
+//!    own targets `(q*, q*')`, the pelvis hanging from the anchored soles
+//!    in contact. Its CoM follows the reference LIP plus the CoM
+//!    admittance of [`crate::balance`] (Caron et al. 2019):
+//!
+//!    ```text
+//!    c*'' = omega^2 (x* - u*) + A (u_measured - u_d) - b (c*' - x*')   (m/s^2, x and y)
+//!    ```
+//!
+//!    realized by the stack's LIP row `c'' = omega^2 (c - u_sot)` with
+//!    `u_sot = c* - c*''/omega^2` (Eq. 6 as written). Standing still
+//!    (`x*' = 0`, `x* = u*`) it is the standing balance's law.
+//! 5. SoT1 ([`Stack::DoubleSupport`], both soles at their anchors) or
+//!    SoT2 ([`Stack::SingleSupport`], support sole at its anchor, swing
+//!    joints to `P(sigma*)` at `sigma_dot* T(sigma*)`), then CoM, pelvis
+//!    roll and pitch (held at their initial values), initial posture; the
+//!    accelerations are integrated into `(q*, q*')`.
+//! 6. Output: `(q*, q*')` for every joint, except the swing leg's, which
+//!    gets Eq. (3)'s targets `(P(sigma*), sigma_dot* T(sigma*))`: tracked
+//!    with the Virtual Guide's gains, they are the guide's torque.
+//!
+//! # World frame
+//!
+//! The controller's: `x` forward, `y` left, the schedule's standing feet
+//! at [`WalkSchedule::footsteps`]`[0..2]`. At [`WholeBodyWalk::start`] the
+//! anchors are the measured soles laid flat on the ground, translated so
+//! that their mean lies on the mean of the standing footsteps (the
+//! heading is the measured one: walk straight from where you stand).
+//!
+//! # Failure
+//!
+//! A failed tick (bad time step, refused measurement, a stack-of-tasks
+//! error) holds the last good targets with zero velocity and reports the
+//! reason in [`WalkOutput::fault`]; the next good tick resumes. The
+//! controller's own faults (sensor fault: `Mode::Hold`, planner
+//! fallbacks) are in its telemetry.
+//!
+//! # Gains ([`WalkGains`])
+//!
+//! | gain | default | effect |
+//! |---|---|---|
+//! | `com_admittance_gain` (`A`) | 50 1/s^2 | Reference-CoM acceleration per metre of CoP error: how hard the body moves so that the measured CoP follows `u_d`. |
+//! | `com_admittance_damping` (`b`) | 20 1/s | Damping of the reference CoM velocity about `x*'`. |
+//! | `wbc` | [`WbcGains::default`] | Task gains of the stacks (see [`crate::wbc`]). |
+//!
+//! The DCM admittance (Eq. 7), the guide's gains and the planner are the
+//! controller's ([`crate::controller::ControllerParams`]).
+
+#[cfg(test)]
+mod tests;
+
+use core::fmt;
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+use crate::balance::{
+    reference_base_on, BalanceError, BalanceMeasurement, Contact, EstimatorError,
+    FloatingBaseEstimate, FloatingBaseEstimator, ReferenceBase, MIN_COM_HEIGHT_M,
+};
+use crate::controller::{Commands, Controller, Sensors, Telemetry};
+use crate::kinematics::{mirror_leg, Model, Side, JOINT_COUNT, LEG_JOINTS};
+use crate::wbc::{
+    BalanceReference, DoubleSupportStack, FootReference, SingleSupportStack, Stack, StackOfTasks,
+    WbcError, WbcGains, WbcInput, WbcOutput,
+};
+
+/// Gains of [`WholeBodyWalk`] (see the module table).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WalkGains {
+    /// CoM admittance `A` (1/s^2).
+    pub com_admittance_gain: f64,
+    /// Damping `b` (1/s) of the reference CoM velocity about `x*'`.
+    pub com_admittance_damping: f64,
+    /// Stack-of-tasks gains.
+    pub wbc: WbcGains,
+}
+
+impl Default for WalkGains {
+    fn default() -> Self {
+        Self {
+            com_admittance_gain: 50.0,
+            com_admittance_damping: 20.0,
+            wbc: WbcGains::default(),
+        }
+    }
+}
+
+/// Why a tick (or the start) of the walk failed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum WalkError {
+    /// [`WholeBodyWalk::step`] before a successful start.
+    NotStarted,
+    /// A gain is not finite or negative.
+    InvalidGains,
+    /// The time step is not finite or not > 0.
+    InvalidTimeStep,
+    /// The initial CoM is below [`MIN_COM_HEIGHT_M`] above the ground.
+    InvalidComHeight,
+    /// The estimator refused the measurement.
+    Estimator(EstimatorError),
+    /// The reference model could not be closed on the anchors.
+    ReferenceModel(BalanceError),
+    /// The stack of tasks failed.
+    Wbc(WbcError),
+}
+
+impl fmt::Display for WalkError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NotStarted => write!(f, "walk not started"),
+            Self::InvalidGains => write!(f, "walk gains must be finite and >= 0"),
+            Self::InvalidTimeStep => write!(f, "time step must be finite and > 0"),
+            Self::InvalidComHeight => write!(f, "initial CoM too low"),
+            Self::Estimator(e) => write!(f, "{e}"),
+            Self::ReferenceModel(e) => write!(f, "reference model: {e}"),
+            Self::Wbc(e) => write!(f, "stack of tasks: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for WalkError {}
+
+/// What one tick produces.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WalkOutput {
+    /// Joint position targets (rad): `q*`, and `P(sigma*)` on the swing leg.
+    pub joint_position_target_rad: [f64; JOINT_COUNT],
+    /// Joint velocity targets (rad/s): `q*'`, and `sigma_dot* T(sigma*)` on
+    /// the swing leg.
+    pub joint_velocity_target_rad_s: [f64; JOINT_COUNT],
+    /// The leg under the Virtual Guide this tick (track it with the
+    /// guide's gains), if any.
+    pub swing: Option<Side>,
+    /// The controller's record of the tick.
+    pub telemetry: Telemetry,
+    /// The estimate of the tick, if the estimator accepted it.
+    pub estimate: Option<FloatingBaseEstimate>,
+    /// The CoP handed to the stack's LIP row (m, world).
+    pub sot_cop_m: [f64; 2],
+    /// A touchdown at this tick: the foot and its sole origin where it
+    /// landed (m, world `x`, `y`, measured).
+    pub landed: Option<(Side, [f64; 2])>,
+    /// Why the tick held its targets, if it did.
+    pub fault: Option<WalkError>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Latched {
+    estimator: FloatingBaseEstimator,
+    /// Anchors of the reference model (world).
+    sot_anchor: [Isometry3<f64>; 2],
+    ground_z_m: f64,
+    com_height_m: f64,
+    roll_pitch_rad: [f64; 2],
+    posture_rad: [f64; JOINT_COUNT],
+}
+
+/// The whole-body walk (see the module docs).
+#[derive(Clone, Debug)]
+pub struct WholeBodyWalk {
+    gains: WalkGains,
+    controller: Controller,
+    sot: StackOfTasks,
+    wbc_out: WbcOutput,
+    latched: Option<Latched>,
+    target_q_rad: [f64; JOINT_COUNT],
+    target_qd_rad_s: [f64; JOINT_COUNT],
+    commands: Commands,
+    swing: Option<Side>,
+}
+
+fn other(side: Side) -> Side {
+    match side {
+        Side::Left => Side::Right,
+        Side::Right => Side::Left,
+    }
+}
+
+fn contact_of(swing: Option<Side>) -> Contact {
+    match swing {
+        Some(s) => Contact::Only(other(s)),
+        None => Contact::Both,
+    }
+}
+
+/// `sole` laid flat on the ground `z = ground_z_m`, its heading kept.
+fn flat(sole: &Isometry3<f64>, ground_z_m: f64) -> Isometry3<f64> {
+    let x = sole.rotation * Vector3::x();
+    let yaw = if x.x.abs() + x.y.abs() > 1e-9 {
+        libm::atan2(x.y, x.x)
+    } else {
+        0.0
+    };
+    let t = sole.translation.vector;
+    Isometry3::from_parts(
+        Translation3::new(t.x, t.y, ground_z_m),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw),
+    )
+}
+
+fn set_leg(q: &mut [f64; JOINT_COUNT], side: Side, leg: &[f64; LEG_JOINTS]) {
+    let o = side.first_joint();
+    for (j, v) in leg.iter().enumerate() {
+        if let Some(x) = q.get_mut(o + j) {
+            *x = *v;
+        }
+    }
+}
+
+impl WholeBodyWalk {
+    /// A walk of `controller`'s schedule with `gains`; the stack's targets
+    /// start at `initial_targets_rad` (the posture the robot stands in).
+    ///
+    /// # Errors
+    /// [`WalkError::InvalidGains`], or the stack's refusal of the targets.
+    pub fn new(
+        gains: WalkGains,
+        controller: Controller,
+        initial_targets_rad: [f64; JOINT_COUNT],
+    ) -> Result<Self, WalkError> {
+        let ok = [gains.com_admittance_gain, gains.com_admittance_damping]
+            .iter()
+            .all(|g| g.is_finite() && *g >= 0.0);
+        if !ok {
+            return Err(WalkError::InvalidGains);
+        }
+        let sot = StackOfTasks::new(gains.wbc, &initial_targets_rad, &[0.0; JOINT_COUNT])
+            .map_err(WalkError::Wbc)?;
+        Ok(Self {
+            gains,
+            controller,
+            sot,
+            wbc_out: WbcOutput::default(),
+            latched: None,
+            target_q_rad: initial_targets_rad,
+            target_qd_rad_s: [0.0; JOINT_COUNT],
+            commands: Commands::default(),
+            swing: None,
+        })
+    }
+
+    /// The controller (schedule, path, telemetry).
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> &WalkGains {
+        &self.gains
+    }
+
+    /// Whether the walk has started.
+    pub fn is_started(&self) -> bool {
+        self.latched.is_some()
+    }
+
+    /// Whether the schedule is over (the robot then stands).
+    pub fn is_done(&self) -> bool {
+        self.controller.is_done()
+    }
+
+    /// The estimator's anchors (left, right; world).
+    pub fn anchor(&self) -> Option<&[Isometry3<f64>; 2]> {
+        self.latched.as_ref().map(|l| l.estimator.anchor())
+    }
+
+    /// The last stack-of-tasks output.
+    pub fn wbc_output(&self) -> &WbcOutput {
+        &self.wbc_out
+    }
+
+    /// Latches the anchors from a first measurement, standing with both
+    /// feet flat on the ground `z = ground_z_m` (see the module docs).
+    ///
+    /// # Errors
+    /// A refused measurement, a CoM too low, or a reference model that
+    /// cannot be closed; the walk then stays unstarted.
+    pub fn start(
+        &mut self,
+        model: &Model,
+        m: &BalanceMeasurement,
+        ground_z_m: f64,
+    ) -> Result<(), WalkError> {
+        self.latched = None;
+        let probe = FloatingBaseEstimator::anchored(model, m, [0.0; 2], ground_z_m)
+            .map_err(WalkError::Estimator)?;
+        let feet = self.controller.schedule().footsteps();
+        let mean = |k: usize| {
+            let l = feet
+                .first()
+                .map_or(0.0, |f| f.get(k).copied().unwrap_or(0.0));
+            let r = feet
+                .get(1)
+                .map_or(0.0, |f| f.get(k).copied().unwrap_or(0.0));
+            0.5 * (l + r)
+        };
+        let [al, ar] = *probe.anchor();
+        let shift = Vector3::new(
+            mean(0) - 0.5 * (al.translation.x + ar.translation.x),
+            mean(1) - 0.5 * (al.translation.y + ar.translation.y),
+            0.0,
+        );
+        let moved = |a: Isometry3<f64>| {
+            Isometry3::from_parts(Translation3::from(a.translation.vector + shift), a.rotation)
+        };
+        let anchor = [moved(al), moved(ar)];
+        let estimator = FloatingBaseEstimator::from_soles(anchor).map_err(WalkError::Estimator)?;
+        let omega = self.controller.cycle().omega;
+        let e = estimator
+            .estimate(model, m, omega)
+            .map_err(WalkError::Estimator)?;
+        if !(e.com_m[2] - ground_z_m).is_finite() || e.com_m[2] - ground_z_m < MIN_COM_HEIGHT_M {
+            return Err(WalkError::InvalidComHeight);
+        }
+        let r = reference_base_on(
+            model,
+            &anchor,
+            &self.target_q_rad,
+            &self.target_qd_rad_s,
+            Contact::Both,
+        )
+        .map_err(WalkError::ReferenceModel)?;
+        let (roll, pitch, _) = r.pelvis.rotation.euler_angles();
+        self.latched = Some(Latched {
+            estimator,
+            sot_anchor: anchor,
+            ground_z_m,
+            com_height_m: r.com_m[2],
+            roll_pitch_rad: [roll, pitch],
+            posture_rad: self.target_q_rad,
+        });
+        self.swing = None;
+        Ok(())
+    }
+
+    /// One tick of `dt_s` (s) on the measurement `m`; `injected_rate`
+    /// replaces Eq. (5) when finite (the seed's protocol), NaN reads the
+    /// patient through Eq. (5). Never fails: see [`WalkOutput::fault`].
+    pub fn step(
+        &mut self,
+        model: &Model,
+        m: &BalanceMeasurement,
+        injected_rate: f64,
+        dt_s: f64,
+    ) -> WalkOutput {
+        let mut out = WalkOutput {
+            joint_position_target_rad: self.target_q_rad,
+            joint_velocity_target_rad_s: [0.0; JOINT_COUNT],
+            swing: self.swing,
+            telemetry: *self.controller.telemetry(),
+            estimate: None,
+            sot_cop_m: [0.0; 2],
+            landed: None,
+            fault: None,
+        };
+        if let Err(e) = self.try_step(model, m, injected_rate, dt_s, &mut out) {
+            out.joint_position_target_rad = self.target_q_rad;
+            out.joint_velocity_target_rad_s = [0.0; JOINT_COUNT];
+            out.fault = Some(e);
+        }
+        out
+    }
+
+    fn try_step(
+        &mut self,
+        model: &Model,
+        m: &BalanceMeasurement,
+        injected_rate: f64,
+        dt_s: f64,
+        out: &mut WalkOutput,
+    ) -> Result<(), WalkError> {
+        if !(dt_s.is_finite() && dt_s > 0.0) {
+            return Err(WalkError::InvalidTimeStep);
+        }
+        let Some(mut l) = self.latched else {
+            return Err(WalkError::NotStarted);
+        };
+        let omega = self.controller.cycle().omega;
+        let e = l
+            .estimator
+            .estimate_on(model, m, omega, contact_of(self.swing))
+            .map_err(WalkError::Estimator)?;
+        out.estimate = Some(e);
+        let sensors = Sensors {
+            q: m.q_rad,
+            q_dot: m.qd_rad_s,
+            com: [e.com_m[0], e.com_m[1]],
+            com_velocity: [e.com_velocity_m_s[0], e.com_velocity_m_s[1]],
+            cop: e.cop_m.unwrap_or([f64::NAN; 2]),
+            injected_rate,
+        };
+        self.controller.tick(&sensors, &mut self.commands);
+        let tel = *self.controller.telemetry();
+        out.telemetry = tel;
+        let swing = self.commands.swing;
+        out.swing = swing;
+
+        // Touchdown: the foot that swung lands where it is.
+        if let Some(landed) = self.swing.filter(|s| swing != Some(*s)) {
+            let measured = model
+                .forward(&e.pelvis, &m.q_rad)
+                .map_err(|k| WalkError::Estimator(EstimatorError::Kinematics(k)))?;
+            let sole = flat(measured.foot_pose(landed), l.ground_z_m);
+            l.estimator
+                .set_anchor(landed, sole)
+                .map_err(WalkError::Estimator)?;
+            let r = self.reference(model, &l, self.swing)?;
+            let reference = model
+                .forward(&r.pelvis, &self.target_q_rad)
+                .map_err(|k| WalkError::Wbc(WbcError::Kinematics(k)))?;
+            if let Some(a) = l.sot_anchor.get_mut(landed.index()) {
+                *a = flat(reference.foot_pose(landed), l.ground_z_m);
+            }
+            out.landed = Some((landed, [sole.translation.x, sole.translation.y]));
+        }
+
+        let r = self.reference(model, &l, swing)?;
+        // CoM: reference LIP plus the CoM admittance, as the LIP row's CoP.
+        let x = tel.reference_state;
+        let measured = e.cop_m.unwrap_or(tel.desired_cop);
+        let g = &self.gains;
+        let w2 = omega * omega;
+        let mut sot_cop = [0.0; 2];
+        for (k, u) in sot_cop.iter_mut().enumerate() {
+            let xs = x.get(k).copied().unwrap_or(0.0);
+            let vs = x.get(k + 2).copied().unwrap_or(0.0);
+            let us = tel.reference_cop.get(k).copied().unwrap_or(xs);
+            let ud = tel.desired_cop.get(k).copied().unwrap_or(us);
+            let um = measured.get(k).copied().unwrap_or(ud);
+            let c = r.com_m.get(k).copied().unwrap_or(0.0);
+            let cd = r.com_velocity_m_s.get(k).copied().unwrap_or(0.0);
+            let a = w2 * (xs - us) + g.com_admittance_gain * (um - ud)
+                - g.com_admittance_damping * (cd - vs);
+            *u = c - a / w2;
+        }
+        out.sot_cop_m = sot_cop;
+
+        let path = self.controller.path();
+        let (swing_q, swing_qd) = match swing {
+            Some(s) => {
+                let p = path.point(tel.sigma);
+                let t = path.tangent(tel.sigma);
+                let v: [f64; LEG_JOINTS] = core::array::from_fn(|j| {
+                    t.get(j).copied().unwrap_or(0.0) * tel.planned_velocity
+                });
+                if s == Side::Right {
+                    (mirror_leg(&p), mirror_leg(&v))
+                } else {
+                    (p, v)
+                }
+            }
+            None => ([0.0; LEG_JOINTS], [0.0; LEG_JOINTS]),
+        };
+        let stack = match swing {
+            Some(s) => {
+                let support = other(s);
+                let anchor = l
+                    .sot_anchor
+                    .get(support.index())
+                    .copied()
+                    .unwrap_or_else(Isometry3::identity);
+                Stack::SingleSupport(SingleSupportStack {
+                    support,
+                    support_foot: FootReference::fixed(anchor),
+                    swing_position_rad: swing_q,
+                    swing_velocity_rad_s: swing_qd,
+                    swing_acceleration_rad_s2: [0.0; LEG_JOINTS],
+                })
+            }
+            None => {
+                let [left, right] = l.sot_anchor;
+                Stack::DoubleSupport(DoubleSupportStack {
+                    left: FootReference::fixed(left),
+                    right: FootReference::fixed(right),
+                })
+            }
+        };
+        let input = WbcInput {
+            pelvis: r.pelvis,
+            q: self.target_q_rad,
+            nu: r.nu,
+            stack,
+            balance: BalanceReference {
+                desired_cop: sot_cop,
+                omega,
+                com_height_m: l.com_height_m,
+                com_height_velocity_m_s: 0.0,
+                pelvis_roll_pitch_rad: l.roll_pitch_rad,
+                pelvis_rate_rad_s: [0.0; 2],
+                standing_configuration_rad: l.posture_rad,
+            },
+            dt_s,
+        };
+        self.sot
+            .process(model, &input, &mut self.wbc_out)
+            .map_err(WalkError::Wbc)?;
+        self.target_q_rad = self.wbc_out.joint_position_target_rad;
+        self.target_qd_rad_s = self.wbc_out.joint_velocity_target_rad_s;
+        out.joint_position_target_rad = self.target_q_rad;
+        out.joint_velocity_target_rad_s = self.target_qd_rad_s;
+        if let Some(s) = swing {
+            set_leg(&mut out.joint_position_target_rad, s, &swing_q);
+            set_leg(&mut out.joint_velocity_target_rad_s, s, &swing_qd);
+        }
+        self.latched = Some(l);
+        self.swing = swing;
+        Ok(())
+    }
+
+    fn reference(
+        &self,
+        model: &Model,
+        l: &Latched,
+        swing: Option<Side>,
+    ) -> Result<ReferenceBase, WalkError> {
+        reference_base_on(
+            model,
+            &l.sot_anchor,
+            &self.target_q_rad,
+            &self.target_qd_rad_s,
+            contact_of(swing),
+        )
+        .map_err(WalkError::ReferenceModel)
+    }
+}
