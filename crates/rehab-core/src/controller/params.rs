@@ -9,9 +9,10 @@
 //! | `rate_bounds` | 1 | [0.3, 2.0] | saturation of the patient's normalised velocity (Eq. 11 needs > 0) |
 //! | `admittance` | | kp 3 /s, ki 1 /s^2, kd 0 | DCM feedback (Eq. 7), see `admittance` |
 //! | `double_support_bounds` | 1 | [0.5, 3.0] | range of a double support's duration, times its nominal |
+//! | `stance` | | side by side | how the feet stand at the start and the end of the walk (`gait::Stance`) |
 
 use crate::admittance::{AdmittanceError, AdmittanceGains};
-use crate::gait::ScheduleError;
+use crate::gait::{ScheduleError, Stance};
 use crate::guide::{GuideError, VirtualGuide};
 use crate::path::PathError;
 use crate::reference::Strategy;
@@ -38,6 +39,11 @@ pub struct ControllerParams {
     pub admittance: AdmittanceGains,
     /// Allowed double-support durations, as multiples of the nominal.
     pub double_support_bounds: [f64; 2],
+    /// How the feet stand at the start and the end of the walk: side by
+    /// side (the first swing one step length, the last landing beside the
+    /// support foot) or staggered (the left foot one step length behind,
+    /// every swing two step lengths).
+    pub stance: Stance,
 }
 
 impl Default for ControllerParams {
@@ -59,6 +65,7 @@ impl Default for ControllerParams {
                 integral_limit_m_s: 0.05,
             },
             double_support_bounds: [0.5, 3.0],
+            stance: Stance::SideBySide,
         }
     }
 }

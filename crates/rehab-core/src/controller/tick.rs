@@ -3,7 +3,7 @@
 use super::{flags, Commands, ControllerError, ControllerParams, Mode, Sensors, Telemetry};
 use crate::admittance::{AdmittanceInput, DcmAdmittance};
 use crate::gait::cycle::mirrored;
-use crate::gait::{LipCycle, Phase, PhaseKind, WalkSchedule};
+use crate::gait::{LipCycle, Phase, PhaseKind, Stance, WalkSchedule};
 use crate::kinematics::{mirror_leg, Side, LEG_JOINTS};
 use crate::lip::LipState;
 use crate::path::Path;
@@ -72,9 +72,9 @@ fn grow(p: &SupportPolygon, m: f64) -> SupportPolygon {
 }
 
 impl Controller {
-    /// A controller for `steps` steps of `cycle`, with the nominal swing
-    /// trajectory of the left leg sampled every `swing_dt_s` seconds over
-    /// the single support.
+    /// A controller for `steps` steps of `cycle` from and to standing in
+    /// `params.stance`, with the nominal swing trajectory of the left leg
+    /// sampled every `swing_dt_s` seconds over the single support.
     pub fn new(
         cycle: &LipCycle,
         steps: usize,
@@ -91,7 +91,11 @@ impl Controller {
                 single_support_s: ss,
             });
         }
-        let schedule = WalkSchedule::new(cycle, steps).map_err(ControllerError::Schedule)?;
+        let schedule = match params.stance {
+            Stance::SideBySide => WalkSchedule::new(cycle, steps),
+            Stance::Staggered => WalkSchedule::staggered(cycle, steps),
+        }
+        .map_err(ControllerError::Schedule)?;
         let admittance =
             DcmAdmittance::new(params.admittance).map_err(ControllerError::Admittance)?;
         let first = schedule
@@ -573,4 +577,106 @@ fn mirror_reference(r: &Reference) -> Reference {
 
 fn norm(v: &[f64; LEG_JOINTS]) -> f64 {
     libm::sqrt(v.iter().map(|x| x * x).sum::<f64>())
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::panic)]
+mod tests {
+    use super::*;
+    use crate::gait::{periodic_cycle, GaitParams};
+
+    /// Samples every 10 ms over `0.95` s of a swing of the left leg (rad):
+    /// the hip flexing forward, the knee bending at mid-swing.
+    fn swing() -> [[f64; LEG_JOINTS]; 96] {
+        core::array::from_fn(|k| {
+            let s = k as f64 / 95.0;
+            let bump = libm::pow(libm::sin(core::f64::consts::PI * s), 2.0);
+            [
+                0.02 * bump,
+                0.0,
+                0.25 - 0.6 * s,
+                0.15 + 0.8 * bump,
+                -0.1 * bump,
+                0.0,
+            ]
+        })
+    }
+
+    /// A walk on an ideal LIP (the CoP tracks the desired one exactly) at
+    /// the nominal rate: the controller reaches the end of the walk. Returns
+    /// the controller and the final CoM state (world).
+    fn walk(stance: Stance, steps: usize) -> (Controller, LipState) {
+        let cycle = periodic_cycle(&GaitParams::default()).unwrap();
+        let params = ControllerParams {
+            stance,
+            ..ControllerParams::default()
+        };
+        let samples = swing();
+        let mut ctrl = Controller::new(&cycle, steps, &samples, 0.01, params).unwrap();
+        let dt = params.dt_s;
+        let start = ctrl.path().point(0.0);
+        let first = ctrl.schedule().phases()[0];
+        let rest = first.to_world(first.initial.com());
+        let mut x = LipState::from_array([rest[0], rest[1], 0.0, 0.0]);
+        let mut sensors = Sensors {
+            injected_rate: 1.0,
+            ..Sensors::default()
+        };
+        sensors.q[..LEG_JOINTS].copy_from_slice(&start);
+        sensors.q[LEG_JOINTS..].copy_from_slice(&mirror_leg(&start));
+        let mut cmd = Commands::default();
+        let limit = (2.0 * ctrl.schedule().duration() / dt) as usize;
+        for _ in 0..limit {
+            if ctrl.is_done() {
+                break;
+            }
+            sensors.com = x.com();
+            sensors.com_velocity = x.com_velocity();
+            ctrl.tick(&sensors, &mut cmd);
+            let t = ctrl.telemetry();
+            if t.phase == Some(PhaseKind::Single) {
+                assert_eq!(
+                    t.flags & flags::PLANNER_FALLBACK,
+                    0,
+                    "step {} at {} s",
+                    t.step,
+                    t.time_s
+                );
+            }
+            assert_eq!(t.flags & flags::DOUBLE_SUPPORT_FALLBACK, 0, "{t:?}");
+            assert_eq!(cmd.mode, Mode::Run);
+            x = x.advance(cmd.desired_cop, cycle.omega, dt);
+            sensors.cop = cmd.desired_cop;
+        }
+        assert!(ctrl.is_done(), "the walk did not end");
+        (ctrl, x)
+    }
+
+    #[test]
+    fn staggered_walk_ends_at_rest_between_the_feet() {
+        let (ctrl, x) = walk(Stance::Staggered, 10);
+        assert_eq!(ctrl.params().stance, Stance::Staggered);
+        let f = ctrl.schedule().footsteps();
+        assert!((f[1][0] - f[0][0] - ctrl.cycle().params.step_length_m).abs() < 1e-12);
+        let last = *ctrl.schedule().phases().last().unwrap();
+        assert_eq!(last.kind, PhaseKind::FinalDouble);
+        let goal = last.to_world(last.terminal.com());
+        let c = x.com();
+        let d = libm::hypot(c[0] - goal[0], c[1] - goal[1]);
+        assert!(d < 0.01, "CoM {c:?}, rest point {goal:?}: {d} m");
+        let v = x.com_velocity();
+        assert!(libm::hypot(v[0], v[1]) < 0.02, "{v:?}");
+    }
+
+    #[test]
+    fn side_by_side_walk_still_ends_at_rest() {
+        let (ctrl, x) = walk(Stance::SideBySide, 3);
+        let last = *ctrl.schedule().phases().last().unwrap();
+        let goal = last.to_world(last.terminal.com());
+        let c = x.com();
+        assert!(
+            libm::hypot(c[0] - goal[0], c[1] - goal[1]) < 0.01,
+            "{c:?} vs {goal:?}"
+        );
+    }
 }

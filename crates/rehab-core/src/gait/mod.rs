@@ -1,6 +1,7 @@
 //! The nominal walk at the LIP level (seed section II-C, Eq. 6): the
 //! periodic single/double-support cycle (`cycle`) and the footsteps and
-//! phases of an N-step walk from standing to standing (`sequence`).
+//! phases of an N-step walk from standing to standing, the feet side by
+//! side or staggered (`sequence`).
 //!
 //! Frames: world `x` forward, `y` left, metres. A foot's support rectangle is
 //! given in its sole frame (origin under the ankle); the planner works in a
@@ -12,4 +13,4 @@ pub mod cycle;
 pub mod sequence;
 
 pub use cycle::{periodic_cycle, GaitError, GaitParams, LipCycle};
-pub use sequence::{Phase, PhaseKind, ScheduleError, WalkSchedule, MAX_STEPS};
+pub use sequence::{Phase, PhaseKind, ScheduleError, Stance, WalkSchedule, MAX_STEPS};

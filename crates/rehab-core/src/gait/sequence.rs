@@ -1,8 +1,18 @@
 //! The phases of an N-step walk from standing to standing: an initial double
 //! support from rest onto the first support foot, then single and double
 //! supports alternating legs (the nominal cycle of `cycle`, mirrored on the
-//! right foot), the last swing landing beside the support foot, and a final
-//! double support back to rest between the feet.
+//! right foot), and a final double support back to rest. Two stances
+//! ([`Stance`]) start and end the walk:
+//!
+//! - side by side ([`WalkSchedule::new`]): both feet at `x = 0`, the first
+//!   swing travelling one step length `L`, the last landing beside the
+//!   support foot, the standing double supports over the rectangle spanning
+//!   both feet, from and to rest midway between them;
+//! - staggered ([`WalkSchedule::staggered`]): the left foot at `x = 0`, the
+//!   right one at `x = L`, every swing travelling `2 L` (footstep `k` at
+//!   `k L`), the standing double supports in the nominal double support's
+//!   frame and rectangle (rear foot left at the start, the last support foot
+//!   at the end), from and to rest midway between the feet's cost origins.
 //!
 //! Launch: from rest, the convergent component `zeta = c - c'/omega` only
 //! relaxes towards the CoP (`zeta' = -omega (zeta - u)`), so it cannot leave
@@ -16,8 +26,8 @@
 //! Each phase is one instance of Problem 1, stated in its planning frame: a
 //! world-aligned frame whose origin is the phase's CoP cost origin (see
 //! `cycle`): the support foot's cost origin in single support, midway
-//! between the two feet's cost origins in double support (standing: between
-//! the feet side by side). Positions in m (world: `x` forward, `y` left),
+//! between the two feet's cost origins in double support (standing, in
+//! either stance, too). Positions in m (world: `x` forward, `y` left),
 //! durations in s.
 
 use super::cycle::{mirrored, shifted, LipCycle};
@@ -49,6 +59,21 @@ pub enum PhaseKind {
     Double,
     /// From the last single support back to standing at rest.
     FinalDouble,
+}
+
+/// How the feet stand at the start and at the end of a walk.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Stance {
+    /// Feet side by side at `x = 0`: the first swing travels one step
+    /// length, the last lands beside the support foot, and the standing
+    /// double supports use the rectangle spanning both feet.
+    #[default]
+    SideBySide,
+    /// The left (rear) foot at `x = 0`, the right (front) foot one step
+    /// length ahead: every swing travels two step lengths, as in the
+    /// nominal cycle, the walk ends staggered too, and the standing double
+    /// supports use the nominal double support's frame and rectangle.
+    Staggered,
 }
 
 /// One phase of the walk.
@@ -154,8 +179,22 @@ fn other(side: Side) -> Side {
 
 impl WalkSchedule {
     /// `steps` steps of the nominal cycle, the right foot supporting first
-    /// (the left leg swings first), starting from standing at rest.
+    /// (the left leg swings first), starting from standing at rest with the
+    /// feet side by side ([`Stance::SideBySide`]).
     pub fn new(cycle: &LipCycle, steps: usize) -> Result<Self, ScheduleError> {
+        Self::build(cycle, steps, Stance::SideBySide)
+    }
+
+    /// `steps` steps of the nominal cycle, the right foot supporting first,
+    /// starting from standing at rest with the left foot one step length
+    /// behind the right one ([`Stance::Staggered`]): every swing travels two
+    /// step lengths and the walk ends staggered.
+    pub fn staggered(cycle: &LipCycle, steps: usize) -> Result<Self, ScheduleError> {
+        Self::build(cycle, steps, Stance::Staggered)
+    }
+
+    /// `steps` steps of the nominal cycle from and to standing in `stance`.
+    fn build(cycle: &LipCycle, steps: usize, stance: Stance) -> Result<Self, ScheduleError> {
         if steps == 0 || steps > MAX_STEPS {
             return Err(ScheduleError::StepCount);
         }
@@ -179,18 +218,23 @@ impl WalkSchedule {
             steps,
         };
         // Standing feet, then the footsteps: the swing foot lands `l` ahead of
-        // the support foot, the last one beside it. The feet's cost origins
-        // are `w` apart in `y` (the right foot's origin offset is the
-        // mirror of the left's).
+        // the support foot (side by side: the last one beside it). The feet's
+        // cost origins are `w` apart in `y` (the right foot's origin offset
+        // is the mirror of the left's). Staggered, footstep `k` is at `k l`
+        // for every `k`: every swing travels `2 l`.
         let sole_y = |side: Side| side_sign(side) * (0.5 * w - o[1]);
         s.footsteps[0] = [0.0, sole_y(Side::Left)];
-        s.footsteps[1] = [0.0, sole_y(Side::Right)];
+        let right_x = match stance {
+            Stance::SideBySide => 0.0,
+            Stance::Staggered => l,
+        };
+        s.footsteps[1] = [right_x, sole_y(Side::Right)];
         let mut support = Side::Right;
         for k in 1..=steps {
-            let x = if k < steps {
-                k as f64 * l
-            } else {
-                (k - 1) as f64 * l
+            let x = match stance {
+                Stance::Staggered => (k + 1) as f64 * l,
+                Stance::SideBySide if k < steps => k as f64 * l,
+                Stance::SideBySide => (k - 1) as f64 * l,
             };
             let swing = other(support);
             if let Some(f) = s.footsteps.get_mut(k + 1) {
@@ -208,6 +252,16 @@ impl WalkSchedule {
                 SupportPolygon::new([poly.min[0], -poly.max[1]], [poly.max[0], -poly.min[1]])
             }
         };
+        // Origin of the double support's cost frame in the cost frame of the
+        // rear foot `rear` (midway to the front foot `l` ahead).
+        let double_origin = |rear: Side| {
+            let dc = cycle.double_origin;
+            if rear == Side::Left {
+                dc
+            } else {
+                [dc[0], -dc[1]]
+            }
+        };
         let footsteps = s.footsteps;
         // Cost origin of footstep `k` (world): its sole origin plus the
         // offset, mirrored in `y` for a right foot (footsteps 1, 3, ...
@@ -218,11 +272,7 @@ impl WalkSchedule {
             [f[0] + o[0], f[1] + sign * o[1]]
         };
 
-        // Initial double support: from rest between the feet onto the first support.
-        let stance_centre = [o[0], 0.0];
-        let first = Side::Right;
-        let first_centre = foot_origin(1);
-        let start_single = shifted(&oriented(&cycle.single_start, first), [0.0, 0.0]);
+        // Standing side by side: the rectangle spanning both feet.
         let transfer_polygon = SupportPolygon::new(
             [
                 cycle.single_polygon.min[0],
@@ -233,6 +283,23 @@ impl WalkSchedule {
                 0.5 * w + cycle.single_polygon.max[1],
             ],
         );
+        // Initial double support: from rest over the standing support onto
+        // the first support foot. Side by side, between the feet; staggered,
+        // the double support of a left rear foot.
+        let (stance_centre, stance_polygon) = match stance {
+            Stance::SideBySide => ([o[0], 0.0], transfer_polygon),
+            Stance::Staggered => {
+                let rear = foot_origin(0);
+                let dc = double_origin(Side::Left);
+                (
+                    [rear[0] + dc[0], rear[1] + dc[1]],
+                    oriented_polygon(&cycle.double_polygon, Side::Left),
+                )
+            }
+        };
+        let first = Side::Right;
+        let first_centre = foot_origin(1);
+        let start_single = oriented(&cycle.single_start, first);
         let rest = LipState::default();
         let to_stance = [
             stance_centre[0] - first_centre[0],
@@ -240,7 +307,7 @@ impl WalkSchedule {
         ];
         let target_in_stance = launch_state(
             &shifted(&start_single, to_stance),
-            &transfer_polygon,
+            &stance_polygon,
             cycle.omega,
         );
         let launch = shifted(&target_in_stance, [-to_stance[0], -to_stance[1]]);
@@ -249,21 +316,17 @@ impl WalkSchedule {
             step: 0,
             support: first,
             origin: stance_centre,
-            polygon: transfer_polygon,
+            polygon: stance_polygon,
             initial: rest,
             terminal: target_in_stance,
-            duration: transfer_duration(&rest, &target_in_stance, &transfer_polygon, cycle.omega)?,
+            duration: transfer_duration(&rest, &target_in_stance, &stance_polygon, cycle.omega)?,
         };
         s.push(initial);
 
         let mut support = first;
         for k in 1..=steps {
-            let support_index = k; // footsteps[k] is the support foot of step k (k >= 1)
-            let support_centre = if k == 1 {
-                first_centre
-            } else {
-                foot_origin(support_index)
-            };
+            // footsteps[k] is the support foot of step k (k >= 1).
+            let support_centre = foot_origin(k);
             s.push(Phase {
                 kind: PhaseKind::Single,
                 step: k,
@@ -281,34 +344,41 @@ impl WalkSchedule {
             let swing = other(support);
             let landing_centre = foot_origin(k + 1);
             let end_single = oriented(&cycle.single_end, support);
+            let dc = double_origin(support);
+            let double_centre = [support_centre[0] + dc[0], support_centre[1] + dc[1]];
+            let double_polygon = oriented_polygon(&cycle.double_polygon, support);
             if k < steps {
-                let dc = cycle.double_origin;
-                let dc = if support == Side::Left {
-                    dc
-                } else {
-                    [dc[0], -dc[1]]
-                };
-                let origin = [support_centre[0] + dc[0], support_centre[1] + dc[1]];
                 let next_start = oriented(&cycle.single_start, swing);
                 s.push(Phase {
                     kind: PhaseKind::Double,
                     step: k,
                     support: swing,
-                    origin,
-                    polygon: oriented_polygon(&cycle.double_polygon, support),
+                    origin: double_centre,
+                    polygon: double_polygon,
                     initial: shifted(&end_single, dc),
                     terminal: shifted(
                         &next_start,
-                        [origin[0] - landing_centre[0], origin[1] - landing_centre[1]],
+                        [
+                            double_centre[0] - landing_centre[0],
+                            double_centre[1] - landing_centre[1],
+                        ],
                     ),
                     duration: p.double_support_s,
                 });
             } else {
-                // Feet side by side: back to rest over the middle of both feet.
-                let origin = [
-                    support_centre[0],
-                    0.5 * (support_centre[1] + landing_centre[1]),
-                ];
+                // Back to rest over the standing support: side by side, over
+                // the middle of both feet; staggered, the double support's
+                // frame and rectangle (the landed foot is `l` ahead).
+                let (origin, polygon) = match stance {
+                    Stance::SideBySide => (
+                        [
+                            support_centre[0],
+                            0.5 * (support_centre[1] + landing_centre[1]),
+                        ],
+                        transfer_polygon,
+                    ),
+                    Stance::Staggered => (double_centre, double_polygon),
+                };
                 let from = shifted(
                     &end_single,
                     [origin[0] - support_centre[0], origin[1] - support_centre[1]],
@@ -318,10 +388,10 @@ impl WalkSchedule {
                     step: k,
                     support: swing,
                     origin,
-                    polygon: transfer_polygon,
+                    polygon,
                     initial: from,
                     terminal: rest,
-                    duration: transfer_duration(&from, &rest, &transfer_polygon, cycle.omega)?,
+                    duration: transfer_duration(&from, &rest, &polygon, cycle.omega)?,
                 });
             }
             support = swing;
@@ -492,6 +562,158 @@ mod tests {
         assert!((last.origin[1] - 0.5 * (f[3][1] + f[4][1])).abs() < 1e-12);
     }
 
+    /// Consecutive phases meet in the world, and each nominal phase is
+    /// feasible at its nominal duration.
+    fn assert_chained(s: &WalkSchedule, omega: f64) {
+        for pair in s.phases().windows(2) {
+            let (a, b) = (&pair[0], &pair[1]);
+            let end = a.terminal.to_array();
+            let start = b.initial.to_array();
+            let end_w = a.to_world([end[0], end[1]]);
+            let start_w = b.to_world([start[0], start[1]]);
+            for i in 0..2 {
+                assert!(
+                    (end_w[i] - start_w[i]).abs() < 1e-9,
+                    "{:?} -> {:?} step {}",
+                    a.kind,
+                    b.kind,
+                    a.step
+                );
+                assert!((end[2 + i] - start[2 + i]).abs() < 1e-9);
+            }
+        }
+        for a in s.phases() {
+            let q = a.problem(a.initial, omega, a.duration, [a.duration, a.duration]);
+            assert!(planner::plan(&q).is_ok(), "{:?} step {}", a.kind, a.step);
+        }
+    }
+
+    /// Cost origin of footstep `k` (world): standing left, standing right,
+    /// then alternating from the left (the right foot supports first).
+    fn cost_origin(s: &WalkSchedule, cycle: &LipCycle, k: usize) -> [f64; 2] {
+        let f = s.footsteps()[k];
+        let o = cycle.cop_origin_offset();
+        let sign = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
+        [f[0] + o[0], f[1] + sign * o[1]]
+    }
+
+    /// Midpoint of the cost origins of the footsteps `a` and `b` (world).
+    fn cost_midpoint(s: &WalkSchedule, cycle: &LipCycle, a: usize, b: usize) -> [f64; 2] {
+        let (p, q) = (cost_origin(s, cycle, a), cost_origin(s, cycle, b));
+        [0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1])]
+    }
+
+    /// Whether two points are within `1e-12` m on both axes.
+    fn near(a: [f64; 2], b: [f64; 2]) -> bool {
+        a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12)
+    }
+
+    #[test]
+    fn staggered_ten_steps_chain_up() {
+        let cycle = periodic_cycle(&GaitParams::default()).unwrap();
+        let s = WalkSchedule::staggered(&cycle, 10).unwrap();
+        let phases = s.phases();
+        assert_eq!(phases.len(), 1 + 10 + 9 + 1);
+        assert_eq!(phases[0].kind, PhaseKind::InitialDouble);
+        assert_eq!(phases.last().unwrap().kind, PhaseKind::FinalDouble);
+        assert_chained(&s, cycle.omega);
+        // Single supports of the nominal duration, the right foot first,
+        // then alternating, each on its footstep's cost origin.
+        let mut expected = Side::Right;
+        let mut count = 0;
+        for ph in phases.iter().filter(|p| p.kind == PhaseKind::Single) {
+            count += 1;
+            assert_eq!(ph.duration, cycle.params.single_support_s);
+            assert_eq!(ph.support, expected, "step {}", ph.step);
+            assert_eq!(ph.step, count);
+            let c = cost_origin(&s, &cycle, ph.step);
+            assert!(near(ph.origin, c), "step {}", ph.step);
+            expected = other(expected);
+        }
+        assert_eq!(count, 10);
+        // The nominal double supports are those of the nominal cycle.
+        for ph in phases.iter().filter(|p| p.kind == PhaseKind::Double) {
+            assert_eq!(ph.duration, cycle.params.double_support_s);
+        }
+    }
+
+    #[test]
+    fn staggered_footsteps_travel_two_step_lengths() {
+        let cycle = periodic_cycle(&GaitParams::default()).unwrap();
+        let l = cycle.params.step_length_m;
+        let s = WalkSchedule::staggered(&cycle, 10).unwrap();
+        let f = s.footsteps();
+        assert_eq!(f.len(), 12);
+        // Standing: left (rear) at x = 0, right (front) `l` ahead, the feet
+        // `step_width_m` apart between their cost origins.
+        assert_eq!(f[0][0], 0.0);
+        assert!((f[1][0] - f[0][0] - l).abs() < 1e-12);
+        assert!(f[0][1] > 0.0 && f[1][1] < 0.0);
+        assert!((f[0][1] + f[1][1]).abs() < 1e-12);
+        let (a, b) = (cost_origin(&s, &cycle, 0), cost_origin(&s, &cycle, 1));
+        assert!((a[1] - b[1] - cycle.params.step_width_m).abs() < 1e-12);
+        // Every landing, the last one too, is `2 l` from the previous one of
+        // the same foot and `l` ahead of the other foot.
+        for k in 2..f.len() {
+            assert!((f[k][0] - f[k - 2][0] - 2.0 * l).abs() < 1e-12, "{k}");
+            assert!((f[k][0] - f[k - 1][0] - l).abs() < 1e-12, "{k}");
+            assert_eq!(f[k][1], f[k - 2][1], "{k}");
+        }
+    }
+
+    #[test]
+    fn staggered_transfers_start_and_end_at_rest_between_the_feet() {
+        let cycle = periodic_cycle(&GaitParams::default()).unwrap();
+        let s = WalkSchedule::staggered(&cycle, 10).unwrap();
+        let phases = s.phases();
+        // From rest over the middle of the standing feet's cost origins,
+        // inside the (left rear) double-support rectangle.
+        let first = phases[0];
+        assert_eq!(first.initial, LipState::default());
+        assert_eq!(first.support, Side::Right);
+        assert_eq!(first.polygon, cycle.double_polygon);
+        let start = first.to_world(first.initial.com());
+        let m = cost_midpoint(&s, &cycle, 0, 1);
+        assert!(near(start, m), "{start:?} vs {m:?}");
+        assert!(first.polygon.contains(first.to_local(m)));
+        let bounds = TRANSFER_BOUNDS_S[0]..=TRANSFER_BOUNDS_S[1];
+        assert!(bounds.contains(&first.duration), "{}", first.duration);
+        // Back to rest over the middle of the last two feet's cost origins.
+        let last = *phases.last().unwrap();
+        assert_eq!(last.terminal, LipState::default());
+        let end = last.to_world(last.terminal.com());
+        let n = s.footsteps().len();
+        let m = cost_midpoint(&s, &cycle, n - 2, n - 1);
+        assert!(near(end, m), "{end:?} vs {m:?}");
+        assert!(last.polygon.contains(last.to_local(m)));
+        // Ten steps: the last support is the left foot (step 10), the
+        // rectangle that of a left rear foot.
+        assert_eq!(last.polygon, cycle.double_polygon);
+        assert!(bounds.contains(&last.duration), "{}", last.duration);
+    }
+
+    #[test]
+    fn staggered_walks_of_any_length_chain_up() {
+        // Odd and even step counts end on either foot; the cost origin near
+        // the ankle of the committed gait needs the launch state.
+        for x in [0.07725, 0.021] {
+            let p = GaitParams {
+                cop_origin_x_m: x,
+                ..GaitParams::default()
+            };
+            let cycle = periodic_cycle(&p).unwrap();
+            for steps in [1, 2, 3, 7] {
+                let s = WalkSchedule::staggered(&cycle, steps).unwrap();
+                assert_eq!(s.phases().len(), 2 * steps + 1);
+                assert_chained(&s, cycle.omega);
+                let last = s.phases().last().unwrap();
+                let n = s.footsteps().len();
+                let m = cost_midpoint(&s, &cycle, n - 2, n - 1);
+                assert!(near(last.origin, m), "{x} {steps}");
+            }
+        }
+    }
+
     #[test]
     fn step_count_is_checked() {
         let cycle = periodic_cycle(&GaitParams::default()).unwrap();
@@ -501,6 +723,10 @@ mod tests {
         ));
         assert!(matches!(
             WalkSchedule::new(&cycle, MAX_STEPS + 1),
+            Err(ScheduleError::StepCount)
+        ));
+        assert!(matches!(
+            WalkSchedule::staggered(&cycle, 0),
             Err(ScheduleError::StepCount)
         ));
     }
