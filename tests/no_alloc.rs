@@ -110,6 +110,7 @@ fn controller_ticks_allocate_nothing() {
     };
     let mut inside = 0usize;
     let start = ctrl.path().point(0.0);
+    let start_velocity = ctrl.path().nominal_velocity(0.0);
     for _ in 0..10_000 {
         let x = plant.state.to_array();
         sensors.com = [x[0], x[1]];
@@ -118,7 +119,13 @@ fn controller_ticks_allocate_nothing() {
         let before = allocations();
         ctrl.tick(&sensors, &mut cmd);
         inside += allocations() - before;
-        plant.step(cmd.desired_cop, cmd.swing, &[0.0; 6], &[0.0; 6], &start);
+        plant.step(
+            cmd.desired_cop,
+            cmd.swing,
+            &[0.0; 6],
+            &[0.0; 6],
+            (&start, &start_velocity),
+        );
     }
     assert!(
         ctrl.telemetry().step >= 5,

@@ -20,6 +20,7 @@ pub mod model;
 pub mod msg;
 pub mod plant_side;
 pub mod urdf_gen;
+pub mod walk_law;
 
 pub use gait_gen::{generate_nominal_gait, GaitGenError, GaitShape, NominalGait};
 pub use model::{load_model_file, load_model_str, ModelError};

@@ -110,7 +110,8 @@ pub struct ServerSummary {
     pub damping_episodes: u64,
     /// Refusals by reason.
     pub rejected: RejectCounters,
-    /// Period of the real-time pacing, when it ran.
+    /// Period of the real-time pacing, with [`Clock::RealTime`] only
+    /// (empty in lockstep).
     pub period: PeriodStats,
     /// Whether the run ended fallen.
     pub fallen: bool,
@@ -346,7 +347,9 @@ pub fn serve<P: PlantIo, A: Actuated>(
             paced = true;
         }
     }
-    if paced {
+    // Only a real-time clock has a period to report: in lockstep the paced
+    // phases (waiting, damping) would mix with the unpaced steps.
+    if paced && matches!(cfg.clock, Clock::RealTime { .. }) {
         summary.period = *pacer.stats();
     }
     Ok(summary)

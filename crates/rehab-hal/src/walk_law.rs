@@ -1,0 +1,342 @@
+//! [`WalkLaw`]: the whole-body walk of [`rehab_core::walking`] (the
+//! seed's controller: Virtual Guides Eqs. 3-5, the planner of Problem 1 or
+//! time rescaling, DCM admittance Eq. 7, SoT1/SoT2 of Appendix A) as a
+//! [`ControlLaw`] of the executive.
+//!
+//! Each tick sends a PD command (Eq. 8, `tau = Kp (q* - q) + Kd (q*' -
+//! q')`): the support joints at the device gains ([`DEVICE_KP`],
+//! [`DEVICE_KD`]) towards the stack's targets, the swing leg at the
+//! Virtual Guide's gains towards `(P(sigma*), sigma_dot* T(sigma*))`, which
+//! is the guide's torque of Eq. (3) evaluated by the drives.
+//!
+//! The walk is the nominal gait's ([`NominalGait`]): its LIP cycle, its
+//! swing leg as the path `P(sigma)` (sampled at 100 Hz), started from and
+//! ended in the gait's staggered stance
+//! ([`NominalGait::staggered_stance`]); every swing is a whole nominal
+//! step. The target rate is injected ([`InjectedRate`], the seed's
+//! protocol) or read from the patient through Eq. (5) (`None`).
+//!
+//! The law finishes `hold_s` after the schedule is over. A tick whose
+//! walk step fails holds the last good targets ([`WalkLaw::fault_ticks`]).
+
+use rehab_core::controller::{Controller, ControllerParams, Telemetry};
+use rehab_core::gait::{periodic_cycle, PhaseKind, Stance};
+use rehab_core::kinematics::{mirror_leg, Model, Side, LEG_JOINTS};
+use rehab_core::reference::Strategy;
+use rehab_core::walking::{WalkError, WalkGains, WalkOutput, WholeBodyWalk};
+
+use crate::balance_law::{balance_measurement, NOMINAL_PERIOD_S};
+use crate::device::{DEVICE_KD, DEVICE_KP};
+use crate::exec::{ControlLaw, LawStep};
+use crate::gait_gen::{NominalGait, StaggeredStance};
+use crate::msg::{JointCommand, JointState, JOINTS};
+
+/// Sample period of the swing path handed to the controller (s).
+pub const PATH_SAMPLE_S: f64 = 0.01;
+
+/// The seed's injected target rate: `level` for the first `length_s` of
+/// every single support, 1 elsewhere.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InjectedRate {
+    /// Rate during the drop (1 = nominal velocity).
+    pub level: f64,
+    /// Length of the drop from the start of each single support (s).
+    pub length_s: f64,
+}
+
+impl InjectedRate {
+    /// The nominal rate throughout.
+    pub const NOMINAL: Self = Self {
+        level: 1.0,
+        length_s: 0.0,
+    };
+
+    /// The rate at `phase_time_s` into a single support.
+    pub fn rate(&self, phase_time_s: f64) -> f64 {
+        if phase_time_s < self.length_s {
+            self.level
+        } else {
+            1.0
+        }
+    }
+}
+
+/// What to walk.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WalkPlan {
+    /// Steps (each a whole nominal swing).
+    pub steps: usize,
+    /// TR or OP.
+    pub strategy: Strategy,
+    /// Injected target rate, or `None` to read Eq. (5).
+    pub rate: Option<InjectedRate>,
+    /// Standing time after the schedule (s).
+    pub hold_s: f64,
+}
+
+impl Default for WalkPlan {
+    fn default() -> Self {
+        Self {
+            steps: 10,
+            strategy: Strategy::OnlinePlanning,
+            rate: Some(InjectedRate::NOMINAL),
+            hold_s: 1.0,
+        }
+    }
+}
+
+/// Why a [`WalkLaw`] could not be built.
+#[derive(Clone, Debug, PartialEq)]
+pub enum WalkLawError {
+    /// The gait has no double support to stand in.
+    NoStance,
+    /// No periodic LIP cycle for the gait's figures.
+    Cycle(String),
+    /// The controller refused the gait or the plan.
+    Controller(String),
+    /// The walk refused its settings.
+    Walk(WalkError),
+}
+
+impl std::fmt::Display for WalkLawError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::NoStance => write!(f, "the gait has no double-support sample"),
+            Self::Cycle(e) => write!(f, "LIP cycle: {e}"),
+            Self::Controller(e) => write!(f, "controller: {e}"),
+            Self::Walk(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for WalkLawError {}
+
+/// A touchdown, as measured.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Landing {
+    /// Step number (1-based).
+    pub step: usize,
+    /// The foot.
+    pub side: Side,
+    /// Where its sole origin landed (m, world `x`, `y`).
+    pub landed_m: [f64; 2],
+    /// The schedule's footstep (m).
+    pub footstep_m: [f64; 2],
+    /// Plant time (s).
+    pub time_s: f64,
+}
+
+/// The whole-body walk as an executive law (see the module docs).
+#[derive(Clone, Debug)]
+pub struct WalkLaw {
+    model: Model,
+    walk: WholeBodyWalk,
+    stance: StaggeredStance,
+    plan: WalkPlan,
+    guide_kp: [f64; LEG_JOINTS],
+    guide_kd: [f64; LEG_JOINTS],
+    last_time_s: Option<f64>,
+    done_at_s: Option<f64>,
+    last: Option<WalkOutput>,
+    start_error: Option<WalkError>,
+    fault_ticks: u64,
+    landings: Vec<Landing>,
+    single_support_s: Vec<f64>,
+    phase: Option<(PhaseKind, usize)>,
+    phase_start_s: f64,
+}
+
+/// The gait's swing leg (right leg, right convention) as the controller's
+/// left-leg path, sampled every [`PATH_SAMPLE_S`].
+fn left_path(gait: &NominalGait) -> Vec<[f64; LEG_JOINTS]> {
+    let every = (PATH_SAMPLE_S * gait.rate_hz).round().max(1.0) as usize;
+    gait.swing_leg()
+        .iter()
+        .step_by(every)
+        .map(mirror_leg)
+        .collect()
+}
+
+impl WalkLaw {
+    /// The walk of `plan` on `gait` with `gains` and the controller's
+    /// default parameters (its strategy set by the plan).
+    ///
+    /// # Errors
+    /// See [`WalkLawError`].
+    pub fn new(
+        model: &Model,
+        gait: &NominalGait,
+        plan: WalkPlan,
+        gains: WalkGains,
+    ) -> Result<Self, WalkLawError> {
+        let stance = gait.staggered_stance().ok_or(WalkLawError::NoStance)?;
+        let cycle = periodic_cycle(&gait.params).map_err(|e| WalkLawError::Cycle(e.to_string()))?;
+        let params = ControllerParams {
+            strategy: plan.strategy,
+            stance: Stance::Staggered,
+            ..ControllerParams::default()
+        };
+        let path = left_path(gait);
+        let every = (PATH_SAMPLE_S * gait.rate_hz).round().max(1.0);
+        let controller = Controller::new(&cycle, plan.steps, &path, every / gait.rate_hz, params)
+            .map_err(|e| WalkLawError::Controller(e.to_string()))?;
+        let walk =
+            WholeBodyWalk::new(gains, controller, stance.q_rad).map_err(WalkLawError::Walk)?;
+        Ok(Self {
+            model: model.clone(),
+            walk,
+            stance,
+            plan,
+            guide_kp: params.guide.kp,
+            guide_kd: params.guide.kd,
+            last_time_s: None,
+            done_at_s: None,
+            last: None,
+            start_error: None,
+            fault_ticks: 0,
+            landings: Vec::with_capacity(plan.steps + 1),
+            single_support_s: Vec::with_capacity(plan.steps + 1),
+            phase: None,
+            phase_start_s: 0.0,
+        })
+    }
+
+    /// The stance the plant must start in.
+    pub fn stance(&self) -> &StaggeredStance {
+        &self.stance
+    }
+
+    /// The core walk.
+    pub fn walk(&self) -> &WholeBodyWalk {
+        &self.walk
+    }
+
+    /// The last tick's output.
+    pub fn last_output(&self) -> Option<&WalkOutput> {
+        self.last.as_ref()
+    }
+
+    /// The last tick's controller telemetry.
+    pub fn telemetry(&self) -> Option<&Telemetry> {
+        self.last.as_ref().map(|o| &o.telemetry)
+    }
+
+    /// Why [`ControlLaw::start`] failed, if it did.
+    pub fn start_error(&self) -> Option<WalkError> {
+        self.start_error
+    }
+
+    /// Ticks that held the last good targets.
+    pub fn fault_ticks(&self) -> u64 {
+        self.fault_ticks
+    }
+
+    /// The touchdowns so far.
+    pub fn landings(&self) -> &[Landing] {
+        &self.landings
+    }
+
+    /// Durations of the completed single supports (s).
+    pub fn single_support_durations_s(&self) -> &[f64] {
+        &self.single_support_s
+    }
+
+    /// Whether the schedule is over.
+    pub fn is_done(&self) -> bool {
+        self.walk.is_done()
+    }
+
+    fn command(&self, sequence: u64, out: &WalkOutput, command: &mut JointCommand) {
+        let mut kp = DEVICE_KP;
+        let mut kd = DEVICE_KD;
+        if let Some(s) = out.swing {
+            let o = s.first_joint();
+            kp[o..o + LEG_JOINTS].copy_from_slice(&self.guide_kp);
+            kd[o..o + LEG_JOINTS].copy_from_slice(&self.guide_kd);
+        }
+        *command = JointCommand::pd(
+            sequence,
+            out.joint_position_target_rad,
+            out.joint_velocity_target_rad_s,
+            kp,
+            kd,
+            [0.0; JOINTS],
+        );
+    }
+
+    fn record(&mut self, out: &WalkOutput, time_s: f64) {
+        let t = &out.telemetry;
+        let now = t.phase.map(|k| (k, t.step));
+        if now != self.phase {
+            if let Some((PhaseKind::Single, _)) = self.phase {
+                self.single_support_s.push(time_s - self.phase_start_s);
+            }
+            self.phase = now;
+            self.phase_start_s = time_s;
+        }
+        if let Some((side, landed_m)) = out.landed {
+            let feet = self.walk.controller().schedule().footsteps();
+            let step = self.landings.len() + 1;
+            let footstep_m = feet.get(step + 1).copied().unwrap_or([f64::NAN; 2]);
+            self.landings.push(Landing {
+                step,
+                side,
+                landed_m,
+                footstep_m,
+                time_s,
+            });
+        }
+    }
+}
+
+impl ControlLaw for WalkLaw {
+    fn start(&mut self, first: &JointState) {
+        self.last_time_s = None;
+        self.start_error = self
+            .walk
+            .start(&self.model, &balance_measurement(first), 0.0)
+            .err();
+    }
+
+    fn step(&mut self, state: &JointState, command: &mut JointCommand) -> LawStep {
+        let dt = match self.last_time_s {
+            Some(t) => state.plant_time_s - t,
+            None => NOMINAL_PERIOD_S,
+        };
+        // A repeated plant instant: the same targets, nothing integrated.
+        if dt == 0.0 {
+            if let Some(last) = self.last {
+                self.command(state.sequence, &last, command);
+                return LawStep::Continue;
+            }
+        }
+        self.last_time_s = Some(state.plant_time_s);
+        let rate = match self.plan.rate {
+            Some(r) => {
+                let t = self.walk.controller().telemetry();
+                if t.phase == Some(PhaseKind::Single) {
+                    r.rate(t.phase_time_s + dt)
+                } else {
+                    1.0
+                }
+            }
+            None => f64::NAN,
+        };
+        let out = self
+            .walk
+            .step(&self.model, &balance_measurement(state), rate, dt);
+        if out.fault.is_some() {
+            self.fault_ticks += 1;
+        }
+        self.command(state.sequence, &out, command);
+        self.record(&out, state.plant_time_s);
+        self.last = Some(out);
+        if self.walk.is_done() {
+            let done = *self.done_at_s.get_or_insert(state.plant_time_s);
+            if state.plant_time_s - done >= self.plan.hold_s {
+                return LawStep::Finished;
+            }
+        }
+        LawStep::Continue
+    }
+}
