@@ -298,6 +298,7 @@ fn bench_sot(n: usize) -> Stats {
                 com_height_velocity_m_s: 0.0,
                 pelvis_roll_pitch_rad: [0.0; 2],
                 pelvis_rate_rad_s: [0.0; 2],
+                pelvis_yaw_rad: None,
                 standing_configuration_rad: q,
             },
             dt_s: 1e-3,

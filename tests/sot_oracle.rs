@@ -111,6 +111,7 @@ fn random_input(m: &Model, rng: &mut Rng, single: bool) -> WbcInput {
             com_height_velocity_m_s: rng.range(-0.05, 0.05),
             pelvis_roll_pitch_rad: [rng.range(-0.05, 0.05), rng.range(-0.05, 0.05)],
             pelvis_rate_rad_s: [rng.range(-0.1, 0.1), rng.range(-0.1, 0.1)],
+            pelvis_yaw_rad: None,
             standing_configuration_rad: rng.q(m, 0.3),
         },
         dt_s: 1e-3,

@@ -201,6 +201,14 @@ impl WalkLaw {
         })
     }
 
+    /// Tracks the swing leg with `kp` (N m/rad) and `kd` (N m s/rad)
+    /// instead of the Virtual Guide's gains.
+    pub fn with_swing_gains(mut self, kp: [f64; LEG_JOINTS], kd: [f64; LEG_JOINTS]) -> Self {
+        self.guide_kp = kp;
+        self.guide_kd = kd;
+        self
+    }
+
     /// The stance the plant must start in.
     pub fn stance(&self) -> &StaggeredStance {
         &self.stance

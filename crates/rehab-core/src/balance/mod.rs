@@ -595,6 +595,7 @@ impl StandingBalance {
                 com_height_velocity_m_s: 0.0,
                 pelvis_roll_pitch_rad: l.roll_pitch_rad,
                 pelvis_rate_rad_s: [0.0; 2],
+                pelvis_yaw_rad: None,
                 standing_configuration_rad: self.standing_rad,
             },
             dt_s,

@@ -31,11 +31,22 @@
 //! 5. SoT1 ([`Stack::DoubleSupport`], both soles at their anchors) or
 //!    SoT2 ([`Stack::SingleSupport`], support sole at its anchor, swing
 //!    joints to `P(sigma*)` at `sigma_dot* T(sigma*)`), then CoM, pelvis
-//!    roll and pitch (held at their initial values), initial posture; the
+//!    roll and pitch, and in single support the yaw (held at their initial
+//!    values; the yaw row is ours, see [`BalanceReference::pelvis_yaw_rad`];
+//!    in double support the two soles already fix the heading and a yaw
+//!    row would leave no slack for the stretched rear knee), initial
+//!    posture; the
 //!    accelerations are integrated into `(q*, q*')`.
-//! 6. Output: `(q*, q*')` for every joint, except the swing leg's, which
-//!    gets Eq. (3)'s targets `(P(sigma*), sigma_dot* T(sigma*))`: tracked
-//!    with the Virtual Guide's gains, they are the guide's torque.
+//! 6. Output: `(q*, q*')` for every joint. On the swing leg these are the
+//!    stack's integrated tracking of `(P(sigma*), sigma_dot* T(sigma*))`
+//!    (SoT2 level 0), tracked with the Virtual Guide's gains: Eq. (3)
+//!    with its targets reached through a critically damped second-order
+//!    response (`swing_kp`, `swing_kd`) instead of at once. Measured on
+//!    the rapier plant: the lift-off configuration `P(0)` of the nominal
+//!    gait is up to 0.14 rad (knee) from the leg's configuration at the
+//!    end of the double support, and Eq. (3) with the device gains then
+//!    pressed the lifting foot into the ground with 3 kN and spun the
+//!    robot 50 deg about the support foot.
 //!
 //! # World frame
 //!
@@ -141,10 +152,11 @@ impl core::error::Error for WalkError {}
 /// What one tick produces.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WalkOutput {
-    /// Joint position targets (rad): `q*`, and `P(sigma*)` on the swing leg.
+    /// Joint position targets `q*` (rad); on the swing leg, tracking
+    /// `P(sigma*)`.
     pub joint_position_target_rad: [f64; JOINT_COUNT],
-    /// Joint velocity targets (rad/s): `q*'`, and `sigma_dot* T(sigma*)` on
-    /// the swing leg.
+    /// Joint velocity targets `q*'` (rad/s); on the swing leg, tracking
+    /// `sigma_dot* T(sigma*)`.
     pub joint_velocity_target_rad_s: [f64; JOINT_COUNT],
     /// The leg under the Virtual Guide this tick (track it with the
     /// guide's gains), if any.
@@ -158,6 +170,10 @@ pub struct WalkOutput {
     /// A touchdown at this tick: the foot and its sole origin where it
     /// landed (m, world `x`, `y`, measured).
     pub landed: Option<(Side, [f64; 2])>,
+    /// At a touchdown, the landed sole origin of the reference model before
+    /// it is laid flat (m, world): how far the reference foot was from the
+    /// ground and from the measured one.
+    pub landed_reference_m: Option<[f64; 3]>,
     /// Why the tick held its targets, if it did.
     pub fault: Option<WalkError>,
 }
@@ -170,6 +186,8 @@ struct Latched {
     ground_z_m: f64,
     com_height_m: f64,
     roll_pitch_rad: [f64; 2],
+    /// Pelvis heading held by the stacks (rad).
+    yaw_rad: f64,
     posture_rad: [f64; JOINT_COUNT],
 }
 
@@ -185,6 +203,7 @@ pub struct WholeBodyWalk {
     target_qd_rad_s: [f64; JOINT_COUNT],
     commands: Commands,
     swing: Option<Side>,
+    hold_yaw: bool,
 }
 
 fn other(side: Side) -> Side {
@@ -216,15 +235,6 @@ fn flat(sole: &Isometry3<f64>, ground_z_m: f64) -> Isometry3<f64> {
     )
 }
 
-fn set_leg(q: &mut [f64; JOINT_COUNT], side: Side, leg: &[f64; LEG_JOINTS]) {
-    let o = side.first_joint();
-    for (j, v) in leg.iter().enumerate() {
-        if let Some(x) = q.get_mut(o + j) {
-            *x = *v;
-        }
-    }
-}
-
 impl WholeBodyWalk {
     /// A walk of `controller`'s schedule with `gains`; the stack's targets
     /// start at `initial_targets_rad` (the posture the robot stands in).
@@ -254,7 +264,16 @@ impl WholeBodyWalk {
             target_qd_rad_s: [0.0; JOINT_COUNT],
             commands: Commands::default(),
             swing: None,
+            hold_yaw: false,
         })
+    }
+
+    /// Holds the pelvis heading in single support with a yaw row at level 2
+    /// (off by default: Appendix A's roll and pitch only). See the module
+    /// docs' known limits for what each choice does on the rapier plant.
+    pub fn with_yaw_held(mut self, hold: bool) -> Self {
+        self.hold_yaw = hold;
+        self
     }
 
     /// The controller (schedule, path, telemetry).
@@ -338,13 +357,14 @@ impl WholeBodyWalk {
             Contact::Both,
         )
         .map_err(WalkError::ReferenceModel)?;
-        let (roll, pitch, _) = r.pelvis.rotation.euler_angles();
+        let (roll, pitch, yaw) = r.pelvis.rotation.euler_angles();
         self.latched = Some(Latched {
             estimator,
             sot_anchor: anchor,
             ground_z_m,
             com_height_m: r.com_m[2],
             roll_pitch_rad: [roll, pitch],
+            yaw_rad: yaw,
             posture_rad: self.target_q_rad,
         });
         self.swing = None;
@@ -369,6 +389,7 @@ impl WholeBodyWalk {
             estimate: None,
             sot_cop_m: [0.0; 2],
             landed: None,
+            landed_reference_m: None,
             fault: None,
         };
         if let Err(e) = self.try_step(model, m, injected_rate, dt_s, &mut out) {
@@ -426,6 +447,8 @@ impl WholeBodyWalk {
             let reference = model
                 .forward(&r.pelvis, &self.target_q_rad)
                 .map_err(|k| WalkError::Wbc(WbcError::Kinematics(k)))?;
+            let t = reference.foot_pose(landed).translation;
+            out.landed_reference_m = Some([t.x, t.y, t.z]);
             if let Some(a) = l.sot_anchor.get_mut(landed.index()) {
                 *a = flat(reference.foot_pose(landed), l.ground_z_m);
             }
@@ -505,6 +528,10 @@ impl WholeBodyWalk {
                 com_height_velocity_m_s: 0.0,
                 pelvis_roll_pitch_rad: l.roll_pitch_rad,
                 pelvis_rate_rad_s: [0.0; 2],
+                pelvis_yaw_rad: self
+                    .hold_yaw
+                    .then_some(l.yaw_rad)
+                    .filter(|_| swing.is_some()),
                 standing_configuration_rad: l.posture_rad,
             },
             dt_s,
@@ -516,10 +543,6 @@ impl WholeBodyWalk {
         self.target_qd_rad_s = self.wbc_out.joint_velocity_target_rad_s;
         out.joint_position_target_rad = self.target_q_rad;
         out.joint_velocity_target_rad_s = self.target_qd_rad_s;
-        if let Some(s) = swing {
-            set_leg(&mut out.joint_position_target_rad, s, &swing_q);
-            set_leg(&mut out.joint_velocity_target_rad_s, s, &swing_qd);
-        }
         self.latched = Some(l);
         self.swing = swing;
         Ok(())

@@ -14,7 +14,7 @@
 //! |---|---|---|---|
 //! | 0 | both soles, 6D pose + twist | support sole 6D + swing-leg joints to `P(sigma*)`, `sigma_dot* T(sigma*)` | 12 |
 //! | 1 | CoM: `c_xy'' = omega^2 (c_xy - u_d)` (Eq. 6), height PD | same | 3 |
-//! | 2 | pelvis roll and pitch (world angular acceleration x, y) | same | 2 |
+//! | 2 | pelvis roll and pitch (world angular acceleration x, y), and yaw if held ([`BalanceReference::pelvis_yaw_rad`]) | same | 2 or 3 |
 //! | 3 | standing articular configuration (12 joints) | same | 12 |
 //!
 //! # Task accelerations
@@ -291,6 +291,12 @@ pub struct BalanceReference {
     pub pelvis_roll_pitch_rad: [f64; 2],
     /// Reference world angular velocity of the pelvis, x and y (rad/s).
     pub pelvis_rate_rad_s: [f64; 2],
+    /// Pelvis yaw held at level 2 (rad, ZYX), or `None` to leave it free
+    /// (Appendix A's roll and pitch only). In single support a free yaw
+    /// is the cheapest way for the CoM row to move the CoM (the support
+    /// hip's rotation swings the whole body): measured on the rapier
+    /// plant, it turned the pelvis 0.7 rad in one step.
+    pub pelvis_yaw_rad: Option<f64>,
     /// Standing articular configuration (rad), from the nominal gait.
     pub standing_configuration_rad: [f64; JOINT_COUNT],
 }

@@ -143,6 +143,7 @@ fn check(input: &WbcInput, gains: &WbcGains) -> Result<(), WbcError> {
         .iter()
         .chain(b.pelvis_roll_pitch_rad.iter())
         .chain(b.pelvis_rate_rad_s.iter())
+        .chain(b.pelvis_yaw_rad.iter())
         .chain(b.standing_configuration_rad.iter())
         .chain([b.com_height_m, b.com_height_velocity_m_s].iter())
         .all(|v| v.is_finite());
@@ -250,24 +251,28 @@ pub fn build_tasks(
         .copy_from(&(a_com - c_drift));
     l1.rows = 3;
 
-    // Level 2: pelvis roll and pitch (world angular acceleration x, y).
+    // Level 2: pelvis roll and pitch (world angular acceleration x, y),
+    // and the yaw (z) when it is held.
     let (_, _, yaw) = input.pelvis.rotation.euler_angles();
     let target = UnitQuaternion::from_euler_angles(
         b.pelvis_roll_pitch_rad[0],
         b.pelvis_roll_pitch_rad[1],
-        yaw,
+        b.pelvis_yaw_rad.unwrap_or(yaw),
     );
     let e = rotation_error(&target, &input.pelvis.rotation);
-    for (r, ((ek, wr), w)) in [e.x, e.y]
+    let rows = if b.pelvis_yaw_rad.is_some() { 3 } else { 2 };
+    let rates = [b.pelvis_rate_rad_s[0], b.pelvis_rate_rad_s[1], 0.0];
+    for (r, ((ek, wr), w)) in [e.x, e.y, e.z]
         .iter()
-        .zip(b.pelvis_rate_rad_s.iter())
-        .zip([nu[3], nu[4]].iter())
+        .zip(rates.iter())
+        .zip([nu[3], nu[4], nu[5]].iter())
         .enumerate()
+        .take(rows)
     {
         l2.jacobian[(r, 3 + r)] = 1.0;
         l2.target[r] = gains.pelvis_kp * ek + gains.pelvis_kd * (wr - w);
     }
-    l2.rows = 2;
+    l2.rows = rows;
 
     // Level 3: standing articular configuration, all 12 joints.
     joint_rows(

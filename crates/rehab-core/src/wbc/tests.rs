@@ -65,6 +65,7 @@ fn input(
             com_height_velocity_m_s: 0.0,
             pelvis_roll_pitch_rad: [0.02, -0.03],
             pelvis_rate_rad_s: [0.0; 2],
+            pelvis_yaw_rad: None,
             standing_configuration_rad: [
                 0.0, 0.0, -0.2, 0.4, -0.2, 0.0, 0.0, 0.0, -0.2, 0.4, -0.2, 0.0,
             ],
@@ -355,4 +356,34 @@ proptest! {
             Err(e) => prop_assert_eq!(out, WbcOutput::default(), "{}", e),
         }
     }
+}
+
+#[test]
+fn a_held_yaw_adds_a_third_pelvis_row_that_drives_the_heading() {
+    let m = model();
+    let mut rng = Rng::new(8);
+    let (p, q) = configuration(&mut rng, 0.2);
+    let mut inp = input(&m, p, q, [0.0; DOF], true);
+    let (_, _, yaw) = p.rotation.euler_angles();
+    // Free yaw: two rows, no heading acceleration asked.
+    let (tasks, _) = solve(&m, &inp);
+    assert_eq!(tasks.levels[2].rows, 2);
+    // Held 0.1 rad to the left of the current heading, at rest: the third
+    // row asks w_z' = kp * 0.1, and single support has the room for it.
+    inp.balance.pelvis_yaw_rad = Some(yaw + 0.1);
+    let (tasks, sol) = solve(&m, &inp);
+    assert_eq!(tasks.levels[2].rows, 3);
+    assert_eq!(tasks.levels[2].jacobian[(2, 5)], 1.0);
+    let kp = WbcGains::default().pelvis_kp;
+    assert!((tasks.levels[2].target[2] - kp * 0.1).abs() < 1e-3 * kp);
+    assert!(sol.residuals[2] < 1e-6, "{:?}", sol.residuals);
+    assert!(
+        (sol.acceleration[5] - kp * 0.1).abs() < 1e-2 * kp,
+        "{}",
+        sol.acceleration[5]
+    );
+    // A non-finite heading is refused.
+    inp.balance.pelvis_yaw_rad = Some(f64::NAN);
+    let mut t = Tasks::default();
+    assert!(build_tasks(&m, &inp, &WbcGains::default(), &mut t).is_err());
 }
