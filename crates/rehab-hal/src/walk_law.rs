@@ -209,6 +209,13 @@ impl WalkLaw {
         self
     }
 
+    /// Holds the pelvis heading in single support (see
+    /// [`WholeBodyWalk::with_yaw_held`]).
+    pub fn with_yaw_held(mut self, hold: bool) -> Self {
+        self.walk = self.walk.with_yaw_held(hold);
+        self
+    }
+
     /// The stance the plant must start in.
     pub fn stance(&self) -> &StaggeredStance {
         &self.stance
@@ -268,7 +275,7 @@ impl WalkLaw {
             out.joint_velocity_target_rad_s,
             kp,
             kd,
-            [0.0; JOINTS],
+            out.feedforward_nm,
         );
     }
 

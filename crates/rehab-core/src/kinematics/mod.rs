@@ -37,6 +37,7 @@ mod forward;
 mod ik;
 mod model;
 mod standing;
+mod statics;
 
 #[cfg(test)]
 pub(crate) mod fixture;
@@ -49,6 +50,7 @@ pub use ik::{
 };
 pub use model::{BodyInertia, JointModel, Model, ModelValidationError};
 pub use standing::{PostureError, STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M};
+pub use statics::FootLoad;
 
 /// Number of actuated revolute joints.
 pub const JOINT_COUNT: usize = 12;

@@ -70,6 +70,10 @@
 //! |---|---|---|
 //! | `com_admittance_gain` (`A`) | 50 1/s^2 | Reference-CoM acceleration per metre of CoP error: how hard the body moves so that the measured CoP follows `u_d`. |
 //! | `com_admittance_damping` (`b`) | 20 1/s | Damping of the reference CoM velocity about `x*'`. |
+//! | `com_admittance_limit_m_s2` | none | Bound of the admittance term per axis. 1-3 m/s^2 made the rapier walk fall sooner. |
+//! | `com_tracking_kp` | 0 1/s^2 | Spring of the reference CoM onto `x*`; 20 (with `A` = 10) fell in the first step. |
+//! | `desired_cop_filter_s` | 0.05 s | Filter of `u_d` in the admittance term. `u_d` jumps by up to 16 cm at a lift-off; unfiltered, `A (u_m - u_d)` asked 8.6 m/s^2 of the reference CoM and the first landing was 6 cm short, filtered 3.4 cm. 0.1 s: 1.7 cm, but the second step fell sooner. |
+//! | `static_feedforward` | 0 | Scale of the static torques sent as feed-forward ([`Model::static_torques`], weight at `u_d`). They halve the PD's standing deflection, but with `u_d` saturated at a sole edge after lift-off they tip the foot: 1 fell in the first single support. Off. |
 //! | `wbc` | [`WbcGains::default`] | Task gains of the stacks (see [`crate::wbc`]). |
 //!
 //! The DCM admittance (Eq. 7), the guide's gains and the planner are the
@@ -87,7 +91,7 @@ use crate::balance::{
     FloatingBaseEstimate, FloatingBaseEstimator, ReferenceBase, MIN_COM_HEIGHT_M,
 };
 use crate::controller::{Commands, Controller, Sensors, Telemetry};
-use crate::kinematics::{mirror_leg, Model, Side, JOINT_COUNT, LEG_JOINTS};
+use crate::kinematics::{mirror_leg, FootLoad, Model, Side, JOINT_COUNT, LEG_JOINTS};
 use crate::wbc::{
     BalanceReference, DoubleSupportStack, FootReference, SingleSupportStack, Stack, StackOfTasks,
     WbcError, WbcGains, WbcInput, WbcOutput,
@@ -100,6 +104,19 @@ pub struct WalkGains {
     pub com_admittance_gain: f64,
     /// Damping `b` (1/s) of the reference CoM velocity about `x*'`.
     pub com_admittance_damping: f64,
+    /// Bound of the admittance term `|A (u_measured - u_d)|` per axis
+    /// (m/s^2).
+    pub com_admittance_limit_m_s2: f64,
+    /// Stiffness `k` (1/s^2) pulling the reference CoM onto `x*`.
+    pub com_tracking_kp: f64,
+    /// Time constant (s) of the first-order filter on `u_d` in the
+    /// admittance term (0: none): `u_d` jumps at every phase change
+    /// (the reference CoP moves to the next support at once), the measured
+    /// CoP cannot.
+    pub desired_cop_filter_s: f64,
+    /// Scale of the static feed-forward torques (0: none, 1: full), see
+    /// [`Model::static_torques`].
+    pub static_feedforward: f64,
     /// Stack-of-tasks gains.
     pub wbc: WbcGains,
 }
@@ -109,6 +126,10 @@ impl Default for WalkGains {
         Self {
             com_admittance_gain: 50.0,
             com_admittance_damping: 20.0,
+            com_admittance_limit_m_s2: f64::INFINITY,
+            com_tracking_kp: 0.0,
+            desired_cop_filter_s: 0.05,
+            static_feedforward: 0.0,
             wbc: WbcGains::default(),
         }
     }
@@ -158,6 +179,10 @@ pub struct WalkOutput {
     /// Joint velocity targets `q*'` (rad/s); on the swing leg, tracking
     /// `sigma_dot* T(sigma*)`.
     pub joint_velocity_target_rad_s: [f64; JOINT_COUNT],
+    /// Feed-forward joint torques (N m): the static torques of the
+    /// reference model with the weight on the support foot at `u_d` (single
+    /// support) or shared by the feet (double support).
+    pub feedforward_nm: [f64; JOINT_COUNT],
     /// The leg under the Virtual Guide this tick (track it with the
     /// guide's gains), if any.
     pub swing: Option<Side>,
@@ -204,6 +229,8 @@ pub struct WholeBodyWalk {
     commands: Commands,
     swing: Option<Side>,
     hold_yaw: bool,
+    /// `u_d` through the filter of [`WalkGains::desired_cop_filter_s`].
+    filtered_cop_m: Option<[f64; 2]>,
 }
 
 fn other(side: Side) -> Side {
@@ -246,9 +273,16 @@ impl WholeBodyWalk {
         controller: Controller,
         initial_targets_rad: [f64; JOINT_COUNT],
     ) -> Result<Self, WalkError> {
-        let ok = [gains.com_admittance_gain, gains.com_admittance_damping]
-            .iter()
-            .all(|g| g.is_finite() && *g >= 0.0);
+        let ok = [
+            gains.com_admittance_gain,
+            gains.com_admittance_damping,
+            gains.com_tracking_kp,
+            gains.desired_cop_filter_s,
+            gains.static_feedforward,
+        ]
+        .iter()
+        .all(|g| g.is_finite() && *g >= 0.0)
+            && gains.com_admittance_limit_m_s2 >= 0.0;
         if !ok {
             return Err(WalkError::InvalidGains);
         }
@@ -265,6 +299,7 @@ impl WholeBodyWalk {
             commands: Commands::default(),
             swing: None,
             hold_yaw: false,
+            filtered_cop_m: None,
         })
     }
 
@@ -368,6 +403,7 @@ impl WholeBodyWalk {
             posture_rad: self.target_q_rad,
         });
         self.swing = None;
+        self.filtered_cop_m = None;
         Ok(())
     }
 
@@ -384,6 +420,7 @@ impl WholeBodyWalk {
         let mut out = WalkOutput {
             joint_position_target_rad: self.target_q_rad,
             joint_velocity_target_rad_s: [0.0; JOINT_COUNT],
+            feedforward_nm: [0.0; JOINT_COUNT],
             swing: self.swing,
             telemetry: *self.controller.telemetry(),
             estimate: None,
@@ -459,18 +496,36 @@ impl WholeBodyWalk {
         // CoM: reference LIP plus the CoM admittance, as the LIP row's CoP.
         let x = tel.reference_state;
         let measured = e.cop_m.unwrap_or(tel.desired_cop);
-        let g = &self.gains;
+        let g = self.gains;
         let w2 = omega * omega;
+        let alpha = if g.desired_cop_filter_s > 0.0 {
+            (dt_s / (g.desired_cop_filter_s + dt_s)).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let filtered = match self.filtered_cop_m {
+            Some(f) => core::array::from_fn(|k| {
+                let (fk, dk) = (
+                    f.get(k).copied().unwrap_or(0.0),
+                    tel.desired_cop.get(k).copied().unwrap_or(0.0),
+                );
+                fk + alpha * (dk - fk)
+            }),
+            None => tel.desired_cop,
+        };
+        self.filtered_cop_m = Some(filtered);
         let mut sot_cop = [0.0; 2];
         for (k, u) in sot_cop.iter_mut().enumerate() {
             let xs = x.get(k).copied().unwrap_or(0.0);
             let vs = x.get(k + 2).copied().unwrap_or(0.0);
             let us = tel.reference_cop.get(k).copied().unwrap_or(xs);
-            let ud = tel.desired_cop.get(k).copied().unwrap_or(us);
+            let ud = filtered.get(k).copied().unwrap_or(us);
             let um = measured.get(k).copied().unwrap_or(ud);
             let c = r.com_m.get(k).copied().unwrap_or(0.0);
             let cd = r.com_velocity_m_s.get(k).copied().unwrap_or(0.0);
-            let a = w2 * (xs - us) + g.com_admittance_gain * (um - ud)
+            let admittance = (g.com_admittance_gain * (um - ud))
+                .clamp(-g.com_admittance_limit_m_s2, g.com_admittance_limit_m_s2);
+            let a = w2 * (xs - us) + admittance + g.com_tracking_kp * (xs - c)
                 - g.com_admittance_damping * (cd - vs);
             *u = c - a / w2;
         }
@@ -543,9 +598,83 @@ impl WholeBodyWalk {
         self.target_qd_rad_s = self.wbc_out.joint_velocity_target_rad_s;
         out.joint_position_target_rad = self.target_q_rad;
         out.joint_velocity_target_rad_s = self.target_qd_rad_s;
+        if g.static_feedforward > 0.0 {
+            out.feedforward_nm = self.feedforward(model, &l, &r, swing, tel.desired_cop)?;
+            for t in out.feedforward_nm.iter_mut() {
+                *t *= g.static_feedforward;
+            }
+        }
         self.latched = Some(l);
         self.swing = swing;
         Ok(())
+    }
+
+    /// Static torques of the reference model at its new targets.
+    fn feedforward(
+        &self,
+        model: &Model,
+        l: &Latched,
+        r: &ReferenceBase,
+        swing: Option<Side>,
+        desired_cop: [f64; 2],
+    ) -> Result<[f64; JOINT_COUNT], WalkError> {
+        let kin = model
+            .forward(&r.pelvis, &self.target_q_rad)
+            .map_err(|k| WalkError::Wbc(WbcError::Kinematics(k)))?;
+        let weight = model.total_mass_kg() * crate::lip::GRAVITY;
+        let foot = self.controller.cycle().params.foot;
+        let centre = foot.centre();
+        let sole_centre = |side: Side| {
+            let y = if side == Side::Left {
+                centre[1]
+            } else {
+                -centre[1]
+            };
+            kin.foot_pose(side)
+                .transform_point(&nalgebra::Point3::new(centre[0], y, 0.0))
+        };
+        let mut loads = [FootLoad::NONE; 2];
+        match swing {
+            Some(s) => {
+                let support = other(s);
+                if let Some(load) = loads.get_mut(support.index()) {
+                    *load = FootLoad {
+                        force_n: weight,
+                        point_m: [desired_cop[0], desired_cop[1], l.ground_z_m],
+                    };
+                }
+            }
+            None => {
+                let (pl, pr) = (sole_centre(Side::Left), sole_centre(Side::Right));
+                let d = Vector3::new(pl.x - pr.x, pl.y - pr.y, 0.0);
+                let u = Vector3::new(desired_cop[0] - pr.x, desired_cop[1] - pr.y, 0.0);
+                let n = d.norm_squared();
+                let left = if n > 1e-9 {
+                    (u.dot(&d) / n).clamp(0.0, 1.0)
+                } else {
+                    0.5
+                };
+                // Both feet's CoPs moved by the same offset so that the
+                // combined CoP is `u_d` (the ankles' torques depend on it).
+                let dx = desired_cop[0] - (left * pl.x + (1.0 - left) * pr.x);
+                let dy = desired_cop[1] - (left * pl.y + (1.0 - left) * pr.y);
+                loads = [
+                    FootLoad {
+                        force_n: left * weight,
+                        point_m: [pl.x + dx, pl.y + dy, l.ground_z_m],
+                    },
+                    FootLoad {
+                        force_n: (1.0 - left) * weight,
+                        point_m: [pr.x + dx, pr.y + dy, l.ground_z_m],
+                    },
+                ];
+            }
+        }
+        let tau = model.static_torques(&kin, &loads);
+        if !tau.iter().all(|t| t.is_finite()) {
+            return Err(WalkError::Wbc(WbcError::NonFiniteSolution));
+        }
+        Ok(tau)
     }
 
     fn reference(
