@@ -4,7 +4,13 @@
 //! ```text
 //! planner_cold: n=1000000 min=… median=… p99=… p999=… max=…
 //! sot: n=100000 min=… median=… p99=… p999=… max=…
+//! walk_tick: n=100000 min=… median=… p99=… p999=… max=…
 //! ```
+//!
+//! `walk_tick` is the whole-body tick of the executive's walk law: the
+//! floating-base estimate, `Controller::tick` (planner, guides, Eq. 7),
+//! the reference model and SoT1/SoT2, on a measurement standing in the
+//! staggered stance while the schedule runs through its phases.
 //!
 //! Each sample is one call timed with `Instant` (about 20 ns of overhead
 //! included). The machine is named at the top: compare figures only across
@@ -323,6 +329,49 @@ fn bench_sot(n: usize) -> Stats {
     stats(samples)
 }
 
+fn bench_walk_tick(n: usize) -> Stats {
+    use rehab_hal::exec::{ControlLaw, LawStep};
+    use rehab_hal::msg::{JointCommand, JointState};
+    use rehab_hal::walk_law::{WalkLaw, WalkPlan};
+    let dir = env!("CARGO_MANIFEST_DIR");
+    let model = rehab_hal::load_model_file(format!("{dir}/assets/atalante.urdf")).expect("model");
+    let gait = rehab_hal::NominalGait::read_csv(std::path::Path::new(&format!(
+        "{dir}/assets/gait/nominal.csv"
+    )))
+    .expect("gait");
+    let mut samples = Vec::with_capacity(n);
+    let mut command = JointCommand::default();
+    while samples.len() < n {
+        let mut law =
+            WalkLaw::new(&model, &gait, WalkPlan::default(), Default::default()).expect("walk law");
+        let pitch = nalgebra::UnitQuaternion::from_axis_angle(
+            &nalgebra::Vector3::y_axis(),
+            law.stance().pelvis_pitch_rad,
+        );
+        let mut state = JointState {
+            sequence: 1,
+            position_rad: law.stance().q_rad,
+            imu_quaternion_wxyz: [pitch.w, pitch.i, pitch.j, pitch.k],
+            foot_force_n: [735.0, 735.0],
+            foot_cop_m: [[0.05, 0.09], [0.2, -0.09]],
+            ..JointState::default()
+        };
+        law.start(&state);
+        loop {
+            let t0 = Instant::now();
+            let step = law.step(black_box(&state), &mut command);
+            samples.push(t0.elapsed().as_nanos() as u64);
+            black_box(&command);
+            state.sequence += 1;
+            state.plant_time_s += 1e-3;
+            if step == LawStep::Finished || samples.len() >= n {
+                break;
+            }
+        }
+    }
+    stats(samples)
+}
+
 fn main() {
     // `cargo bench` passes `--bench`; a filter argument selects lines.
     let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with('-'));
@@ -336,6 +385,9 @@ fn main() {
     }
     if on("sot") {
         report("sot", &bench_sot(100_000));
+    }
+    if on("walk_tick") {
+        report("walk_tick", &bench_walk_tick(100_000));
     }
     if on("planner_warm") || on("planner_clarabel") {
         let (warm, problems) = bench_warm(1_000_000, 2_000);

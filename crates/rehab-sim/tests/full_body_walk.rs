@@ -164,6 +164,23 @@ fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run 
                 .and_then(|o| o.estimate)
                 .map(|e| e.pelvis.translation.vector);
             let poses = served.plant().body_poses();
+            let (fr, fp, _) = poses[12].rotation.euler_angles();
+            let (lr, lp, _) = poses[6].rotation.euler_angles();
+            println!("    foot roll/pitch left {lr:.3} {lp:.3} right {fr:.3} {fp:.3}");
+            let (lo, hi) = model.limits_rad();
+            let beyond: Vec<String> = (0..12)
+                .filter(|&j| command.position_rad[j] < lo[j] || command.position_rad[j] > hi[j])
+                .map(|j| {
+                    format!(
+                        "j{j}={:.3} [{:.3},{:.3}]",
+                        command.position_rad[j], lo[j], hi[j]
+                    )
+                })
+                .collect();
+            if !beyond.is_empty() {
+                println!("    BEYOND {}", beyond.join(" "));
+            }
+            let poses = served.plant().body_poses();
             let yaw = |b: usize| poses[b].rotation.euler_angles().2;
             println!("    yaw pelvis {:.3} left foot {:.3} right foot {:.3} | q r-hip-rot {:.3} target {:.3} | q l-hip-rot {:.3} target {:.3}",
                 yaw(0), yaw(6), yaw(12), truth.joint_positions_rad[7], command.position_rad[7],
