@@ -51,6 +51,19 @@ fn contact_rates(
     qd
 }
 
+/// The estimate's pelvis position and linear velocity are the truth's.
+fn assert_base(e: &FloatingBaseEstimate, pelvis: &Isometry3<f64>, v: &Vector3<f64>) {
+    assert!((e.pelvis.translation.vector - pelvis.translation.vector).norm() < 1e-12);
+    for k in 0..3 {
+        assert!(
+            (e.nu[k] - v[k]).abs() < 1e-10,
+            "v {k}: {} vs {}",
+            e.nu[k],
+            v[k]
+        );
+    }
+}
+
 #[test]
 fn estimator_recovers_pose_twist_and_com() {
     let m = model();
@@ -90,14 +103,8 @@ fn estimator_recovers_pose_twist_and_com() {
         let e = est
             .estimate(&m, &measurement(q, qd, &pelvis, gyro), 3.3)
             .unwrap();
-        assert!((e.pelvis.translation.vector - pelvis.translation.vector).norm() < 1e-12);
+        assert_base(&e, &pelvis, &v);
         for k in 0..3 {
-            assert!(
-                (e.nu[k] - v[k]).abs() < 1e-10,
-                "v {k}: {} vs {}",
-                e.nu[k],
-                v[k]
-            );
             assert!((e.nu[3 + k] - w[k]).abs() < 1e-12);
         }
         let mut nu = [0.0; DOF];
@@ -152,15 +159,7 @@ fn single_support_estimate_rests_on_the_support_sole_only() {
     let e = est
         .estimate_on(&m, &meas, 3.3, Contact::Only(Side::Left))
         .unwrap();
-    assert!((e.pelvis.translation.vector - pelvis.translation.vector).norm() < 1e-12);
-    for k in 0..3 {
-        assert!(
-            (e.nu[k] - v[k]).abs() < 1e-10,
-            "v {k}: {} vs {}",
-            e.nu[k],
-            v[k]
-        );
-    }
+    assert_base(&e, &pelvis, &v);
     // Resting on both would be off by half the stale anchor's offset.
     let both = est.estimate(&m, &meas, 3.3).unwrap();
     assert!((both.pelvis.translation.x - pelvis.translation.x - 0.15).abs() < 1e-9);

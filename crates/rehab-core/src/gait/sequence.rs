@@ -485,26 +485,8 @@ mod tests {
         assert_eq!(phases[0].kind, PhaseKind::InitialDouble);
         assert_eq!(phases.last().unwrap().kind, PhaseKind::FinalDouble);
         // Consecutive phases meet in the world: the end of one, seen from the
-        // world, is the start of the next.
-        for pair in phases.windows(2) {
-            let (a, b) = (&pair[0], &pair[1]);
-            let end = a.terminal.to_array();
-            let start = b.initial.to_array();
-            let end_w = a.to_world([end[0], end[1]]);
-            let start_w = b.to_world([start[0], start[1]]);
-            for i in 0..2 {
-                assert!(
-                    (end_w[i] - start_w[i]).abs() < 1e-9,
-                    "{:?} -> {:?}",
-                    a.kind,
-                    b.kind
-                );
-                assert!((end[2 + i] - start[2 + i]).abs() < 1e-9);
-            }
-            // Each nominal phase is feasible at its nominal duration.
-            let q = a.problem(a.initial, cycle.omega, a.duration, [a.duration, a.duration]);
-            assert!(planner::plan(&q).is_ok(), "{:?} step {}", a.kind, a.step);
-        }
+        // world, is the start of the next; each is feasible as planned.
+        assert_chained(&s, cycle.omega);
         // Supports alternate, the right foot first; footsteps advance by the step length.
         let mut singles = phases.iter().filter(|p| p.kind == PhaseKind::Single);
         assert_eq!(singles.next().unwrap().support, Side::Right);
