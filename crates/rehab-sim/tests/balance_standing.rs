@@ -46,18 +46,21 @@ fn run_law<L: ControlLaw>(
     pushes: &[([f64; 3], f64, f64)],
     estimate: impl FnMut(&L) -> Option<rehab_core::balance::BalanceOutput>,
 ) -> Run {
-    run_law_on(&common::model(), law, seconds, pushes, estimate)
+    let model = common::model();
+    let config = common::standing_config(&model);
+    run_law_on(&model, &config, law, seconds, pushes, estimate)
 }
 
 /// [`run_law`] on the robot of `model` (another patient).
 fn run_law_on<L: ControlLaw>(
     model: &rehab_core::kinematics::Model,
+    config: &rehab_sim::rapier::PlantConfig,
     law: &mut L,
     seconds: f64,
     pushes: &[([f64; 3], f64, f64)],
     mut estimate: impl FnMut(&L) -> Option<rehab_core::balance::BalanceOutput>,
 ) -> Run {
-    let plant = common::standing_plant(model);
+    let plant = rehab_sim::rapier::FullBodyPlant::new(model, config).expect("plant builds");
     let dt = plant.config().dt_s;
     let schedule = pushes
         .iter()
@@ -268,6 +271,7 @@ fn the_smallest_and_largest_patients_stand_and_reject_a_50_n_push() {
         let mut law = BalanceLaw::device(&model, 10.0).unwrap();
         let r = run_law_on(
             &model,
+            &common::standing_config(&model),
             &mut law,
             3.0,
             &[([50.0, 0.0, 0.0], 1.0, 0.2)],
@@ -277,5 +281,38 @@ fn the_smallest_and_largest_patients_stand_and_reject_a_50_n_push() {
         assert!(!r.fell, "{height_m} m / {mass_kg} kg fell: {r:?}");
         assert_eq!(r.fault_ticks, 0);
         assert!(r.max_com_excursion_m < 0.03, "{r:?}");
+    }
+}
+
+#[test]
+fn survives_50_n_pushes_with_sensor_noise_and_a_2_ms_delay() {
+    // Noise of the order of the device's sensors (per tick, white):
+    // encoders 1e-4 rad, rates 0.01 rad/s, gyro 0.005 rad/s, foot force
+    // 5 N, CoP 2 mm; every measurement 2 ticks late.
+    let model = common::model();
+    let config = rehab_sim::rapier::PlantConfig {
+        noise: rehab_sim::rapier::SensorNoise {
+            joint_position_rad: 1e-4,
+            joint_velocity_rad_s: 0.01,
+            gyro_rad_s: 0.005,
+            accelerometer_m_s2: 0.05,
+            foot_force_n: 5.0,
+            cop_m: 0.002,
+        },
+        noise_seed: 7,
+        sensor_delay_ticks: 2,
+        ..common::standing_config(&model)
+    };
+    for (name, dir) in [("front", [1.0, 0.0, 0.0]), ("back", [-1.0, 0.0, 0.0])] {
+        let mut law = BalanceLaw::device(&model, 1e3).unwrap();
+        let force = dir.map(|d| 50.0 * d);
+        let r = run_law_on(&model, &config, &mut law, 4.0, &[(force, 1.0, 0.2)], |l| {
+            l.last_output().copied()
+        });
+        println!("noise + 2 ms delay, 50 N x 0.2 s {name}: {r:?}");
+        assert!(!r.fell, "{name}: fell at {:?}", r.fall_time_s);
+        assert_eq!(r.fault_ticks, 0, "{name}");
+        assert!(r.max_com_excursion_m < 0.03, "{name}: {r:?}");
+        assert!(r.final_com_drift_m < 0.01, "{name}: {r:?}");
     }
 }
