@@ -317,3 +317,96 @@ fn the_balance_law_over_iceoryx2_rejects_a_50_n_push() {
     assert_eq!(summary["fallen"], false, "{summary}");
     assert!(f(summary, "pelvis_tilt_rad") < 0.05, "{summary}");
 }
+
+#[test]
+fn the_walk_law_over_iceoryx2_takes_a_step_and_stands() {
+    let _serial = serial();
+    let ns = namespace("walk");
+    // The seed's controller (Controller::tick inside the whole-body walk)
+    // in the executive process; the plant starts in the gait's stance. One
+    // step: the one the full body holds today (docs/controller.md).
+    let mut plant = Proc::spawn(
+        "rehab-sim",
+        &[
+            "--namespace",
+            &ns,
+            "--stance",
+            "staggered",
+            "--deadline-ms",
+            "50",
+        ],
+    );
+    plant.wait_for("event", "ready", LONG).expect("plant ready");
+    let exec = Proc::spawn(
+        "rehab-exec",
+        &[
+            "--namespace",
+            &ns,
+            "--law",
+            "walk",
+            "--steps",
+            "1",
+            "--late-limit-ms",
+            "50",
+        ],
+    );
+    let (code, lines) = exec.finish(LONG);
+    let summary = lines.last().expect("executive summary").clone();
+    assert_eq!(code, Some(0), "{summary}");
+    assert_eq!(summary["law_fault_ticks"], 0, "{summary}");
+    let phases: Vec<_> = lines
+        .iter()
+        .filter(|v| v["event"] == "phase")
+        .map(|v| v["phase"].as_str().unwrap_or("").to_string())
+        .collect();
+    assert_eq!(
+        phases,
+        ["InitialDouble", "Single", "FinalDouble", "done"],
+        "{lines:?}"
+    );
+    let touchdown = lines
+        .iter()
+        .find(|v| v["event"] == "touchdown")
+        .expect("a touchdown");
+    for k in 0..2 {
+        let landed = touchdown["landed_m"][k].as_f64().unwrap();
+        let footstep = touchdown["footstep_m"][k].as_f64().unwrap();
+        assert!((landed - footstep).abs() < 0.05, "{touchdown}");
+    }
+    let summary = &plant_summary(plant);
+    assert_eq!(summary["fallen"], false, "{summary}");
+    assert!(f(summary, "pelvis_height_m") > 0.9, "{summary}");
+}
+
+#[test]
+fn an_executive_killed_mid_step_gets_damping_within_5_ms() {
+    let _serial = serial();
+    let ns = namespace("killstep");
+    let mut plant = Proc::spawn("rehab-sim", &["--namespace", &ns, "--stance", "staggered"]);
+    plant.wait_for("event", "ready", LONG).expect("plant ready");
+    let mut exec = Proc::spawn(
+        "rehab-exec",
+        &[
+            "--namespace",
+            &ns,
+            "--law",
+            "walk",
+            "--steps",
+            "1",
+            "--late-limit-ms",
+            "50",
+        ],
+    );
+    exec.wait_for("phase", "Single", LONG)
+        .expect("the executive reaches the single support");
+    std::thread::sleep(Duration::from_millis(100));
+    exec.child.kill().expect("SIGKILL the executive");
+    let (code, _) = exec.finish(LONG);
+    assert_eq!(code, None, "killed by a signal");
+    let damping = plant
+        .wait_for("event", "damping", Duration::from_secs(5))
+        .expect("the plant damps");
+    let after = f(&damping, "after_deadline_ms");
+    assert!(after < 5.0, "damping {after} ms after the missed deadline");
+    let _ = plant_summary(plant);
+}

@@ -2,7 +2,13 @@
 //! one process, over the in-process link of `rehab-hal` (the same
 //! executive and plant-server code as `rehab-exec` + `rehab-sim` over
 //! iceoryx2, without shared memory): the plant server runs on a thread,
-//! the executive on the main thread, in lockstep.
+//! the executive on the main thread, in lockstep. `--law walk` starts the
+//! plant in the nominal gait's staggered stance.
+//!
+//! `rehab exec --plant lip`: the same `Controller::tick` on the reduced
+//! plant, in-process (the walk of `rehab walk --plant lip`, nominal
+//! profile, logged with `--log`): the reduced plant has no joints, so it
+//! runs only the walking controller (`--law walk`).
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -16,13 +22,20 @@ use rehab_hal::exec_log::LogObserver;
 use rehab_hal::io::local::local_link;
 use rehab_hal::log::{install_interrupt_flag, LogConfig, Logger};
 use rehab_hal::plant_side::serve;
-use rehab_sim::rapier::{device_server_config, standing_plant, ScheduledPush, ServedPlant};
+use rehab_hal::walk_law::WalkPlan;
+use rehab_sim::rapier::{
+    device_server_config, stance_config, standing_plant, FullBodyPlant, ScheduledPush, ServedPlant,
+};
+
+use super::walk::{summary_json, walk, PlantKind, StrategyArg, WalkSpec};
 
 /// Plants the executive can run in-process.
-#[derive(Clone, Copy, Debug, ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum ExecPlant {
     /// The rapier full-body plant.
     Rapier,
+    /// The reduced LIP plant (walking controller only).
+    Lip,
 }
 
 #[derive(Args)]
@@ -45,6 +58,36 @@ pub struct ExecArgs {
     /// MCAP log of the executive.
     #[arg(long)]
     pub log: Option<PathBuf>,
+    /// The nominal gait of `--law walk`.
+    #[arg(long, default_value = "assets/gait/nominal.csv")]
+    pub gait: PathBuf,
+    /// Steps of `--law walk`.
+    #[arg(long, default_value_t = 10)]
+    pub steps: usize,
+    /// Strategy of `--law walk`.
+    #[arg(long, value_enum, default_value_t = StrategyArg::Op)]
+    pub strategy: StrategyArg,
+}
+
+/// The reduced plant's walk, through `rehab walk`'s code.
+fn run_lip(a: &ExecArgs) -> Result<(), String> {
+    if a.law != LawKind::Walk {
+        return Err("--plant lip runs only the walking controller: use --law walk".into());
+    }
+    let spec = WalkSpec {
+        plant: PlantKind::Lip,
+        strategy: a.strategy,
+        steps: a.steps,
+        profile: "nominal".into(),
+        loss_m: 0.0,
+        planner_aware: false,
+    };
+    let report = walk(&spec, a.log.as_deref(), true)?;
+    println!("{}", summary_json(&spec, &report));
+    match &report.fall {
+        None => Ok(()),
+        Some(f) => Err(format!("fell: {f:?}")),
+    }
 }
 
 pub fn run(a: &ExecArgs) -> Result<(), String> {
@@ -53,8 +96,27 @@ pub fn run(a: &ExecArgs) -> Result<(), String> {
     }
     let model =
         rehab_hal::load_model_file(&a.urdf).map_err(|e| format!("{}: {e}", a.urdf.display()))?;
-    let ExecPlant::Rapier = a.plant;
-    let plant = standing_plant(&model).map_err(|e| e.to_string())?;
+    if a.plant == ExecPlant::Lip {
+        return run_lip(a);
+    }
+    let mut law = match a.law {
+        LawKind::Walk => {
+            let gait = rehab_hal::NominalGait::read_csv(&a.gait)
+                .map_err(|e| format!("{}: {e}", a.gait.display()))?;
+            let plan = WalkPlan {
+                steps: a.steps,
+                strategy: a.strategy.strategy(),
+                ..WalkPlan::default()
+            };
+            ExecutiveLaw::walk(&model, &gait, plan).map_err(|e| e.to_string())?
+        }
+        kind => ExecutiveLaw::device(kind, &model, 0.5, a.duration_s).map_err(|e| e.to_string())?,
+    };
+    let plant = match &law {
+        ExecutiveLaw::Walk(w) => FullBodyPlant::new(&model, &stance_config(w.stance())),
+        _ => standing_plant(&model),
+    }
+    .map_err(|e| e.to_string())?;
     let pushes = match a.push_n.as_deref() {
         None => Vec::new(),
         Some([x, y, z]) if x.is_finite() && y.is_finite() && z.is_finite() => vec![ScheduledPush {
@@ -74,8 +136,6 @@ pub fn run(a: &ExecArgs) -> Result<(), String> {
         (summary, served.plant().true_state().clone())
     });
     let interrupt = install_interrupt_flag().map_err(|e| e.to_string())?;
-    let mut law =
-        ExecutiveLaw::device(a.law, &model, 0.5, a.duration_s).map_err(|e| e.to_string())?;
     let cfg = ExecConfig {
         connect_timeout: Duration::from_secs(10),
         // In-process and in lockstep: no wall-clock watchdog is meaningful
@@ -127,6 +187,18 @@ pub fn run(a: &ExecArgs) -> Result<(), String> {
             "plant_steps": server_summary.steps,
             "law": format!("{:?}", a.law).to_lowercase(),
             "law_fault_ticks": law.fault_ticks(),
+            "landings": match &law {
+                ExecutiveLaw::Walk(w) => serde_json::json!(w
+                    .landings()
+                    .iter()
+                    .map(|l| serde_json::json!({
+                        "step": l.step,
+                        "landed_m": l.landed_m,
+                        "footstep_m": l.footstep_m,
+                    }))
+                    .collect::<Vec<_>>()),
+                _ => serde_json::Value::Null,
+            },
             "fallen": truth.fallen,
             "pelvis_height_m": truth.pelvis_position_m[2],
             "real_time_factor": truth.time_s / wall,

@@ -33,6 +33,8 @@ pub enum BalanceLawError {
     Posture(PostureError),
     /// The controller refused its settings.
     Balance(BalanceError),
+    /// [`LawKind::Walk`] needs a gait ([`ExecutiveLaw::walk`]).
+    NeedsGait,
 }
 
 impl std::fmt::Display for BalanceLawError {
@@ -40,6 +42,7 @@ impl std::fmt::Display for BalanceLawError {
         match self {
             Self::Posture(e) => write!(f, "{e}"),
             Self::Balance(e) => write!(f, "{e}"),
+            Self::NeedsGait => write!(f, "the walk law needs its gait"),
         }
     }
 }
@@ -214,6 +217,10 @@ pub enum LawKind {
     Standing,
     /// DCM admittance and the stack of tasks SoT1 ([`BalanceLaw`]).
     Balance,
+    /// The whole-body walk of the nominal gait
+    /// ([`crate::walk_law::WalkLaw`]); the plant must start in the gait's
+    /// staggered stance.
+    Walk,
 }
 
 /// A law of either kind.
@@ -223,11 +230,14 @@ pub enum ExecutiveLaw {
     Standing(crate::exec::StandingLaw),
     /// See [`LawKind::Balance`].
     Balance(Box<BalanceLaw>),
+    /// See [`LawKind::Walk`].
+    Walk(Box<crate::walk_law::WalkLaw>),
 }
 
 impl ExecutiveLaw {
     /// The law of `kind` with the device's gains, for `duration_s` of plant
-    /// time (`ramp_s`: the standing law's ramp to the posture).
+    /// time (`ramp_s`: the standing law's ramp to the posture). A walk
+    /// needs its gait: [`Self::walk`]; asked here, it is refused.
     pub fn device(
         kind: LawKind,
         model: &Model,
@@ -235,6 +245,7 @@ impl ExecutiveLaw {
         duration_s: f64,
     ) -> Result<Self, BalanceLawError> {
         Ok(match kind {
+            LawKind::Walk => return Err(BalanceLawError::NeedsGait),
             LawKind::Standing => Self::Standing(
                 crate::exec::device_standing_law(model, ramp_s, duration_s)
                     .map_err(BalanceLawError::Posture)?,
@@ -243,12 +254,26 @@ impl ExecutiveLaw {
         })
     }
 
-    /// Ticks on which the balance law held its targets after a fault (0 for
-    /// the standing law).
+    /// The walk of `plan` on `gait` with the default gains.
+    ///
+    /// # Errors
+    /// The walk law's refusal, as text.
+    pub fn walk(
+        model: &Model,
+        gait: &crate::gait_gen::NominalGait,
+        plan: crate::walk_law::WalkPlan,
+    ) -> Result<Self, crate::walk_law::WalkLawError> {
+        crate::walk_law::WalkLaw::new(model, gait, plan, Default::default())
+            .map(|w| Self::Walk(Box::new(w)))
+    }
+
+    /// Ticks on which the balance or walk law held its targets after a
+    /// fault (0 for the standing law).
     pub fn fault_ticks(&self) -> u64 {
         match self {
             Self::Standing(_) => 0,
             Self::Balance(b) => b.fault_ticks(),
+            Self::Walk(w) => w.fault_ticks(),
         }
     }
 }
@@ -258,12 +283,14 @@ impl ControlLaw for ExecutiveLaw {
         match self {
             Self::Standing(l) => l.start(first),
             Self::Balance(l) => l.start(first),
+            Self::Walk(l) => l.start(first),
         }
     }
     fn step(&mut self, state: &JointState, command: &mut JointCommand) -> LawStep {
         match self {
             Self::Standing(l) => l.step(state, command),
             Self::Balance(l) => l.step(state, command),
+            Self::Walk(l) => l.step(state, command),
         }
     }
 }

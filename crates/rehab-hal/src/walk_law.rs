@@ -29,7 +29,7 @@ use crate::balance_law::{balance_measurement, NOMINAL_PERIOD_S};
 use crate::device::{DEVICE_KD, DEVICE_KP};
 use crate::exec::{ControlLaw, LawStep};
 use crate::gait_gen::{NominalGait, StaggeredStance};
-use crate::msg::{JointCommand, JointState, JOINTS};
+use crate::msg::{JointCommand, JointState};
 
 /// Sample period of the swing path handed to the controller (s).
 pub const PATH_SAMPLE_S: f64 = 0.01;
@@ -144,6 +144,7 @@ pub struct WalkLaw {
     single_support_s: Vec<f64>,
     phase: Option<(PhaseKind, usize)>,
     phase_start_s: f64,
+    phase_events: bool,
 }
 
 /// The gait's swing leg (right leg, right convention) as the controller's
@@ -198,6 +199,7 @@ impl WalkLaw {
             single_support_s: Vec::with_capacity(plan.steps + 1),
             phase: None,
             phase_start_s: 0.0,
+            phase_events: false,
         })
     }
 
@@ -214,6 +216,13 @@ impl WalkLaw {
     pub fn with_yaw_held(mut self, hold: bool) -> Self {
         self.walk = self.walk.with_yaw_held(hold);
         self
+    }
+
+    /// Prints a JSON line on stdout at every phase change and touchdown
+    /// (`{"event":"phase",...}`, `{"event":"touchdown",...}`): the
+    /// executive process's progress, for people and for the process tests.
+    pub fn set_phase_events(&mut self, on: bool) {
+        self.phase_events = on;
     }
 
     /// The stance the plant must start in.
@@ -288,6 +297,13 @@ impl WalkLaw {
             }
             self.phase = now;
             self.phase_start_s = time_s;
+            if self.phase_events {
+                let kind = now.map_or("done".to_string(), |(k, _)| format!("{k:?}"));
+                println!(
+                    "{{\"event\":\"phase\",\"phase\":\"{kind}\",\"step\":{},\"plant_time_s\":{time_s}}}",
+                    t.step
+                );
+            }
         }
         if let Some((side, landed_m)) = out.landed {
             let feet = self.walk.controller().schedule().footsteps();
@@ -300,6 +316,12 @@ impl WalkLaw {
                 footstep_m,
                 time_s,
             });
+            if self.phase_events {
+                println!(
+                    "{{\"event\":\"touchdown\",\"step\":{step},\"landed_m\":[{},{}],\"footstep_m\":[{},{}],\"plant_time_s\":{time_s}}}",
+                    landed_m[0], landed_m[1], footstep_m[0], footstep_m[1]
+                );
+            }
         }
     }
 }

@@ -19,7 +19,7 @@ use rehab_hal::msg::{JointCommand, JointState};
 use rehab_hal::plant_side::Actuated;
 use rehab_hal::walk_law::{InjectedRate, Landing, WalkLaw, WalkPlan};
 use rehab_hal::NominalGait;
-use rehab_sim::rapier::{joint_pd, FullBodyPlant, PlantConfig, ServedPlant};
+use rehab_sim::rapier::{joint_pd, stance_config, FullBodyPlant, ServedPlant};
 
 /// What a walk measured.
 #[derive(Debug, Default)]
@@ -84,12 +84,7 @@ fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run 
         law = law.with_yaw_held(true);
     }
     let stance = *law.stance();
-    let config = PlantConfig {
-        initial_q_rad: stance.q_rad,
-        initial_pelvis_xy_m: stance.pelvis_xy_m,
-        initial_pelvis_pitch_rad: stance.pelvis_pitch_rad,
-        ..PlantConfig::default()
-    };
+    let config = stance_config(&stance);
     let plant = FullBodyPlant::new(&model, &config).expect("plant");
     let dt = plant.config().dt_s;
     let mut served = ServedPlant::new(plant, Vec::new());

@@ -491,6 +491,10 @@ impl WholeBodyWalk {
             }
             out.landed = Some((landed, [sole.translation.x, sole.translation.y]));
         }
+        // The phase and the anchors are the plant's facts: kept even if the
+        // stack fails below (a landing is counted once).
+        self.latched = Some(l);
+        self.swing = swing;
 
         let r = self.reference(model, &l, swing)?;
         // CoM: reference LIP plus the CoM admittance, as the LIP row's CoP.
@@ -604,8 +608,6 @@ impl WholeBodyWalk {
                 *t *= g.static_feedforward;
             }
         }
-        self.latched = Some(l);
-        self.swing = swing;
         Ok(())
     }
 

@@ -3,12 +3,18 @@
 //! at the plant's pace, logs to MCAP, and exits with the code of its
 //! outcome (0 finished, 3 plant lost or never connected, 4 fall, 5 IO
 //! error, 130 interrupted; 2 bad arguments). Prints one JSON summary line
-//! on stdout.
+//! on stdout, last; with `--law walk`, a JSON line per phase change and
+//! touchdown before it.
 //!
 //! ```text
 //! rehab-exec [--namespace atalante] [--urdf assets/atalante.urdf]
-//!            [--law standing|balance] [--duration-s 5] [--log run.mcap] [--state-timeout-ms 1.5]
+//!            [--law standing|balance|walk] [--duration-s 5] [--log run.mcap] [--state-timeout-ms 1.5]
+//!            [--gait assets/gait/nominal.csv --steps 10 --strategy op|tr]
 //! ```
+//! `--law walk` runs the seed's controller (`Controller::tick` inside the
+//! whole-body walk of `rehab_hal::walk_law`) on the nominal gait; start the
+//! plant in its stance (`rehab-sim --stance staggered`). It finishes 1 s
+//! after the schedule.
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -55,6 +61,23 @@ struct Args {
     /// Ask for SCHED_FIFO at this priority and mlockall (when permitted).
     #[arg(long)]
     realtime_priority: Option<i32>,
+    /// The nominal gait of `--law walk`.
+    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/gait/nominal.csv"))]
+    gait: PathBuf,
+    /// Steps of `--law walk`.
+    #[arg(long, default_value_t = 10)]
+    steps: usize,
+    /// Strategy of `--law walk`.
+    #[arg(long, value_enum, default_value = "op")]
+    strategy: StrategyArg,
+}
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum StrategyArg {
+    /// Online planning (Problem 1).
+    Op,
+    /// Time rescaling.
+    Tr,
 }
 
 fn fail(message: &str) -> ExitCode {
@@ -77,10 +100,30 @@ fn main() -> ExitCode {
         Ok(m) => m,
         Err(e) => return fail(&format!("{}: {e}", args.urdf.display())),
     };
-    let mut law = match ExecutiveLaw::device(args.law, &model, args.ramp_s, args.duration_s) {
-        Ok(l) => l,
-        Err(e) => return fail(&e.to_string()),
+    let built = match args.law {
+        LawKind::Walk => rehab_hal::NominalGait::read_csv(&args.gait)
+            .map_err(|e| format!("{}: {e}", args.gait.display()))
+            .and_then(|gait| {
+                let plan = rehab_hal::walk_law::WalkPlan {
+                    steps: args.steps,
+                    strategy: match args.strategy {
+                        StrategyArg::Op => rehab_core::reference::Strategy::OnlinePlanning,
+                        StrategyArg::Tr => rehab_core::reference::Strategy::TimeRescaling,
+                    },
+                    ..Default::default()
+                };
+                ExecutiveLaw::walk(&model, &gait, plan).map_err(|e| e.to_string())
+            }),
+        kind => ExecutiveLaw::device(kind, &model, args.ramp_s, args.duration_s)
+            .map_err(|e| e.to_string()),
     };
+    let mut law = match built {
+        Ok(l) => l,
+        Err(e) => return fail(&e),
+    };
+    if let ExecutiveLaw::Walk(w) = &mut law {
+        w.set_phase_events(true);
+    }
     let interrupt = match install_interrupt_flag() {
         Ok(f) => f,
         Err(e) => return fail(&e.to_string()),

@@ -9,7 +9,10 @@
 //! rehab-sim [--namespace atalante] [--clock lockstep|realtime]
 //!           [--deadline-ms 2] [--duration-s 10] [--push-n FX,FY,FZ --push-at-s T --push-s D]
 //!           [--noise Q,QD,GYRO,ACC,FORCE,COP --noise-seed S] [--delay-ticks N]
+//!           [--stance standing|staggered [--gait assets/gait/nominal.csv]]
 //! ```
+//! `--stance staggered` starts the robot in the nominal gait's staggered
+//! stance, the one `rehab-exec --law walk` walks from.
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -20,8 +23,8 @@ use rehab_hal::io::ipc::{IpcPlant, DEFAULT_NAMESPACE};
 use rehab_hal::log::install_interrupt_flag;
 use rehab_hal::plant_side::{serve, ServerEvent};
 use rehab_sim::rapier::{
-    device_server_config, standing_posture, FullBodyPlant, PlantConfig, ScheduledPush, SensorNoise,
-    ServedPlant, STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M,
+    device_server_config, stance_config, standing_posture, FullBodyPlant, PlantConfig,
+    ScheduledPush, SensorNoise, ServedPlant, STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M,
 };
 use serde_json::json;
 
@@ -76,6 +79,20 @@ struct Args {
     /// Ask for SCHED_FIFO at this priority and mlockall (when permitted).
     #[arg(long)]
     realtime_priority: Option<i32>,
+    /// The initial posture.
+    #[arg(long, value_enum, default_value = "standing")]
+    stance: StanceArg,
+    /// The nominal gait whose stance `--stance staggered` takes.
+    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/gait/nominal.csv"))]
+    gait: PathBuf,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum StanceArg {
+    /// Feet side by side, the device's standing posture.
+    Standing,
+    /// The walk's staggered stance (left foot behind).
+    Staggered,
 }
 
 fn fail(message: &str) -> ExitCode {
@@ -105,20 +122,34 @@ fn main() -> ExitCode {
         },
         Some(_) => return fail("--noise takes six standard deviations"),
     };
-    let q = match standing_posture(
-        &model,
-        STANDING_PELVIS_LOWERING_M,
-        STANDING_PELVIS_FORWARD_M,
-    ) {
-        Ok(q) => q,
-        Err(e) => return fail(&e.to_string()),
+    let posture = match args.stance {
+        StanceArg::Standing => standing_posture(
+            &model,
+            STANDING_PELVIS_LOWERING_M,
+            STANDING_PELVIS_FORWARD_M,
+        )
+        .map(|q| PlantConfig {
+            initial_q_rad: q,
+            ..PlantConfig::default()
+        })
+        .map_err(|e| e.to_string()),
+        StanceArg::Staggered => rehab_hal::NominalGait::read_csv(&args.gait)
+            .map_err(|e| format!("{}: {e}", args.gait.display()))
+            .and_then(|g| {
+                g.staggered_stance()
+                    .map(|s| stance_config(&s))
+                    .ok_or_else(|| "the gait has no double support".to_string())
+            }),
+    };
+    let posture = match posture {
+        Ok(p) => p,
+        Err(e) => return fail(&e),
     };
     let config = PlantConfig {
-        initial_q_rad: q,
         noise,
         noise_seed: args.noise_seed,
         sensor_delay_ticks: args.delay_ticks,
-        ..PlantConfig::default()
+        ..posture
     };
     // The plant validates the settings (non-negative finite noise, delay
     // within its buffer) and says which one is wrong.

@@ -30,5 +30,5 @@ pub use noise::Gaussian;
 pub use pd::{joint_pd, DEVICE_EFFORT_NM, DEVICE_KD, DEVICE_KP};
 pub use plant::FullBodyPlant;
 pub use posture::{standing_posture, STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M};
-pub use served::{device_server_config, standing_plant, ScheduledPush, ServedPlant};
+pub use served::{device_server_config, stance_config, standing_plant, ScheduledPush, ServedPlant};
 pub use state::{is_fallen, Imu, PlantState, FALL_PELVIS_HEIGHT_M, FALL_TILT_RAD};

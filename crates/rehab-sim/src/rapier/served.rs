@@ -109,3 +109,14 @@ pub fn standing_plant(
     };
     FullBodyPlant::new(model, &config)
 }
+
+/// The plant's settings standing in a walk's staggered stance (joints,
+/// pelvis position and pitch of [`rehab_hal::gait_gen::StaggeredStance`]).
+pub fn stance_config(stance: &rehab_hal::gait_gen::StaggeredStance) -> super::PlantConfig {
+    super::PlantConfig {
+        initial_q_rad: stance.q_rad,
+        initial_pelvis_xy_m: stance.pelvis_xy_m,
+        initial_pelvis_pitch_rad: stance.pelvis_pitch_rad,
+        ..super::PlantConfig::default()
+    }
+}
