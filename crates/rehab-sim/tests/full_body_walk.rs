@@ -282,3 +282,23 @@ fn the_first_nominal_step_lifts_swings_and_lands() {
     assert!((l.landed_m[0] - l.footstep_m[0]).abs() < 0.05, "{l:?}");
     assert!((l.landed_m[1] - l.footstep_m[1]).abs() < 0.05, "{l:?}");
 }
+
+#[test]
+fn a_one_step_walk_ends_standing_at_rest() {
+    let r = run(
+        WalkPlan {
+            steps: 1,
+            strategy: Strategy::OnlinePlanning,
+            rate: Some(InjectedRate::NOMINAL),
+            hold_s: 1.0,
+        },
+        WalkGains::default(),
+        usize::MAX,
+    );
+    println!("{r:#?}");
+    // Launch, one step, the final double support back to rest, 1 s held.
+    assert!(!r.fell, "fell at {:?}", r.fall_time_s);
+    assert!(r.done, "{r:?}");
+    assert_eq!(r.fault_ticks, 0);
+    assert_eq!(r.landings.len(), 1);
+}
