@@ -64,6 +64,9 @@ fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run 
     if let Some(v) = env("WALK_FF") {
         gains.static_feedforward = v;
     }
+    if let Some(v) = env("WALK_RANGE") {
+        gains.joint_range_margin_rad = v;
+    }
     if let Some(v) = env("WALK_KTRACK") {
         gains.com_tracking_kp = v;
     }

@@ -73,6 +73,7 @@
 //! | `com_admittance_limit_m_s2` | none | Bound of the admittance term per axis. 1-3 m/s^2 made the rapier walk fall sooner. |
 //! | `com_tracking_kp` | 0 1/s^2 | Spring of the reference CoM onto `x*`; 20 (with `A` = 10) fell in the first step. |
 //! | `desired_cop_filter_s` | 0.05 s | Filter of `u_d` in the admittance term. `u_d` jumps by up to 16 cm at a lift-off; unfiltered, `A (u_m - u_d)` asked 8.6 m/s^2 of the reference CoM and the first landing was 6 cm short, filtered 3.4 cm. 0.1 s: 1.7 cm, but the second step fell sooner. |
+//! | `joint_range_margin_rad` | none | Clamp of the reference model's targets into the joint ranges (less the margin). Margin 0: first landing 1.8 cm short, falls at 3.7 s instead of 3.5 s; margin 0.01 rad: falls in the second step's launch. Off until the stack has joint-range tasks. |
 //! | `static_feedforward` | 0 | Scale of the static torques sent as feed-forward ([`Model::static_torques`], weight at `u_d`). They halve the PD's standing deflection, but with `u_d` saturated at a sole edge after lift-off they tip the foot: 1 fell in the first single support. Off. |
 //! | `wbc` | [`WbcGains::default`] | Task gains of the stacks (see [`crate::wbc`]). |
 //!
@@ -117,6 +118,9 @@ pub struct WalkGains {
     /// Scale of the static feed-forward torques (0: none, 1: full), see
     /// [`Model::static_torques`].
     pub static_feedforward: f64,
+    /// Margin (rad) kept from the joint ranges by the reference model's
+    /// targets (clamped, their rate zeroed); infinite: no clamping.
+    pub joint_range_margin_rad: f64,
     /// Stack-of-tasks gains.
     pub wbc: WbcGains,
 }
@@ -130,6 +134,7 @@ impl Default for WalkGains {
             com_tracking_kp: 0.0,
             desired_cop_filter_s: 0.05,
             static_feedforward: 0.0,
+            joint_range_margin_rad: f64::INFINITY,
             wbc: WbcGains::default(),
         }
     }
@@ -600,6 +605,32 @@ impl WholeBodyWalk {
             .map_err(WalkError::Wbc)?;
         self.target_q_rad = self.wbc_out.joint_position_target_rad;
         self.target_qd_rad_s = self.wbc_out.joint_velocity_target_rad_s;
+        if g.joint_range_margin_rad.is_finite() {
+            // The reference model stays inside what the joints can do.
+            let (lo, hi) = model.limits_rad();
+            let mut clamped = false;
+            for j in 0..JOINT_COUNT {
+                let (Some(q), Some(qd), Some(l), Some(h)) = (
+                    self.target_q_rad.get_mut(j),
+                    self.target_qd_rad_s.get_mut(j),
+                    lo.get(j),
+                    hi.get(j),
+                ) else {
+                    continue;
+                };
+                let (l, h) = (l + g.joint_range_margin_rad, h - g.joint_range_margin_rad);
+                if l < h && (*q < l || *q > h) {
+                    *q = q.clamp(l, h);
+                    *qd = 0.0;
+                    clamped = true;
+                }
+            }
+            if clamped {
+                self.sot
+                    .reset(&self.target_q_rad, &self.target_qd_rad_s)
+                    .map_err(WalkError::Wbc)?;
+            }
+        }
         out.joint_position_target_rad = self.target_q_rad;
         out.joint_velocity_target_rad_s = self.target_qd_rad_s;
         if g.static_feedforward > 0.0 {
