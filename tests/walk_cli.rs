@@ -30,10 +30,20 @@ fn profile_and_plant_errors_exit_2_with_a_message() {
             &["walk", "--profile", "torque:gain=2"][..],
             "torque needs rates",
         ),
-        (&["walk", "--plant", "rapier"][..], "not available yet"),
         (
-            &["stability", "--plant", "rapier", "--out", "/tmp/x"][..],
-            "not available yet",
+            &["walk", "--plant", "rapier", "--loss", "0.01"][..],
+            "feet are its own",
+        ),
+        (
+            &[
+                "stability",
+                "--plant",
+                "rapier",
+                "--critical-cop-loss",
+                "--out",
+                "/tmp/x",
+            ][..],
+            "reduced-plant settings",
         ),
         (
             &["stability", "--levels", "1:0.5:0.1", "--out", "/tmp/x"][..],
@@ -164,4 +174,61 @@ fn small_stability_grid_writes_a_well_formed_csv() {
     seen.sort();
     seen.dedup();
     assert_eq!(seen.len(), 8, "every cell once");
+}
+
+#[test]
+fn the_full_body_plant_walks_one_step_logged_and_its_map_tells_one_from_two() {
+    // `rehab walk --plant rapier`: the executive's walk law on the rapier
+    // plant, logged like a reduced-plant walk.
+    let d = scratch("rapier");
+    let log = d.join("one.mcap");
+    let o = rehab(&[
+        "walk",
+        "--plant",
+        "rapier",
+        "--steps",
+        "1",
+        "--json",
+        "--log",
+        log.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["plant"], "rapier", "{v}");
+    assert_eq!(v["steps_completed"], 1, "{v}");
+    assert_eq!(v["fell"], false, "{v}");
+    let bytes = std::fs::read(&log).unwrap();
+    assert!(
+        bytes.len() > 10_000 && bytes.starts_with(b"\x89MCAP"),
+        "{}",
+        bytes.len()
+    );
+    // The stability protocol on the full body: a one-step walk holds, a
+    // two-step walk falls (docs/controller.md): the map says so cell by cell.
+    for (steps, want) in [("1", "stable"), ("2", "fell")] {
+        let out = d.join(format!("map{steps}"));
+        let o = rehab(&[
+            "stability",
+            "--plant",
+            "rapier",
+            "--strategy",
+            "op",
+            "--levels",
+            "1.0:1.0:0.1",
+            "--lengths",
+            "0.1:0.1:0.1",
+            "--steps",
+            steps,
+            "--no-png",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let csv = std::fs::read_to_string(out.join("stability.csv")).unwrap();
+        assert_eq!(
+            csv.lines().nth(1),
+            Some(format!("op,1,0.1,{want}").as_str()),
+            "{csv}"
+        );
+    }
 }

@@ -14,7 +14,7 @@ use rehab_sim::lip::{build_controller, PlantSample};
 use serde_json::Value;
 
 use super::records::{SensorsRecord, TickRecord};
-use super::walk::WalkSpec;
+use super::walk::{PlantKind, WalkSpec};
 
 #[derive(Args, Clone, Debug)]
 pub struct ReplayArgs {
@@ -126,7 +126,19 @@ pub fn replay(path: &std::path::Path) -> Result<ReplayReport, String> {
         ));
     }
     let spec = WalkSpec::from_metadata(&params)?;
-    let mut ctrl = build_controller(&spec.config()?)?;
+    let cfg = spec.config()?;
+    let mut ctrl = match spec.plant {
+        PlantKind::Lip => build_controller(&cfg)?,
+        PlantKind::Rapier => {
+            let (_, gait) = super::walk::full_body()?;
+            let plan = rehab_hal::walk_law::WalkPlan {
+                steps: cfg.steps,
+                strategy: cfg.strategy,
+                ..Default::default()
+            };
+            rehab_hal::walk_law::walk_controller(&gait, &plan).map_err(|e| e.to_string())?
+        }
+    };
     let mut out = Commands::default();
     let mut report = ReplayReport::default();
     let plant = PlantSample {

@@ -15,7 +15,12 @@
 //!   the nominal single support, `sigma* <= L_max` is broken: the seed's
 //!   white cells); not run.
 //!
-//! Falls are the reduced plant's criterion (`rehab_sim::lip::LipPlant`).
+//! Falls are the plant's criterion: the reduced plant's
+//! (`rehab_sim::lip::LipPlant`: the DCM outside the feet at a touchdown or
+//! at the end) or, with `--plant rapier`, the full body's (pelvis tilt above
+//! 45 deg or pelvis below 0.5 m, `rehab_sim::rapier::run_full_body_walk`).
+//! On the full body there is no `helped` class: its feet cannot be given
+//! more reach, so a cell is `stable` or `fell`.
 //!
 //! `--critical-cop-loss` adds, per cell, the largest loss of reachable CoP
 //! per side (m, bisection over [0, 5 cm] to 1 mm, assuming falling is
@@ -148,6 +153,8 @@ pub struct Protocol {
     pub steps: usize,
     /// Plant loss for the outcome (m).
     pub loss_m: f64,
+    /// The plant the walks run on.
+    pub plant: PlantKind,
 }
 
 /// `first:last:step` into values (at most 1000).
@@ -200,9 +207,31 @@ fn config(c: &Cell, p: &Protocol, loss: f64, aware: bool) -> WalkConfig {
 /// Whether the walk of `c` falls with the plant's loss `loss` (a walk that
 /// cannot be built counts as a fall).
 pub fn falls(c: &Cell, p: &Protocol, loss: f64, aware: bool) -> bool {
-    run_walk(&config(c, p, loss, aware))
-        .map(|r| r.fell())
-        .unwrap_or(true)
+    let cfg = config(c, p, loss, aware);
+    match p.plant {
+        PlantKind::Lip => run_walk(&cfg),
+        PlantKind::Rapier => full_body()
+            .and_then(|(model, gait)| rehab_sim::rapier::run_full_body_walk(&cfg, model, gait)),
+    }
+    .map(|r| r.fell())
+    .unwrap_or(true)
+}
+
+/// The model and gait of the full-body plant, loaded once.
+fn full_body() -> Result<
+    (
+        &'static rehab_core::kinematics::Model,
+        &'static rehab_hal::NominalGait,
+    ),
+    String,
+> {
+    static BODY: std::sync::OnceLock<
+        Result<(rehab_core::kinematics::Model, rehab_hal::NominalGait), String>,
+    > = std::sync::OnceLock::new();
+    match BODY.get_or_init(super::walk::full_body) {
+        Ok((m, g)) => Ok((m, g)),
+        Err(e) => Err(e.clone()),
+    }
 }
 
 /// Whether the wave fits in the nominal single support.
@@ -216,7 +245,7 @@ pub fn outcome(c: &Cell, p: &Protocol) -> Outcome {
         Outcome::Infeasible
     } else if !falls(c, p, p.loss_m, false) {
         Outcome::Stable
-    } else if !falls(c, p, p.loss_m - HELP_REACH_M, false) {
+    } else if p.plant == PlantKind::Lip && !falls(c, p, p.loss_m - HELP_REACH_M, false) {
         Outcome::Helped
     } else {
         Outcome::Fell
@@ -413,8 +442,11 @@ pub fn default_jobs() -> usize {
 
 /// Checks the arguments into a protocol and grid.
 pub fn prepare(a: &StabilityArgs) -> Result<(Protocol, Vec<f64>, Vec<f64>), String> {
-    if a.plant == PlantKind::Rapier {
-        return Err("--plant rapier: the full-body plant is not available yet for the stability map; use --plant lip".into());
+    if a.plant == PlantKind::Rapier && (a.loss != 0.0 || a.critical_cop_loss) {
+        return Err(
+            "--plant rapier: --loss and --critical-cop-loss are reduced-plant settings (the full body's feet are its own)"
+                .into(),
+        );
     }
     let levels = parse_range(&a.levels, "levels")?;
     let lengths = parse_range(&a.lengths, "lengths")?;
@@ -435,6 +467,7 @@ pub fn prepare(a: &StabilityArgs) -> Result<(Protocol, Vec<f64>, Vec<f64>), Stri
             start_s: a.start,
             steps: a.steps,
             loss_m: a.loss,
+            plant: a.plant,
         },
         levels,
         lengths,
@@ -519,6 +552,7 @@ mod tests {
             start_s: 0.0,
             steps: 10,
             loss_m: 0.0,
+            plant: PlantKind::Lip,
         };
         let c = |level, length_s| Cell {
             strategy: StrategyArg::Op,

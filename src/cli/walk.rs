@@ -23,8 +23,55 @@ use super::records::{phase_name, time_ns, SensorsRecord, TickRecord};
 pub enum PlantKind {
     /// The reduced plant: LIP with the CoP saturated to the feet.
     Lip,
-    /// The full-body rapier3d plant (not wired to the controller yet).
+    /// The full-body rapier3d plant (the executive's walk law in-process).
     Rapier,
+}
+
+impl PlantKind {
+    /// `lip` or `rapier`.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlantKind::Lip => "lip",
+            PlantKind::Rapier => "rapier",
+        }
+    }
+}
+
+/// A file of the project's `assets/`: under the working directory when it
+/// has one, else in the source tree this binary was built from.
+pub fn asset(relative: &str) -> PathBuf {
+    let here = PathBuf::from(relative);
+    if here.exists() {
+        here
+    } else {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(relative)
+    }
+}
+
+/// The robot's model and nominal gait, for the full-body plant.
+pub fn full_body() -> Result<(rehab_core::kinematics::Model, rehab_hal::NominalGait), String> {
+    let urdf = asset("assets/atalante.urdf");
+    let model =
+        rehab_hal::load_model_file(&urdf).map_err(|e| format!("{}: {e}", urdf.display()))?;
+    let csv = asset("assets/gait/nominal.csv");
+    let gait =
+        rehab_hal::NominalGait::read_csv(&csv).map_err(|e| format!("{}: {e}", csv.display()))?;
+    Ok((model, gait))
+}
+
+/// Runs the walk of `cfg` on `plant`, with an observer per tick.
+pub fn run_on(
+    plant: PlantKind,
+    cfg: &WalkConfig,
+    on_tick: &mut dyn FnMut(&TickData<'_>),
+) -> Result<WalkReport, String> {
+    match plant {
+        PlantKind::Lip => run_walk_with(cfg, on_tick),
+        PlantKind::Rapier => {
+            let (model, gait) = full_body()?;
+            rehab_sim::rapier::run_full_body_walk_with(cfg, &model, &gait, on_tick)
+        }
+    }
 }
 
 /// TR or OP on the command line.
@@ -55,7 +102,7 @@ impl StrategyArg {
 
 #[derive(Args, Clone, Debug)]
 pub struct WalkArgs {
-    /// Plant: `lip` (reduced) or `rapier` (full body, not available yet).
+    /// Plant: `lip` (reduced) or `rapier` (full body).
     #[arg(long, value_enum, default_value_t = PlantKind::Lip)]
     pub plant: PlantKind,
     /// Reference strategy.
@@ -115,10 +162,16 @@ impl WalkSpec {
         }
     }
 
-    /// The reduced plant's walk, or why not.
+    /// The walk's configuration, or why not. On the full-body plant the
+    /// gait and the controller's parameters are the nominal gait's and the
+    /// walk law's (see `rehab_sim::rapier::run_full_body_walk`), and no
+    /// reachable-CoP loss applies.
     pub fn config(&self) -> Result<WalkConfig, String> {
-        if self.plant == PlantKind::Rapier {
-            return Err("--plant rapier: the full-body plant is not available yet for walks; use --plant lip".to_string());
+        if self.plant == PlantKind::Rapier && (self.loss_m != 0.0 || self.planner_aware) {
+            return Err(
+                "--plant rapier: the full body's feet are its own; --loss and --planner-aware are reduced-plant settings"
+                    .to_string(),
+            );
         }
         if self.steps == 0 || self.steps > MAX_STEPS {
             return Err(format!(
@@ -160,7 +213,7 @@ impl WalkSpec {
     /// The metadata of a log of this walk.
     pub fn metadata(&self) -> BTreeMap<String, String> {
         let mut m = BTreeMap::new();
-        m.insert("plant".into(), "lip".into());
+        m.insert("plant".into(), self.plant.name().into());
         m.insert("strategy".into(), self.strategy.name().into());
         m.insert("steps".into(), self.steps.to_string());
         m.insert("profile".into(), self.profile.clone());
@@ -179,11 +232,13 @@ impl WalkSpec {
             "tr" => StrategyArg::Tr,
             s => return Err(format!("log metadata: unknown strategy '{s}'")),
         };
-        if get("plant")? != "lip" {
-            return Err("log metadata: only lip-plant logs can be replayed".into());
-        }
+        let plant = match get("plant")?.as_str() {
+            "lip" => PlantKind::Lip,
+            "rapier" => PlantKind::Rapier,
+            p => return Err(format!("log metadata: unknown plant '{p}'")),
+        };
         Ok(Self {
-            plant: PlantKind::Lip,
+            plant,
             strategy,
             steps: get("steps")?
                 .parse()
@@ -207,6 +262,7 @@ pub fn fall_reason(f: &Option<FallReason>) -> Option<String> {
             format!("final_capture: DCM {d:.4} m outside the feet at the end")
         }
         FallReason::Diverged => "diverged: DCM more than 0.5 m from the support".to_string(),
+        FallReason::Body => "body: pelvis tilted over 45 deg or below 0.5 m".to_string(),
     })
 }
 
@@ -381,7 +437,7 @@ pub fn walk(
         None => None,
     };
     let nominal = cfg.gait.single_support_s;
-    let report = run_walk_with(&cfg, &mut |d| {
+    let report = run_on(spec.plant, &cfg, &mut |d| {
         if let Some(s) = sink.as_mut() {
             s.tick(d);
         }
@@ -405,7 +461,7 @@ pub fn walk(
 /// The `--json` summary.
 pub fn summary_json(spec: &WalkSpec, r: &WalkReport) -> serde_json::Value {
     serde_json::json!({
-        "plant": "lip",
+        "plant": spec.plant.name(),
         "strategy": spec.strategy.name(),
         "profile": spec.profile,
         "loss_m": spec.loss_m,
@@ -483,9 +539,10 @@ mod tests {
 
     #[test]
     fn bad_arguments_are_explained() {
-        assert!(spec(&["--plant", "rapier"])
+        assert!(spec(&["--plant", "rapier"]).is_ok());
+        assert!(spec(&["--plant", "rapier", "--loss", "0.01"])
             .unwrap_err()
-            .contains("not available yet"));
+            .contains("feet are its own"));
         assert!(spec(&["--plant", "mujoco"]).is_err());
         assert!(spec(&["--strategy", "fast"]).is_err());
         assert!(spec(&["--steps", "0"]).unwrap_err().contains("--steps"));

@@ -34,13 +34,15 @@ use crate::msg::{JointCommand, JointState};
 /// Sample period of the swing path handed to the controller (s).
 pub const PATH_SAMPLE_S: f64 = 0.01;
 
-/// The seed's injected target rate: `level` for the first `length_s` of
-/// every single support, 1 elsewhere.
+/// The seed's injected target rate: `level` from `start_s` for
+/// `length_s` into every single support, 1 elsewhere.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InjectedRate {
     /// Rate during the drop (1 = nominal velocity).
     pub level: f64,
-    /// Length of the drop from the start of each single support (s).
+    /// Start of the drop from the start of each single support (s).
+    pub start_s: f64,
+    /// Length of the drop (s).
     pub length_s: f64,
 }
 
@@ -48,12 +50,13 @@ impl InjectedRate {
     /// The nominal rate throughout.
     pub const NOMINAL: Self = Self {
         level: 1.0,
+        start_s: 0.0,
         length_s: 0.0,
     };
 
     /// The rate at `phase_time_s` into a single support.
     pub fn rate(&self, phase_time_s: f64) -> f64 {
-        if phase_time_s < self.length_s {
+        if phase_time_s >= self.start_s && phase_time_s < self.start_s + self.length_s {
             self.level
         } else {
             1.0
@@ -158,6 +161,25 @@ fn left_path(gait: &NominalGait) -> Vec<[f64; LEG_JOINTS]> {
         .collect()
 }
 
+/// The controller a [`WalkLaw`] of `plan` on `gait` runs (its default
+/// parameters with the plan's strategy, the staggered stance, the gait's
+/// swing leg as the path): a replay of a full-body log builds the same one.
+///
+/// # Errors
+/// See [`WalkLawError`].
+pub fn walk_controller(gait: &NominalGait, plan: &WalkPlan) -> Result<Controller, WalkLawError> {
+    let cycle = periodic_cycle(&gait.params).map_err(|e| WalkLawError::Cycle(e.to_string()))?;
+    let params = ControllerParams {
+        strategy: plan.strategy,
+        stance: Stance::Staggered,
+        ..ControllerParams::default()
+    };
+    let path = left_path(gait);
+    let every = (PATH_SAMPLE_S * gait.rate_hz).round().max(1.0);
+    Controller::new(&cycle, plan.steps, &path, every / gait.rate_hz, params)
+        .map_err(|e| WalkLawError::Controller(e.to_string()))
+}
+
 impl WalkLaw {
     /// The walk of `plan` on `gait` with `gains` and the controller's
     /// default parameters (its strategy set by the plan).
@@ -171,16 +193,8 @@ impl WalkLaw {
         gains: WalkGains,
     ) -> Result<Self, WalkLawError> {
         let stance = gait.staggered_stance().ok_or(WalkLawError::NoStance)?;
-        let cycle = periodic_cycle(&gait.params).map_err(|e| WalkLawError::Cycle(e.to_string()))?;
-        let params = ControllerParams {
-            strategy: plan.strategy,
-            stance: Stance::Staggered,
-            ..ControllerParams::default()
-        };
-        let path = left_path(gait);
-        let every = (PATH_SAMPLE_S * gait.rate_hz).round().max(1.0);
-        let controller = Controller::new(&cycle, plan.steps, &path, every / gait.rate_hz, params)
-            .map_err(|e| WalkLawError::Controller(e.to_string()))?;
+        let controller = walk_controller(gait, &plan)?;
+        let params = *controller.params();
         let walk =
             WholeBodyWalk::new(gains, controller, stance.q_rad).map_err(WalkLawError::Walk)?;
         Ok(Self {

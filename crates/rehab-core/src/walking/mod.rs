@@ -236,6 +236,8 @@ pub struct WholeBodyWalk {
     hold_yaw: bool,
     /// `u_d` through the filter of [`WalkGains::desired_cop_filter_s`].
     filtered_cop_m: Option<[f64; 2]>,
+    /// The controller's inputs of the last tick.
+    sensors: Sensors,
 }
 
 fn other(side: Side) -> Side {
@@ -305,6 +307,7 @@ impl WholeBodyWalk {
             swing: None,
             hold_yaw: false,
             filtered_cop_m: None,
+            sensors: Sensors::default(),
         })
     }
 
@@ -319,6 +322,16 @@ impl WholeBodyWalk {
     /// The controller (schedule, path, telemetry).
     pub fn controller(&self) -> &Controller {
         &self.controller
+    }
+
+    /// The controller's inputs of the last tick.
+    pub fn sensors(&self) -> &Sensors {
+        &self.sensors
+    }
+
+    /// The controller's outputs of the last tick.
+    pub fn commands(&self) -> &Commands {
+        &self.commands
     }
 
     /// The gains.
@@ -470,6 +483,7 @@ impl WholeBodyWalk {
             cop: e.cop_m.unwrap_or([f64::NAN; 2]),
             injected_rate,
         };
+        self.sensors = sensors;
         self.controller.tick(&sensors, &mut self.commands);
         let tel = *self.controller.telemetry();
         out.telemetry = tel;

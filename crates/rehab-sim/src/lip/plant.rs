@@ -60,6 +60,10 @@ pub enum FallReason {
     FinalCapture(f64),
     /// The DCM went further than 0.5 m from the support.
     Diverged,
+    /// The full-body plant fell: pelvis tilt above 45 deg or the pelvis
+    /// below 0.5 m ([`crate::rapier::FALL_TILT_RAD`],
+    /// [`crate::rapier::FALL_PELVIS_HEIGHT_M`]).
+    Body,
 }
 
 /// The reduced plant.

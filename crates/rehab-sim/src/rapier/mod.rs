@@ -19,6 +19,7 @@ mod plant;
 mod posture;
 mod served;
 mod state;
+mod walk;
 
 pub use config::{
     ContactSoftness, FootBox, PlantConfig, SensorNoise, GRAVITY_M_S2, MAX_SENSOR_DELAY_TICKS,
@@ -32,3 +33,4 @@ pub use plant::FullBodyPlant;
 pub use posture::{standing_posture, STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M};
 pub use served::{device_server_config, stance_config, standing_plant, ScheduledPush, ServedPlant};
 pub use state::{is_fallen, Imu, PlantState, FALL_PELVIS_HEIGHT_M, FALL_TILT_RAD};
+pub use walk::{run_full_body_walk, run_full_body_walk_with};

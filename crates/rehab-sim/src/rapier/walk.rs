@@ -1,0 +1,272 @@
+//! A whole walk of the seed's controller on the full-body rapier plant:
+//! the executive's walk law ([`WalkLaw`]: `Controller::tick` inside the
+//! whole-body walk of `rehab_core::walking`) and the plant in lockstep,
+//! in-process, with the reduced plant's configuration and report types
+//! ([`WalkConfig`], [`WalkReport`], [`TickData`]), so that `rehab walk`,
+//! `rehab stability` and their logs and figures take either plant.
+//!
+//! The plant starts in the nominal gait's staggered stance. Each tick the
+//! plant applies what its server would: the command's PD plus feed-forward
+//! within the efforts, plus the patient's torque on the swing leg
+//! ([`Patient::torque`], left-leg convention, mirrored for the right leg).
+//! A fall is the plant's own criterion ([`FallReason::Body`]: pelvis tilt
+//! above 45 deg or pelvis below 0.5 m). The reduced plant's figures of a
+//! tick: the true CoM state (m, m/s), the measured CoP (m), the bounding
+//! box of the soles in contact (m).
+
+use std::time::Instant;
+
+use nalgebra::Point3;
+use rehab_core::gait::PhaseKind;
+use rehab_core::kinematics::{mirror_leg, Model, Side, JOINT_COUNT, LEG_JOINTS};
+use rehab_core::walking::WalkGains;
+use rehab_hal::device::DEVICE_EFFORT_NM;
+use rehab_hal::exec::{ControlLaw, LawStep};
+use rehab_hal::msg::{JointCommand, JointState};
+use rehab_hal::plant_side::Actuated;
+use rehab_hal::walk_law::{InjectedRate, WalkLaw, WalkPlan};
+use rehab_hal::NominalGait;
+
+use super::{joint_pd, stance_config, FullBodyPlant, PlantState, ServedPlant};
+use crate::lip::{FallReason, Patient, PlantSample, StepRecord, TickData, WalkConfig, WalkReport};
+
+/// The walk plan of `cfg` for the walk law.
+fn plan_of(cfg: &WalkConfig) -> WalkPlan {
+    WalkPlan {
+        steps: cfg.steps,
+        strategy: cfg.strategy,
+        rate: match &cfg.patient {
+            Patient::Nominal => Some(InjectedRate::NOMINAL),
+            Patient::Injected(w) => Some(InjectedRate {
+                level: w.level,
+                start_s: w.start_s,
+                length_s: w.length_s,
+            }),
+            Patient::Torque { .. } => None,
+        },
+        hold_s: 1.0,
+    }
+}
+
+/// Bounding box `[min_x, min_y, max_x, max_y]` of the soles in contact
+/// (m, world), from the plant's foot poses; the last box when none is.
+fn contact_box(plant: &FullBodyPlant, state: &PlantState, last: [f64; 4]) -> [f64; 4] {
+    let foot = plant.config().foot;
+    let poses = plant.body_poses();
+    let model = plant.model();
+    let mut b = [
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    for side in [Side::Left, Side::Right] {
+        if !state.feet[side.index()].in_contact {
+            continue;
+        }
+        let body = side.first_joint() + LEG_JOINTS;
+        let sole = poses[body] * model.sole_in_foot(side);
+        for (x, y) in [
+            (foot.x_min_m, -foot.half_width_m),
+            (foot.x_min_m, foot.half_width_m),
+            (foot.x_max_m, -foot.half_width_m),
+            (foot.x_max_m, foot.half_width_m),
+        ] {
+            let p = sole.transform_point(&Point3::new(x, y, 0.0));
+            b = [b[0].min(p.x), b[1].min(p.y), b[2].max(p.x), b[3].max(p.y)];
+        }
+    }
+    if b[0].is_finite() {
+        b
+    } else {
+        last
+    }
+}
+
+/// Runs the walk of `cfg` on `model` with the nominal `gait`; see the module
+/// docs. `cfg.gait` and `cfg.controller` are not used (the gait's figures
+/// and the walk law's parameters are), and a reachable-CoP loss is refused:
+/// the full body's feet are its own.
+///
+/// # Errors
+/// A refused configuration or a plant that cannot be built, as text.
+pub fn run_full_body_walk_with(
+    cfg: &WalkConfig,
+    model: &Model,
+    gait: &NominalGait,
+    on_tick: &mut dyn FnMut(&TickData<'_>),
+) -> Result<WalkReport, String> {
+    if cfg.reachable_loss_m != 0.0 {
+        return Err("the full-body plant takes no reachable-CoP loss".into());
+    }
+    let mut law =
+        WalkLaw::new(model, gait, plan_of(cfg), WalkGains::default()).map_err(|e| e.to_string())?;
+    let plant =
+        FullBodyPlant::new(model, &stance_config(law.stance())).map_err(|e| e.to_string())?;
+    let dt = plant.config().dt_s;
+    let mut served = ServedPlant::new(plant, Vec::new());
+    let mut state = JointState::default();
+    let mut command = JointCommand::default();
+    let mut report = WalkReport {
+        steps_completed: 0,
+        fall: None,
+        steps: Vec::with_capacity(cfg.steps),
+        max_cop_excess_m: 0.0,
+        ticks: 0,
+        tick_median_ns: 0,
+        tick_max_ns: 0,
+        fallback_ticks: 0,
+        telemetry: Vec::new(),
+    };
+    let limit = 4.0 * law.walk().controller().schedule().duration() + 10.0;
+    let mut times = Vec::with_capacity((limit / dt) as usize + 2);
+    let (mut ss_time, mut ss_excess) = (0.0_f64, 0.0_f64);
+    let mut support_box = [0.0; 4];
+    let mut in_single_before = false;
+    let mut phase_before = None;
+    let mut k: u64 = 0;
+    loop {
+        served.measure(&mut state);
+        state.sequence = k + 1;
+        if k == 0 {
+            law.start(&state);
+            if let Some(e) = law.start_error() {
+                return Err(format!("walk start: {e}"));
+            }
+        }
+        let t0 = Instant::now();
+        let step = law.step(&state, &mut command);
+        times.push(t0.elapsed().as_nanos() as u64);
+        let measured = served.plant().state();
+        let mut tau = joint_pd(
+            &command.kp_nm_rad,
+            &command.kd_nm_s_rad,
+            &command.position_rad,
+            &command.velocity_rad_s,
+            &measured,
+        );
+        let walk = law.walk();
+        let tel = *walk.controller().telemetry();
+        let commands = *walk.commands();
+        if let Some(side) = commands.swing {
+            let o = side.first_joint();
+            let qd: [f64; LEG_JOINTS] =
+                std::array::from_fn(|j| measured.joint_velocities_rad_s[o + j]);
+            let right = side == Side::Right;
+            let qd = if right { mirror_leg(&qd) } else { qd };
+            let path = walk.controller().path();
+            let at = path.evaluate(tel.sigma);
+            let speed = path
+                .nominal_velocity(at.time_s)
+                .iter()
+                .map(|v| v * v)
+                .sum::<f64>()
+                .sqrt();
+            let p = cfg.patient.torque(tel.step, &at.tangent, speed, &qd);
+            let p = if right { mirror_leg(&p) } else { p };
+            for (j, pj) in p.iter().enumerate() {
+                tau[o + j] += pj;
+            }
+        }
+        for (j, t) in tau.iter_mut().enumerate().take(JOINT_COUNT) {
+            let e = DEVICE_EFFORT_NM[j];
+            *t = (*t + command.feedforward_nm[j]).clamp(-e, e);
+        }
+        if tel.flags
+            & (rehab_core::controller::flags::PLANNER_FALLBACK
+                | rehab_core::controller::flags::DOUBLE_SUPPORT_FALLBACK)
+            != 0
+        {
+            report.fallback_ticks += 1;
+        }
+        report.max_cop_excess_m = report.max_cop_excess_m.max(tel.reference_cop_excess_m);
+        let sensors = *walk.sensors();
+        let phase = walk.controller().current_phase().copied();
+        served.step(&tau);
+        k += 1;
+        let truth = served.plant().true_state().clone();
+        support_box = contact_box(served.plant(), &truth, support_box);
+        let cop = truth.cop_world_m().map_or([f64::NAN; 2], |c| [c[0], c[1]]);
+        let sample = PlantSample {
+            com: [
+                truth.com_position_m[0],
+                truth.com_position_m[1],
+                truth.com_velocity_m_s[0],
+                truth.com_velocity_m_s[1],
+            ],
+            cop,
+            support_box,
+        };
+        if cfg.record {
+            report.telemetry.push((tel, sample));
+        }
+        let in_single = tel.phase == Some(PhaseKind::Single);
+        if in_single {
+            ss_time += dt;
+            ss_excess = ss_excess.max(tel.reference_cop_excess_m);
+        }
+        // End of a single support: the true CoM state against the nominal
+        // end state of the phase that ended.
+        let mut step_done = None;
+        if in_single_before && !in_single {
+            if let Some(p) = phase_before {
+                let p: rehab_core::gait::Phase = p;
+                let nominal = p.terminal.to_array();
+                let pos = p.to_world([nominal[0], nominal[1]]);
+                let want = [pos[0], pos[1], nominal[2], nominal[3]];
+                let err = sample
+                    .com
+                    .iter()
+                    .zip(want)
+                    .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+                let record = StepRecord {
+                    step: p.step,
+                    support: p.support,
+                    duration_s: ss_time,
+                    end_state_error: err,
+                    max_cop_excess_m: ss_excess,
+                };
+                report.steps.push(record);
+                report.steps_completed += 1;
+                step_done = Some(record);
+            }
+            ss_time = 0.0;
+            ss_excess = 0.0;
+        }
+        in_single_before = in_single;
+        if in_single {
+            phase_before = phase;
+        }
+        if truth.fallen {
+            report.fall = Some(FallReason::Body);
+        }
+        on_tick(&TickData {
+            sensors: &sensors,
+            commands: &commands,
+            telemetry: &tel,
+            plant: sample,
+            fall: report.fall,
+            step_done,
+        });
+        if report.fall.is_some() || step == LawStep::Finished || truth.time_s >= limit {
+            break;
+        }
+    }
+    report.ticks = times.len();
+    report.tick_max_ns = times.iter().copied().max().unwrap_or(0);
+    times.sort_unstable();
+    report.tick_median_ns = times.get(times.len() / 2).copied().unwrap_or(0);
+    Ok(report)
+}
+
+/// [`run_full_body_walk_with`] without an observer.
+///
+/// # Errors
+/// See [`run_full_body_walk_with`].
+pub fn run_full_body_walk(
+    cfg: &WalkConfig,
+    model: &Model,
+    gait: &NominalGait,
+) -> Result<WalkReport, String> {
+    run_full_body_walk_with(cfg, model, gait, &mut |_| {})
+}
