@@ -203,6 +203,12 @@ fn the_full_body_plant_walks_one_step_logged_and_its_map_tells_one_from_two() {
         "{}",
         bytes.len()
     );
+    // The controller re-run on the logged sensors gives the logged outputs.
+    let o = rehab(&["replay", log.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["max_abs_diff"], 0.0, "{r}");
+    assert!(r["ticks"].as_u64().unwrap() > 3000, "{r}");
     // The stability protocol on the full body: a one-step walk holds, a
     // two-step walk falls (docs/controller.md): the map says so cell by cell.
     for (steps, want) in [("1", "stable"), ("2", "fell")] {
