@@ -43,11 +43,30 @@ kill -INT "$plant"; wait "$plant" || true
 echo "in out/processes: plant.jsonl (plant events), exec.mcap (executive log), check.json (conformance)"
 
 echo
-echo "== 5. Figures"
+echo "== 5. The seed's controller on the full body: one step over iceoryx2, then the 10-step walk in-process"
+# The walk law (Controller::tick inside the whole-body walk: planner, guides,
+# DCM admittance, SoT1/SoT2) in the executive; the plant starts in the gait's
+# staggered stance. One step is what the full body holds today.
+ns="walk-$$"
+./target/release/rehab-sim --namespace "$ns" --stance staggered > out/processes/walk_plant.jsonl &
+plant=$!
+./target/release/rehab-exec --namespace "$ns" --law walk --steps 1 \
+  --log out/processes/walk_exec.mcap | tee out/processes/walk_exec.jsonl
+kill -INT "$plant"; wait "$plant" || true
+# The 10-step walk on the full body, logged: it falls in the second or third
+# step (docs/controller.md, "Whole-body walk"); the figures show where.
+mkdir -p out/rapier
+$bin walk --plant rapier --strategy op --steps 10 --log out/rapier/op_nominal.mcap --json \
+  > out/rapier/op_nominal.json
+echo "summary: out/rapier/op_nominal.json"
+
+echo
+echo "== 6. Figures"
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
 .venv/bin/pip install --quiet --disable-pip-version-check -r python/requirements-test.txt
 .venv/bin/pip install --quiet --disable-pip-version-check --force-reinstall --no-deps .
 .venv/bin/python -m rehab.figures out --out out/figures
-echo "figures in out/figures"
+.venv/bin/python -m rehab.figures out/rapier --out out/figures/rapier
+echo "figures in out/figures (reduced plant) and out/figures/rapier (full body)"
