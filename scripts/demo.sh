@@ -33,10 +33,10 @@ ns="demo-$$"
 # The balance law (DCM admittance + the stack of tasks SoT1) in the executive,
 # a 50 N push of 0.2 s at the pelvis 1 s in; then the conformance checker.
 mkdir -p out/processes
-./target/release/rehab-sim --namespace "$ns" --push-n 50,0,0 --push-at-s 1.0 --push-s 0.2 \
+./target/release/rehab-sim --namespace "$ns" --push-n 50,0,0 --push-at-s 1.0 --push-s 0.2 --realtime-priority 50 \
   > out/processes/plant.jsonl &
 plant=$!
-./target/release/rehab-exec --namespace "$ns" --law balance --duration-s 3 \
+./target/release/rehab-exec --namespace "$ns" --law balance --duration-s 3 --realtime-priority 50 \
   --log out/processes/exec.mcap | tee out/processes/exec.json
 ./target/release/rehab-hal check --namespace "$ns" --states 1000 | tee out/processes/check.json
 kill -INT "$plant"; wait "$plant" || true
@@ -48,9 +48,10 @@ echo "== 5. The seed's controller on the full body: one step over iceoryx2, then
 # DCM admittance, SoT1/SoT2) in the executive; the plant starts in the gait's
 # staggered stance. One step is what the full body holds today.
 ns="walk-$$"
-./target/release/rehab-sim --namespace "$ns" --stance staggered > out/processes/walk_plant.jsonl &
+./target/release/rehab-sim --namespace "$ns" --stance staggered --realtime-priority 50 \
+  > out/processes/walk_plant.jsonl &
 plant=$!
-./target/release/rehab-exec --namespace "$ns" --law walk --steps 1 \
+./target/release/rehab-exec --namespace "$ns" --law walk --steps 1 --realtime-priority 50 \
   --log out/processes/walk_exec.mcap | tee out/processes/walk_exec.jsonl
 kill -INT "$plant"; wait "$plant" || true
 # The 10-step walk on the full body, logged: it falls in the second or third
