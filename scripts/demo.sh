@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # The main job, from a fresh checkout: the planner demo, then a 10-step
-# patient-driven walk on the reduced plant (the best simulator wired to the
-# controller today), logged to out/walk.mcap, with the seed's figures; then
-# the full-body rapier plant and the executive as two processes over iceoryx2.
+# patient-driven walk on the reduced plant (the simulator on which the
+# controller holds a whole walk today), logged to out/walk.mcap, with the
+# seed's figures; then the full-body rapier plant and the executive as two
+# processes over iceoryx2: the balance law under a push, and the walking
+# controller for one step; then the 10-step walk on the full body (it falls
+# in the second or third step, docs/controller.md) with its figures.
 # Installs what it needs: a release build, and a .venv with the Python side.
 set -euo pipefail
 cd "$(dirname "$0")/.."
