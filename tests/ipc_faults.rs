@@ -318,22 +318,18 @@ fn the_balance_law_over_iceoryx2_rejects_a_50_n_push() {
     assert!(f(summary, "pelvis_tilt_rad") < 0.05, "{summary}");
 }
 
-#[test]
-fn the_walk_law_over_iceoryx2_takes_a_step_and_stands() {
-    let _serial = serial();
-    let ns = namespace("walk");
-    // The seed's controller (Controller::tick inside the whole-body walk)
-    // in the executive process; the plant starts in the gait's stance. One
-    // step: the one the full body holds today (docs/controller.md).
+/// The plant in the gait's staggered stance with a command deadline of
+/// `deadline_ms`, ready, and an executive walking one step on it.
+fn one_step_walk(ns: &str, deadline_ms: &str) -> (Proc, Proc) {
     let mut plant = Proc::spawn(
         "rehab-sim",
         &[
             "--namespace",
-            &ns,
+            ns,
             "--stance",
             "staggered",
             "--deadline-ms",
-            "50",
+            deadline_ms,
         ],
     );
     plant.wait_for("event", "ready", LONG).expect("plant ready");
@@ -341,7 +337,7 @@ fn the_walk_law_over_iceoryx2_takes_a_step_and_stands() {
         "rehab-exec",
         &[
             "--namespace",
-            &ns,
+            ns,
             "--law",
             "walk",
             "--steps",
@@ -350,6 +346,17 @@ fn the_walk_law_over_iceoryx2_takes_a_step_and_stands() {
             "50",
         ],
     );
+    (plant, exec)
+}
+
+#[test]
+fn the_walk_law_over_iceoryx2_takes_a_step_and_stands() {
+    let _serial = serial();
+    let ns = namespace("walk");
+    // The seed's controller (Controller::tick inside the whole-body walk)
+    // in the executive process; the plant starts in the gait's stance. One
+    // step: the one the full body holds today (docs/controller.md).
+    let (plant, exec) = one_step_walk(&ns, "50");
     let (code, lines) = exec.finish(LONG);
     let summary = lines.last().expect("executive summary").clone();
     assert_eq!(code, Some(0), "{summary}");
@@ -382,21 +389,7 @@ fn the_walk_law_over_iceoryx2_takes_a_step_and_stands() {
 fn an_executive_killed_mid_step_gets_damping_within_5_ms() {
     let _serial = serial();
     let ns = namespace("killstep");
-    let mut plant = Proc::spawn("rehab-sim", &["--namespace", &ns, "--stance", "staggered"]);
-    plant.wait_for("event", "ready", LONG).expect("plant ready");
-    let mut exec = Proc::spawn(
-        "rehab-exec",
-        &[
-            "--namespace",
-            &ns,
-            "--law",
-            "walk",
-            "--steps",
-            "1",
-            "--late-limit-ms",
-            "50",
-        ],
-    );
+    let (mut plant, mut exec) = one_step_walk(&ns, "2");
     exec.wait_for("phase", "Single", LONG)
         .expect("the executive reaches the single support");
     std::thread::sleep(Duration::from_millis(100));

@@ -19,7 +19,7 @@ use rehab_hal::msg::{JointCommand, JointState};
 use rehab_hal::plant_side::Actuated;
 use rehab_hal::walk_law::{InjectedRate, Landing, WalkLaw, WalkPlan};
 use rehab_hal::NominalGait;
-use rehab_sim::rapier::{joint_pd, stance_config, FullBodyPlant, ServedPlant};
+use rehab_sim::rapier::{command_torque, stance_config, FullBodyPlant, ServedPlant};
 
 /// What a walk measured.
 #[derive(Debug, Default)]
@@ -106,17 +106,7 @@ fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run 
         let step = law.step(&state, &mut command);
         let measured = served.plant().state();
         // The plant server's law: PD plus feed-forward, within the efforts.
-        let mut tau = joint_pd(
-            &command.kp_nm_rad,
-            &command.kd_nm_s_rad,
-            &command.position_rad,
-            &command.velocity_rad_s,
-            &measured,
-        );
-        for (j, t) in tau.iter_mut().enumerate() {
-            let e = rehab_hal::device::DEVICE_EFFORT_NM[j];
-            *t = (*t + command.feedforward_nm[j]).clamp(-e, e);
-        }
+        let tau = command_torque(&command, &measured);
         let truth = served.plant().true_state().clone();
         if trace {
             if let Some(o) = law.last_output().filter(|o| o.landed.is_some()) {

@@ -265,21 +265,7 @@ pub fn run_walk_with(
         // End of a single support: compare with the nominal end state.
         if in_single && ctrl.current_phase().map(|p| p.kind) != Some(PhaseKind::Single) {
             if let Some(p) = phase {
-                let nominal = p.terminal.to_array();
-                let pos = p.to_world([nominal[0], nominal[1]]);
-                let want = [pos[0], pos[1], nominal[2], nominal[3]];
-                let got = plant.state.to_array();
-                let err = got
-                    .iter()
-                    .zip(want)
-                    .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
-                let record = StepRecord {
-                    step: p.step,
-                    support: p.support,
-                    duration_s: ss_time,
-                    end_state_error: err,
-                    max_cop_excess_m: ss_excess,
-                };
+                let record = step_record(&p, &plant.state.to_array(), ss_time, ss_excess);
                 report.steps.push(record);
                 report.steps_completed += 1;
                 step_done = Some(record);
@@ -305,6 +291,32 @@ pub fn run_walk_with(
     times.sort_unstable();
     report.tick_median_ns = times.get(times.len() / 2).copied().unwrap_or(0);
     Ok(report)
+}
+
+/// The record of the single support `p` that just ended: `com` the CoM
+/// state `[x, y, vx, vy]` (m, m/s, world) against the phase's nominal end
+/// state, `duration_s` its duration, `max_cop_excess_m` its largest
+/// reference-CoP excess.
+pub fn step_record(
+    p: &rehab_core::gait::Phase,
+    com: &[f64; 4],
+    duration_s: f64,
+    max_cop_excess_m: f64,
+) -> StepRecord {
+    let nominal = p.terminal.to_array();
+    let pos = p.to_world([nominal[0], nominal[1]]);
+    let want = [pos[0], pos[1], nominal[2], nominal[3]];
+    let err = com
+        .iter()
+        .zip(want)
+        .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    StepRecord {
+        step: p.step,
+        support: p.support,
+        duration_s,
+        end_state_error: err,
+        max_cop_excess_m,
+    }
 }
 
 /// The bounding box of the plant's reachable support, without allocating.

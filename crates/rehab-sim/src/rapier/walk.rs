@@ -28,7 +28,24 @@ use rehab_hal::walk_law::{InjectedRate, WalkLaw, WalkPlan};
 use rehab_hal::NominalGait;
 
 use super::{joint_pd, stance_config, FullBodyPlant, PlantState, ServedPlant};
-use crate::lip::{FallReason, Patient, PlantSample, StepRecord, TickData, WalkConfig, WalkReport};
+use crate::lip::{step_record, FallReason, Patient, PlantSample, TickData, WalkConfig, WalkReport};
+
+/// What the plant server applies for a `Run` PD command on the measured
+/// state: `Kp (q* - q) + Kd (q*' - q') + tau_ff`, within the efforts (N m).
+pub fn command_torque(command: &JointCommand, measured: &PlantState) -> [f64; JOINT_COUNT] {
+    let mut tau = joint_pd(
+        &command.kp_nm_rad,
+        &command.kd_nm_s_rad,
+        &command.position_rad,
+        &command.velocity_rad_s,
+        measured,
+    );
+    for (j, t) in tau.iter_mut().enumerate() {
+        let e = DEVICE_EFFORT_NM[j];
+        *t = (*t + command.feedforward_nm[j]).clamp(-e, e);
+    }
+    tau
+}
 
 /// The walk plan of `cfg` for the walk law.
 fn plan_of(cfg: &WalkConfig) -> WalkPlan {
@@ -138,13 +155,7 @@ pub fn run_full_body_walk_with(
         let step = law.step(&state, &mut command);
         times.push(t0.elapsed().as_nanos() as u64);
         let measured = served.plant().state();
-        let mut tau = joint_pd(
-            &command.kp_nm_rad,
-            &command.kd_nm_s_rad,
-            &command.position_rad,
-            &command.velocity_rad_s,
-            &measured,
-        );
+        let mut tau = [0.0; JOINT_COUNT];
         let walk = law.walk();
         let tel = *walk.controller().telemetry();
         let commands = *walk.commands();
@@ -168,9 +179,10 @@ pub fn run_full_body_walk_with(
                 tau[o + j] += pj;
             }
         }
-        for (j, t) in tau.iter_mut().enumerate().take(JOINT_COUNT) {
+        let drive = command_torque(&command, &measured);
+        for (j, t) in tau.iter_mut().enumerate() {
             let e = DEVICE_EFFORT_NM[j];
-            *t = (*t + command.feedforward_nm[j]).clamp(-e, e);
+            *t = (*t + drive[j]).clamp(-e, e);
         }
         if tel.flags
             & (rehab_core::controller::flags::PLANNER_FALLBACK
@@ -210,22 +222,7 @@ pub fn run_full_body_walk_with(
         let mut step_done = None;
         if in_single_before && !in_single {
             if let Some(p) = phase_before {
-                let p: rehab_core::gait::Phase = p;
-                let nominal = p.terminal.to_array();
-                let pos = p.to_world([nominal[0], nominal[1]]);
-                let want = [pos[0], pos[1], nominal[2], nominal[3]];
-                let err = sample
-                    .com
-                    .iter()
-                    .zip(want)
-                    .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
-                let record = StepRecord {
-                    step: p.step,
-                    support: p.support,
-                    duration_s: ss_time,
-                    end_state_error: err,
-                    max_cop_excess_m: ss_excess,
-                };
+                let record = step_record(&p, &sample.com, ss_time, ss_excess);
                 report.steps.push(record);
                 report.steps_completed += 1;
                 step_done = Some(record);
