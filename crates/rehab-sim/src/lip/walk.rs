@@ -98,6 +98,15 @@ pub struct WalkReport {
 }
 
 impl WalkReport {
+    /// Sets `ticks`, `tick_median_ns` and `tick_max_ns` from every tick's
+    /// controller time (ns).
+    pub fn set_tick_times(&mut self, mut times: Vec<u64>) {
+        self.ticks = times.len();
+        self.tick_max_ns = times.iter().copied().max().unwrap_or(0);
+        times.sort_unstable();
+        self.tick_median_ns = times.get(times.len() / 2).copied().unwrap_or(0);
+    }
+
     /// Whether the walk fell.
     pub fn fell(&self) -> bool {
         self.fall.is_some()
@@ -286,10 +295,7 @@ pub fn run_walk_with(
         plant.check_capture(true);
     }
     report.fall = plant.fall;
-    report.ticks = times.len();
-    report.tick_max_ns = times.iter().copied().max().unwrap_or(0);
-    times.sort_unstable();
-    report.tick_median_ns = times.get(times.len() / 2).copied().unwrap_or(0);
+    report.set_tick_times(times);
     Ok(report)
 }
 

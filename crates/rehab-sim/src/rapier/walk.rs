@@ -249,10 +249,7 @@ pub fn run_full_body_walk_with(
             break;
         }
     }
-    report.ticks = times.len();
-    report.tick_max_ns = times.iter().copied().max().unwrap_or(0);
-    times.sort_unstable();
-    report.tick_median_ns = times.get(times.len() / 2).copied().unwrap_or(0);
+    report.set_tick_times(times);
     Ok(report)
 }
 
