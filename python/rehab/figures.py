@@ -295,8 +295,14 @@ def _edges(v: List[float]) -> np.ndarray:
     return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
 
 
-def plot_stability(directory: Path, out: Optional[Path] = None) -> List[Path]:
-    """``stability.png`` (and ``critical_cop_loss.png``) from ``stability.csv``."""
+PLANT_NAMES = {"lip": "reduced plant", "rapier": "full-body plant"}
+
+
+def plot_stability(directory: Path, out: Optional[Path] = None, plant: str = "lip") -> List[Path]:
+    """``stability.png`` (and ``critical_cop_loss.png``) from ``stability.csv``;
+    ``plant`` (``lip`` or ``rapier``) names the plant in the title."""
+    if plant not in PLANT_NAMES:
+        raise ValueError(f"plant must be one of {sorted(PLANT_NAMES)}, got {plant!r}")
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
 
@@ -320,7 +326,8 @@ def plot_stability(directory: Path, out: Optional[Path] = None) -> List[Path]:
         ax.set_title(f"{'Time rescaling (TR)' if s == 'tr' else 'Online planning (OP)'}")
     handles = [Patch(facecolor=OUTCOME_COLORS[n], edgecolor="0.5", label=n) for n in names]
     fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=9)
-    fig.suptitle("Stability of 10-step walks, square wave of the target velocity in each single support (reduced plant)")
+    fig.suptitle("Stability of 10-step walks, square wave of the target velocity in each single support "
+                 f"({PLANT_NAMES[plant]})")
     fig.tight_layout(rect=(0, 0.07, 1, 0.95))
     path = out or directory / "stability.png"
     fig.savefig(path, dpi=110)
@@ -362,8 +369,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         p = argparse.ArgumentParser(prog="python -m rehab.figures stability")
         p.add_argument("dir", type=Path, help="directory with stability.csv")
         p.add_argument("--out", type=Path, default=None, help="PNG (default DIR/stability.png)")
+        p.add_argument("--plant", choices=sorted(PLANT_NAMES), default="lip", help="the plant of the map")
         a = p.parse_args(argv[1:])
-        for path in plot_stability(a.dir, a.out):
+        for path in plot_stability(a.dir, a.out, a.plant):
             print(path)
         return 0
     p = argparse.ArgumentParser(prog="python -m rehab.figures")

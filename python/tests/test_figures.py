@@ -92,6 +92,15 @@ def test_stability_map_and_critical_losses(tmp_path: Path) -> None:
     assert _is_png(tmp_path / "critical_cop_loss.png")
 
 
+def test_a_full_body_map_is_titled_for_its_plant(tmp_path: Path) -> None:
+    rows = ["strategy,level,length_s,outcome", "op,1,0.1,stable", "op,0.5,0.1,fell"]
+    (tmp_path / "stability.csv").write_text("\n".join(rows) + "\n")
+    assert figures.main(["stability", str(tmp_path), "--plant", "rapier"]) == 0
+    assert _is_png(tmp_path / "stability.png")
+    with pytest.raises(ValueError, match="plant must be one of"):
+        figures.plot_stability(tmp_path, plant="mujoco")
+
+
 def test_not_a_walk_log_is_refused(tmp_path: Path) -> None:
     with pytest.raises(ValueError):
         figures.plot_log_figures(tmp_path, tmp_path)

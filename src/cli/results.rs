@@ -689,7 +689,7 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
     stability::write_csv(&d.join("stability.csv"), &map, false)?;
     let figs = a.dir.join("figures_rapier");
     let drawn = python::figures(&[&python::arg(&logs), "--out", &python::arg(&figs)])?
-        & python::figures(&["stability", &python::arg(&d)])?;
+        & python::figures(&["stability", &python::arg(&d), "--plant", "rapier"])?;
 
     let _ = writeln!(md, "## 6. The full-body plant (rapier)\n");
     let _ = writeln!(

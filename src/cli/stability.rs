@@ -517,7 +517,12 @@ pub fn run(a: &StabilityArgs) -> Result<(), String> {
         csv.display()
     );
     if !a.no_png {
-        super::python::figures(&["stability", &super::python::arg(&a.out)])?;
+        super::python::figures(&[
+            "stability",
+            &super::python::arg(&a.out),
+            "--plant",
+            a.plant.name(),
+        ])?;
     }
     Ok(())
 }
