@@ -22,6 +22,13 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
     ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+/// A plant process started with `args`, once it is serving.
+fn ready_plant(args: &[&str]) -> Proc {
+    let mut plant = Proc::spawn("rehab-sim", args);
+    plant.wait_for("event", "ready", LONG).expect("plant ready");
+    plant
+}
+
 /// Interrupts the plant; its `summary` line and every line it printed.
 fn plant_lines(plant: Proc) -> (serde_json::Value, Vec<serde_json::Value>) {
     plant.interrupt();
@@ -48,8 +55,7 @@ fn f(v: &serde_json::Value, key: &str) -> f64 {
 fn a_killed_executive_gets_damping_within_5_ms_and_a_restarted_one_resumes() {
     let _serial = serial();
     let ns = namespace("killexec");
-    let mut plant = Proc::spawn("rehab-sim", &["--namespace", &ns]);
-    plant.wait_for("event", "ready", LONG).expect("plant ready");
+    let mut plant = ready_plant(&["--namespace", &ns]);
     let mut exec = Proc::spawn(
         "rehab-exec",
         &[
@@ -116,8 +122,7 @@ fn a_killed_plant_is_detected_within_3_ms_and_the_log_is_flushed() {
     std::fs::create_dir_all(&dir).unwrap();
     let log = dir.join("exec.mcap");
     let log_arg = log.to_string_lossy().to_string();
-    let mut plant = Proc::spawn("rehab-sim", &["--namespace", &ns]);
-    plant.wait_for("event", "ready", LONG).expect("plant ready");
+    let mut plant = ready_plant(&["--namespace", &ns]);
     let exec = Proc::spawn(
         "rehab-exec",
         &["--namespace", &ns, "--duration-s", "30", "--log", &log_arg],
@@ -163,11 +168,7 @@ fn the_conformance_checker_passes_the_simulator_and_bad_commands_are_refused() {
     // what the killed-executive test runs with.
     let deadline_ms = 4.0;
     let deadline = deadline_ms.to_string();
-    let mut plant = Proc::spawn(
-        "rehab-sim",
-        &["--namespace", &ns, "--deadline-ms", &deadline],
-    );
-    plant.wait_for("event", "ready", LONG).expect("plant ready");
+    let plant = ready_plant(&["--namespace", &ns, "--deadline-ms", &deadline]);
     let check = Proc::spawn(
         "rehab-hal",
         &[
@@ -207,20 +208,16 @@ fn a_fall_stops_the_run_with_damping() {
     // A 400 N push for 0.5 s from behind, 1 s into the run: beyond what
     // the standing PD can reject (the 15 N s push of the plant tests is
     // survived; this one is 200 N s).
-    let mut plant = Proc::spawn(
-        "rehab-sim",
-        &[
-            "--namespace",
-            &ns,
-            "--push-n",
-            "400,0,0",
-            "--push-at-s",
-            "1.0",
-            "--push-s",
-            "0.5",
-        ],
-    );
-    plant.wait_for("event", "ready", LONG).expect("plant ready");
+    let plant = ready_plant(&[
+        "--namespace",
+        &ns,
+        "--push-n",
+        "400,0,0",
+        "--push-at-s",
+        "1.0",
+        "--push-s",
+        "0.5",
+    ]);
     let exec = Proc::spawn("rehab-exec", &["--namespace", &ns, "--duration-s", "20"]);
     let (code, lines) = exec.finish(LONG);
     let summary = lines.last().expect("executive summary").clone();
@@ -242,18 +239,14 @@ fn a_fall_stops_the_run_with_damping() {
 fn the_real_time_plant_reports_its_measured_period() {
     let _serial = serial();
     let ns = namespace("realtime");
-    let mut plant = Proc::spawn(
-        "rehab-sim",
-        &[
-            "--namespace",
-            &ns,
-            "--clock",
-            "realtime",
-            "--duration-s",
-            "1.5",
-        ],
-    );
-    plant.wait_for("event", "ready", LONG).expect("plant ready");
+    let plant = ready_plant(&[
+        "--namespace",
+        &ns,
+        "--clock",
+        "realtime",
+        "--duration-s",
+        "1.5",
+    ]);
     let exec = Proc::spawn("rehab-exec", &["--namespace", &ns, "--duration-s", "1.0"]);
     let (code, lines) = exec.finish(LONG);
     assert_eq!(code, Some(0), "{lines:?}");
@@ -276,25 +269,21 @@ fn the_balance_law_over_iceoryx2_rejects_a_50_n_push() {
     // The stack-of-tasks controller (DCM admittance + SoT1) in the
     // executive process, the rapier plant in its own, a 50 N push of
     // 0.2 s at the pelvis from behind, 1 s in.
-    let mut plant = Proc::spawn(
-        "rehab-sim",
-        &[
-            "--namespace",
-            &ns,
-            "--push-n",
-            "50,0,0",
-            "--push-at-s",
-            "1.0",
-            "--push-s",
-            "0.2",
-            // This test is about balance, not the watchdog: under CI load
-            // an answer can be 16 ms late, and a 2 ms deadline would damp
-            // (and advance plant time without the law) for those steps.
-            "--deadline-ms",
-            "50",
-        ],
-    );
-    plant.wait_for("event", "ready", LONG).expect("plant ready");
+    let plant = ready_plant(&[
+        "--namespace",
+        &ns,
+        "--push-n",
+        "50,0,0",
+        "--push-at-s",
+        "1.0",
+        "--push-s",
+        "0.2",
+        // This test is about balance, not the watchdog: under CI load
+        // an answer can be 16 ms late, and a 2 ms deadline would damp
+        // (and advance plant time without the law) for those steps.
+        "--deadline-ms",
+        "50",
+    ]);
     let exec = Proc::spawn(
         "rehab-exec",
         &[
@@ -321,18 +310,14 @@ fn the_balance_law_over_iceoryx2_rejects_a_50_n_push() {
 /// The plant in the gait's staggered stance with a command deadline of
 /// `deadline_ms`, ready, and an executive walking one step on it.
 fn one_step_walk(ns: &str, deadline_ms: &str) -> (Proc, Proc) {
-    let mut plant = Proc::spawn(
-        "rehab-sim",
-        &[
-            "--namespace",
-            ns,
-            "--stance",
-            "staggered",
-            "--deadline-ms",
-            deadline_ms,
-        ],
-    );
-    plant.wait_for("event", "ready", LONG).expect("plant ready");
+    let plant = ready_plant(&[
+        "--namespace",
+        ns,
+        "--stance",
+        "staggered",
+        "--deadline-ms",
+        deadline_ms,
+    ]);
     let exec = Proc::spawn(
         "rehab-exec",
         &[

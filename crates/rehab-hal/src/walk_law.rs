@@ -235,6 +235,10 @@ impl WalkLaw {
     /// Prints a JSON line on stdout at every phase change and touchdown
     /// (`{"event":"phase",...}`, `{"event":"touchdown",...}`): the
     /// executive process's progress, for people and for the process tests.
+    /// It is a write from the control loop, about twice a second and only
+    /// at those instants, formatted on the stack; an executive that cannot
+    /// afford a blocking stdout leaves it off and reads
+    /// [`WalkLaw::landings`] and the log instead.
     pub fn set_phase_events(&mut self, on: bool) {
         self.phase_events = on;
     }

@@ -98,6 +98,15 @@ pub struct WalkReport {
 }
 
 impl WalkReport {
+    /// Counts the fallbacks and the reference-CoP excess of a tick.
+    pub fn count_tick(&mut self, tel: &Telemetry) {
+        use rehab_core::controller::flags;
+        if tel.flags & (flags::PLANNER_FALLBACK | flags::DOUBLE_SUPPORT_FALLBACK) != 0 {
+            self.fallback_ticks += 1;
+        }
+        self.max_cop_excess_m = self.max_cop_excess_m.max(tel.reference_cop_excess_m);
+    }
+
     /// Sets `ticks`, `tick_median_ns` and `tick_max_ns` from every tick's
     /// controller time (ns).
     pub fn set_tick_times(&mut self, mut times: Vec<u64>) {
@@ -223,14 +232,7 @@ pub fn run_walk_with(
         ctrl.tick(&sensors, &mut cmd);
         times.push(t0.elapsed().as_nanos() as u64);
         let tel = *ctrl.telemetry();
-        if tel.flags
-            & (rehab_core::controller::flags::PLANNER_FALLBACK
-                | rehab_core::controller::flags::DOUBLE_SUPPORT_FALLBACK)
-            != 0
-        {
-            report.fallback_ticks += 1;
-        }
-        report.max_cop_excess_m = report.max_cop_excess_m.max(tel.reference_cop_excess_m);
+        report.count_tick(&tel);
         // The swing leg's torques in the left-leg convention, and the patient's.
         let (torque, patient) = match cmd.swing {
             Some(side) => {
@@ -242,11 +244,7 @@ pub fn run_walk_with(
                 } else {
                     t
                 };
-                let at = ctrl.path().evaluate(tel.sigma);
-                let speed = norm(&ctrl.path().nominal_velocity(at.time_s));
-                let p = cfg
-                    .patient
-                    .torque(tel.step, &at.tangent, speed, &plant.q_dot);
+                let p = patient_torque(&cfg.patient, ctrl.path(), &tel, &plant.q_dot);
                 (t, p)
             }
             None => ([0.0; 6], [0.0; 6]),
@@ -342,6 +340,19 @@ fn support_box(plant: &LipPlant) -> [f64; 4] {
         a.max[0].max(b.max[0]),
         a.max[1].max(b.max[1]),
     ]
+}
+
+/// The patient's torque on the swing leg at the guide's set point
+/// `sigma*` of `tel` (left-leg convention: `q_dot` in it, the torque out).
+pub fn patient_torque<const N: usize>(
+    patient: &Patient,
+    path: &rehab_core::path::Path<N>,
+    tel: &Telemetry,
+    q_dot: &[f64; 6],
+) -> [f64; 6] {
+    let at = path.evaluate(tel.sigma);
+    let speed = norm(&path.nominal_velocity(at.time_s));
+    patient.torque(tel.step, &at.tangent, speed, q_dot)
 }
 
 fn norm(v: &[f64; 6]) -> f64 {

@@ -28,7 +28,9 @@ use rehab_hal::walk_law::{InjectedRate, WalkLaw, WalkPlan};
 use rehab_hal::NominalGait;
 
 use super::{joint_pd, stance_config, FullBodyPlant, PlantState, ServedPlant};
-use crate::lip::{step_record, FallReason, Patient, PlantSample, TickData, WalkConfig, WalkReport};
+use crate::lip::{
+    patient_torque, step_record, FallReason, Patient, PlantSample, TickData, WalkConfig, WalkReport,
+};
 
 /// What the plant server applies for a `Run` PD command on the measured
 /// state: `Kp (q* - q) + Kd (q*' - q') + tau_ff`, within the efforts (N m).
@@ -165,15 +167,7 @@ pub fn run_full_body_walk_with(
                 std::array::from_fn(|j| measured.joint_velocities_rad_s[o + j]);
             let right = side == Side::Right;
             let qd = if right { mirror_leg(&qd) } else { qd };
-            let path = walk.controller().path();
-            let at = path.evaluate(tel.sigma);
-            let speed = path
-                .nominal_velocity(at.time_s)
-                .iter()
-                .map(|v| v * v)
-                .sum::<f64>()
-                .sqrt();
-            let p = cfg.patient.torque(tel.step, &at.tangent, speed, &qd);
+            let p = patient_torque(&cfg.patient, walk.controller().path(), &tel, &qd);
             let p = if right { mirror_leg(&p) } else { p };
             for (j, pj) in p.iter().enumerate() {
                 tau[o + j] += pj;
@@ -184,14 +178,7 @@ pub fn run_full_body_walk_with(
             let e = DEVICE_EFFORT_NM[j];
             *t = (*t + drive[j]).clamp(-e, e);
         }
-        if tel.flags
-            & (rehab_core::controller::flags::PLANNER_FALLBACK
-                | rehab_core::controller::flags::DOUBLE_SUPPORT_FALLBACK)
-            != 0
-        {
-            report.fallback_ticks += 1;
-        }
-        report.max_cop_excess_m = report.max_cop_excess_m.max(tel.reference_cop_excess_m);
+        report.count_tick(&tel);
         let sensors = *walk.sensors();
         let phase = walk.controller().current_phase().copied();
         served.step(&tau);
