@@ -409,7 +409,13 @@ mod tests {
     #[test]
     fn commands_are_applied_limited_and_a_silent_executive_gets_damping() {
         let (mut exec, mut plant_io) = local_link();
-        let cfg = config();
+        // A 50 ms deadline: the answering thread shares two cores with the
+        // other tests, and a fresh-clone CI run once had it 2 ms late (6 of
+        // 10 commands applied). The damping delay is still checked below.
+        let cfg = ServerConfig {
+            command_deadline: Duration::from_millis(50),
+            ..config()
+        };
         // The executive runs on another thread, answering 10 states with a
         // torque beyond the effort limit, then falls silent.
         let handle = std::thread::spawn(move || {
