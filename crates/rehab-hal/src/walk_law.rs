@@ -19,16 +19,16 @@
 //! The law finishes `hold_s` after the schedule is over. A tick whose
 //! walk step fails holds the last good targets ([`WalkLaw::fault_ticks`]).
 
-use rehab_core::controller::{Controller, ControllerParams, Telemetry};
+use rehab_core::controller::{Controller, ControllerParams, DoubleSupportCop, Telemetry};
 use rehab_core::gait::{periodic_cycle, PhaseKind, Stance};
-use rehab_core::kinematics::{mirror_leg, Model, Side, LEG_JOINTS};
+use rehab_core::kinematics::{mirror_leg, Model, Side, JOINT_COUNT, LEG_JOINTS};
 use rehab_core::reference::Strategy;
-use rehab_core::walking::{WalkError, WalkGains, WalkOutput, WholeBodyWalk};
+use rehab_core::walking::{PostureSchedule, WalkError, WalkGains, WalkOutput, WholeBodyWalk};
 
 use crate::balance_law::{balance_measurement, NOMINAL_PERIOD_S};
 use crate::device::{DEVICE_KD, DEVICE_KP};
 use crate::exec::{ControlLaw, LawStep};
-use crate::gait_gen::{NominalGait, StaggeredStance};
+use crate::gait_gen::{GaitPhase, NominalGait, StaggeredStance};
 use crate::msg::{JointCommand, JointState};
 
 /// Sample period of the swing path handed to the controller (s).
@@ -99,6 +99,8 @@ pub enum WalkLawError {
     Controller(String),
     /// The walk refused its settings.
     Walk(WalkError),
+    /// The gait's joint trajectories do not make a posture schedule.
+    Posture(String),
 }
 
 impl std::fmt::Display for WalkLawError {
@@ -108,6 +110,7 @@ impl std::fmt::Display for WalkLawError {
             Self::Cycle(e) => write!(f, "LIP cycle: {e}"),
             Self::Controller(e) => write!(f, "controller: {e}"),
             Self::Walk(e) => write!(f, "{e}"),
+            Self::Posture(e) => write!(f, "posture schedule: {e}"),
         }
     }
 }
@@ -172,12 +175,36 @@ pub fn walk_controller(gait: &NominalGait, plan: &WalkPlan) -> Result<Controller
     let params = ControllerParams {
         strategy: plan.strategy,
         stance: Stance::Staggered,
+        double_support_cop: if std::env::var_os("WALK_DSCOP_PLANNED").is_some() { DoubleSupportCop::Planned } else { DoubleSupportCop::Continuous },
         ..ControllerParams::default()
     };
     let path = left_path(gait);
     let every = (PATH_SAMPLE_S * gait.rate_hz).round().max(1.0);
     Controller::new(&cycle, plan.steps, &path, every / gait.rate_hz, params)
         .map_err(|e| WalkLawError::Controller(e.to_string()))
+}
+
+/// The nominal gait's joint trajectories as the stacks' posture schedule,
+/// sampled every [`PATH_SAMPLE_S`].
+///
+/// # Errors
+/// [`WalkLawError::Posture`] if the gait has too many or too few samples.
+pub fn posture_schedule(gait: &NominalGait) -> Result<PostureSchedule, WalkLawError> {
+    let every = (PATH_SAMPLE_S * gait.rate_hz).round().max(1.0) as usize;
+    let of = |phase: GaitPhase| -> Vec<[f64; JOINT_COUNT]> {
+        gait.samples
+            .iter()
+            .filter(|s| s.phase == phase)
+            .step_by(every)
+            .map(|s| s.q)
+            .collect()
+    };
+    PostureSchedule::new(
+        &of(GaitPhase::Double),
+        &of(GaitPhase::Single),
+        every as f64 / gait.rate_hz,
+    )
+    .map_err(|e| WalkLawError::Posture(e.to_string()))
 }
 
 impl WalkLaw {
@@ -195,8 +222,11 @@ impl WalkLaw {
         let stance = gait.staggered_stance().ok_or(WalkLawError::NoStance)?;
         let controller = walk_controller(gait, &plan)?;
         let params = *controller.params();
-        let walk =
+        let mut walk =
             WholeBodyWalk::new(gains, controller, stance.q_rad).map_err(WalkLawError::Walk)?;
+        if std::env::var_os("WALK_NO_POSTURE").is_none() {
+            walk = walk.with_posture(posture_schedule(gait)?);
+        }
         Ok(Self {
             model: model.clone(),
             walk,

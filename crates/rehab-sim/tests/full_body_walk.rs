@@ -67,6 +67,21 @@ fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run 
     if let Some(v) = env("WALK_RANGE") {
         gains.joint_range_margin_rad = v;
     }
+    if let Some(v) = env("WALK_FFDC") {
+        gains.foot_force_gain_m_per_ns = v;
+    }
+    if let Some(v) = env("WALK_FFDC_LEAK") {
+        gains.foot_force_leak_s = v;
+    }
+    if std::env::var_os("WALK_YAW_DS").is_some() {
+        gains.hold_yaw_in_double_support = true;
+    }
+    if let Some(v) = env("WALK_LIMIT") {
+        gains.wbc.joint_limit_margin_rad = v;
+    }
+    if let Some(v) = env("WALK_DAMP") {
+        gains.wbc.damping = v;
+    }
     if let Some(v) = env("WALK_KTRACK") {
         gains.com_tracking_kp = v;
     }
@@ -118,7 +133,47 @@ fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run 
                 );
             }
         }
-        if trace && (k % 50 == 0 || (truth.time_s > 0.985 && truth.time_s < 0.999)) {
+        let compact = std::env::var("WALK_COMPACT").ok().and_then(|v| v.parse::<u64>().ok());
+        if let Some(every) = compact.filter(|e| k % e.max(&1) == 0) {
+            let _ = every;
+            let t = law.telemetry().copied().unwrap_or_default();
+            let o = law.last_output();
+            let poses = served.plant().body_poses();
+            let (lr, lp, ly) = poses[6].rotation.euler_angles();
+            let (rr, rp, ry) = poses[12].rotation.euler_angles();
+            let cop = o.and_then(|o| o.estimate).and_then(|e| e.cop_m).unwrap_or([f64::NAN; 2]);
+            println!(
+                "{:.3} {:>13} fz {:>5.0} {:>5.0} cop {:>6.3} {:>6.3} ud {:>6.3} {:>6.3} u* {:>6.3} {:>6.3} dcm {:>6.3} {:>6.3} ref {:>6.3} {:>6.3} yaw {:>6.3} feet rpy L {:>5.2} {:>5.2} {:>5.2} R {:>5.2} {:>5.2} {:>5.2} tilt {:.2} fl {}",
+                truth.time_s,
+                format!("{:?}", t.phase.unwrap_or(PhaseKind::FinalDouble)),
+                truth.feet[0].normal_force_n,
+                truth.feet[1].normal_force_n,
+                cop[0], cop[1],
+                t.desired_cop[0], t.desired_cop[1],
+                t.reference_cop[0], t.reference_cop[1],
+                t.dcm[0], t.dcm[1],
+                t.reference_dcm[0], t.reference_dcm[1],
+                truth.pelvis_pose().rotation.euler_angles().2,
+                lr, lp, ly, rr, rp, ry,
+                truth.pelvis_tilt_rad(),
+                t.flags,
+            );
+            let (jmax, vmax) = command
+                .velocity_rad_s
+                .iter()
+                .enumerate()
+                .fold((0, 0.0f64), |(j, v), (k, x)| if x.abs() > v { (k, x.abs()) } else { (j, v) });
+            println!(
+                "      q*' max j{jmax} {vmax:.2} | knees q* {:.3} {:.3} q {:.3} {:.3} | ankles q* {:.3} {:.3} | hip-rot q* {:.3} {:.3} q {:.3} {:.3} | com z {:.3}",
+                command.position_rad[3], command.position_rad[9],
+                truth.joint_positions_rad[3], truth.joint_positions_rad[9],
+                command.position_rad[4], command.position_rad[10],
+                command.position_rad[1], command.position_rad[7],
+                truth.joint_positions_rad[1], truth.joint_positions_rad[7],
+                truth.com_position_m[2],
+            );
+        }
+        if trace && (k % 50 == 0 || (truth.time_s > 0.985 && truth.time_s < 1.003)) {
             let t = law.telemetry().copied().unwrap_or_default();
             let o = law.last_output();
             println!(

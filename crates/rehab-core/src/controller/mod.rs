@@ -25,10 +25,11 @@
 //! | the double-support plan is infeasible | the nominal double support is followed from its nominal start |
 //! | the admittance cannot be applied | its own fallback: `u*` clamped to the polygon |
 
+pub mod blend;
 mod params;
 mod tick;
 
-pub use params::{ControllerError, ControllerParams};
+pub use params::{ControllerError, ControllerParams, DoubleSupportCop};
 pub use tick::Controller;
 
 use crate::gait::PhaseKind;

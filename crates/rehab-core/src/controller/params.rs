@@ -10,6 +10,7 @@
 //! | `admittance` | | kp 3 /s, ki 1 /s^2, kd 0 | DCM feedback (Eq. 7), see `admittance` |
 //! | `double_support_bounds` | 1 | [0.5, 3.0] | range of a double support's duration, times its nominal |
 //! | `stance` | | side by side | how the feet stand at the start and the end of the walk (`gait::Stance`) |
+//! | `double_support_cop` | | planned | the double support's `u*`: Problem 1's plan, or that plan made continuous with the phases around it (`blend`); the whole-body walk needs the latter |
 
 use crate::admittance::{AdmittanceError, AdmittanceGains};
 use crate::gait::{ScheduleError, Stance};
@@ -44,6 +45,21 @@ pub struct ControllerParams {
     /// support foot) or staggered (the left foot one step length behind,
     /// every swing two step lengths).
     pub stance: Stance,
+    /// The reference CoP of the double supports.
+    pub double_support_cop: DoubleSupportCop,
+}
+
+/// The reference CoP `u*` of a double support.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DoubleSupportCop {
+    /// The minimum-energy plan of Problem 1: `u*` jumps at the phase's
+    /// start and end (the LIP follows a jump; the reduced plant applies it).
+    #[default]
+    Planned,
+    /// The plan plus [`super::blend::CopBlend`]: `u*` moves continuously
+    /// from the previous support's CoP to the next one's, the DCM at the
+    /// end unchanged (a whole robot must unload the foot it lifts).
+    Continuous,
 }
 
 impl Default for ControllerParams {
@@ -66,6 +82,7 @@ impl Default for ControllerParams {
             },
             double_support_bounds: [0.5, 3.0],
             stance: Stance::SideBySide,
+            double_support_cop: DoubleSupportCop::Planned,
         }
     }
 }

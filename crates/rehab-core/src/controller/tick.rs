@@ -1,6 +1,9 @@
 //! `Controller::tick`: one period of the controller (see the module doc).
 
-use super::{flags, Commands, ControllerError, ControllerParams, Mode, Sensors, Telemetry};
+use super::blend::{self, CopBlend};
+use super::{
+    flags, Commands, ControllerError, ControllerParams, DoubleSupportCop, Mode, Sensors, Telemetry,
+};
 use crate::admittance::{AdmittanceInput, DcmAdmittance};
 use crate::gait::cycle::mirrored;
 use crate::gait::{LipCycle, Phase, PhaseKind, Stance, WalkSchedule};
@@ -15,6 +18,12 @@ use crate::reference::{self, Reference, Strategy};
 /// Hermite interpolant: 100 Hz samples (about 100 per single support) are
 /// plenty, and keep the controller small enough for a thread's stack.
 pub const MAX_SWING_SAMPLES: usize = 512;
+
+/// How long before the end of a blended double support its CoP reaches the
+/// next support (s): the robot's CoP lags the reference by about that much
+/// (measured on the rapier plant), and the foot must be unloaded when it
+/// lifts.
+const BLEND_LEAD_S: f64 = 0.05;
 
 /// The controller: built once, then `tick` at `dt_s`.
 #[derive(Clone, Debug)]
@@ -40,6 +49,12 @@ pub struct Controller {
     /// schedule's launch state rather than the cycle's start (planning
     /// frame of that phase); the other single supports follow the cycle's.
     launch_plan: Option<StepPlan>,
+    /// The double support's continuous-CoP perturbation
+    /// ([`DoubleSupportCop::Continuous`]), made with its plan.
+    blend: Option<CopBlend>,
+    /// The reference CoP of the last tick (world), where a blended double
+    /// support starts.
+    last_reference_cop: Option<[f64; 2]>,
     /// Rate of the previous tick, and the mean rate of the last single support.
     rate: f64,
     previous_step_rate: f64,
@@ -129,6 +144,8 @@ impl Controller {
             next_reference: first,
             phase_plan: None,
             launch_plan,
+            blend: None,
+            last_reference_cop: None,
             rate: 1.0,
             previous_step_rate: 1.0,
             time: 0.0,
@@ -154,6 +171,11 @@ impl Controller {
     /// The swing path (left leg).
     pub fn path(&self) -> &Path<MAX_SWING_SAMPLES> {
         &self.path
+    }
+
+    /// The current double support's continuous-CoP blend, if any.
+    pub fn blend(&self) -> Option<&CopBlend> {
+        self.blend.as_ref()
     }
 
     /// The record of the last tick.
@@ -423,6 +445,10 @@ impl Controller {
                 }
             };
             self.phase_plan = plan.map(|p| (p, 0.0));
+            self.blend = match (plan, self.params.double_support_cop) {
+                (Some(p), DoubleSupportCop::Continuous) => self.blend_for(phase, &p),
+                _ => None,
+            };
             t.target_duration_s = target;
         }
         let Some((plan, elapsed)) = self.phase_plan else {
@@ -438,10 +464,17 @@ impl Controller {
                 self.phase_time >= phase.duration,
             );
         };
-        let r = Reference {
+        let mut r = Reference {
             state: plan.state(elapsed),
             cop: plan.cop(elapsed),
         };
+        let mut next = plan.state(elapsed + dt);
+        if let Some(b) = self.blend.as_mut() {
+            let d = b.cop(elapsed);
+            r.state = blend::add(&r.state, &b.state());
+            r.cop = [r.cop[0] + d[0], r.cop[1] + d[1]];
+            next = blend::add(&next, &b.advance(elapsed, dt, self.cycle.omega));
+        }
         t.duration_s = (plan.duration() - elapsed).max(0.0);
         t.planned_rate = if plan.duration() > 0.0 {
             phase.duration / plan.duration()
@@ -449,7 +482,7 @@ impl Controller {
             0.0
         };
         self.phase_plan = Some((plan, elapsed + dt));
-        self.next_reference = plan.state(elapsed + dt);
+        self.next_reference = next;
         self.phase_time += dt;
         (r, elapsed + dt >= plan.duration() - 0.5 * dt)
     }
@@ -467,7 +500,18 @@ impl Controller {
         let w = self.cycle.omega;
         let margin = self.cycle.params.cop_margin_m;
         // The admittance may use the whole foot; the references keep the margin.
-        let polygon = grow(&phase.polygon, margin);
+        let polygon = match self.blend {
+            // The blended CoP crosses from foot to foot, outside the
+            // double support's rectangle: the admittance may follow it.
+            Some(_) if phase.kind != PhaseKind::Single => grow(
+                &SupportPolygon::new(
+                    [phase.polygon.min[0].min(r.cop[0]), phase.polygon.min[1].min(r.cop[1])],
+                    [phase.polygon.max[0].max(r.cop[0]), phase.polygon.max[1].max(r.cop[1])],
+                ),
+                margin,
+            ),
+            _ => grow(&phase.polygon, margin),
+        };
         let local = |p: [f64; 2]| phase.to_local(p);
         let com = local(s.com);
         let xi = [
@@ -506,6 +550,7 @@ impl Controller {
         let pos = phase.to_world([x[0], x[1]]);
         t.reference_state = [pos[0], pos[1], x[2], x[3]];
         t.reference_cop = phase.to_world(r.cop);
+        self.last_reference_cop = Some(t.reference_cop);
         t.reference_cop_excess_m = phase.polygon.excess(r.cop);
         t.desired_cop = out.desired_cop;
         t.dcm = phase.to_world(xi);
@@ -539,6 +584,7 @@ impl Controller {
         self.phase_time = 0.0;
         self.tau = 0.0;
         self.phase_plan = None;
+        self.blend = None;
         self.planner.reset();
         self.admittance.reset();
         if let Some(n) = next {
@@ -549,6 +595,35 @@ impl Controller {
 }
 
 impl Controller {
+    /// The blend of a double support planned as `plan` (planning frame of
+    /// `phase`): from the last tick's CoP (at rest: under the CoM) to the
+    /// next single support's first nominal CoP (at the end of the walk:
+    /// under the CoM at rest).
+    fn blend_for(&self, phase: &Phase, plan: &StepPlan) -> Option<CopBlend> {
+        let w = self.cycle.omega;
+        let ss = self.cycle.params.single_support_s;
+        let start = self
+            .last_reference_cop
+            .map_or(plan.state(0.0).com(), |c| phase.to_local(c));
+        let next = self.schedule.phases().get(self.phase + 1);
+        let end = match next.filter(|n| n.kind == PhaseKind::Single) {
+            Some(n) => {
+                let p = planner::plan(&n.problem(n.initial, w, ss, [ss, ss])).ok()?;
+                phase.to_local(n.to_world(p.cop(0.0)))
+            }
+            None => phase.terminal.com(),
+        };
+        let (u0, u1) = (plan.cop(0.0), plan.cop(plan.duration()));
+        CopBlend::new(
+            [start[0] - u0[0], start[1] - u0[1]],
+            [end[0] - u1[0], end[1] - u1[1]],
+            plan.duration(),
+            (0.5 * plan.duration()).max(self.cycle.params.double_support_s) - BLEND_LEAD_S,
+            BLEND_LEAD_S,
+            w,
+        )
+    }
+
     /// The time-rescaled nominal reference of a single support at nominal
     /// time `tau` (s), planning frame of `phase`: the launch plan on the
     /// first step when there is one, else the cycle's plan (mirrored for a
@@ -606,9 +681,21 @@ mod tests {
     /// the nominal rate: the controller reaches the end of the walk. Returns
     /// the controller and the final CoM state (world).
     fn walk(stance: Stance, steps: usize) -> (Controller, LipState) {
+        walk_with(stance, steps, DoubleSupportCop::Planned, |_| {})
+    }
+
+    /// [`walk`] with the double supports' CoP `cop`, `each` called on the
+    /// telemetry of every tick.
+    fn walk_with(
+        stance: Stance,
+        steps: usize,
+        cop: DoubleSupportCop,
+        mut each: impl FnMut(&Telemetry),
+    ) -> (Controller, LipState) {
         let cycle = periodic_cycle(&GaitParams::default()).unwrap();
         let params = ControllerParams {
             stance,
+            double_support_cop: cop,
             ..ControllerParams::default()
         };
         let samples = swing();
@@ -645,6 +732,7 @@ mod tests {
             }
             assert_eq!(t.flags & flags::DOUBLE_SUPPORT_FALLBACK, 0, "{t:?}");
             assert_eq!(cmd.mode, Mode::Run);
+            each(t);
             x = x.advance(cmd.desired_cop, cycle.omega, dt);
             sensors.cop = cmd.desired_cop;
         }
@@ -666,6 +754,31 @@ mod tests {
         assert!(d < 0.01, "CoM {c:?}, rest point {goal:?}: {d} m");
         let v = x.com_velocity();
         assert!(libm::hypot(v[0], v[1]) < 0.02, "{v:?}");
+    }
+
+    #[test]
+    fn a_continuous_double_support_cop_never_jumps_and_the_walk_still_ends_at_rest() {
+        let mut last: Option<Telemetry> = None;
+        let mut worst = (0.0, 0.0);
+        let (ctrl, x) = walk_with(Stance::Staggered, 4, DoubleSupportCop::Continuous, |t| {
+            if let Some(l) = last {
+                let d = libm::hypot(
+                    t.reference_cop[0] - l.reference_cop[0],
+                    t.reference_cop[1] - l.reference_cop[1],
+                );
+                if d > worst.0 {
+                    worst = (d, t.time_s);
+                }
+            }
+            last = Some(*t);
+        });
+        // 8.6 cm jumps with the planned CoP; here at most a tick's motion
+        // of a 0.2 s transfer.
+        assert!(worst.0 < 0.006, "u* jumps {} m at {} s", worst.0, worst.1);
+        let last = *ctrl.schedule().phases().last().unwrap();
+        let goal = last.to_world(last.terminal.com());
+        let c = x.com();
+        assert!(libm::hypot(c[0] - goal[0], c[1] - goal[1]) < 0.01, "{c:?} vs {goal:?}");
     }
 
     #[test]

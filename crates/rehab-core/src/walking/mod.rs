@@ -80,8 +80,11 @@
 //! The DCM admittance (Eq. 7), the guide's gains and the planner are the
 //! controller's ([`crate::controller::ControllerParams`]).
 
+mod posture;
 #[cfg(test)]
 mod tests;
+
+pub use posture::{PostureError, PostureSchedule, MAX_POSTURE_SAMPLES};
 
 use core::fmt;
 
@@ -92,6 +95,7 @@ use crate::balance::{
     FloatingBaseEstimate, FloatingBaseEstimator, ReferenceBase, MIN_COM_HEIGHT_M,
 };
 use crate::controller::{Commands, Controller, Sensors, Telemetry};
+use crate::gait::PhaseKind;
 use crate::kinematics::{mirror_leg, FootLoad, Model, Side, JOINT_COUNT, LEG_JOINTS};
 use crate::wbc::{
     BalanceReference, DoubleSupportStack, FootReference, SingleSupportStack, Stack, StackOfTasks,
@@ -121,6 +125,18 @@ pub struct WalkGains {
     /// Margin (rad) kept from the joint ranges by the reference model's
     /// targets (clamped, their rate zeroed); infinite: no clamping.
     pub joint_range_margin_rad: f64,
+    /// Foot-force difference control in double support (Caron et al.
+    /// 2019): the rate (m/s per N) at which the soles' height targets part
+    /// when the measured `f_left - f_right` differs from the one that puts
+    /// the CoP at `u_d` (0: off).
+    pub foot_force_gain_m_per_ns: f64,
+    /// Time constant (s) with which that height difference returns to zero.
+    pub foot_force_leak_s: f64,
+    /// Bound of the height difference (m).
+    pub foot_height_limit_m: f64,
+    /// With the yaw held ([`WholeBodyWalk::with_yaw_held`]), hold it in
+    /// double support too.
+    pub hold_yaw_in_double_support: bool,
     /// Stack-of-tasks gains.
     pub wbc: WbcGains,
 }
@@ -135,7 +151,15 @@ impl Default for WalkGains {
             desired_cop_filter_s: 0.05,
             static_feedforward: 0.0,
             joint_range_margin_rad: f64::INFINITY,
-            wbc: WbcGains::default(),
+            foot_force_gain_m_per_ns: 0.0,
+            foot_force_leak_s: 0.5,
+            foot_height_limit_m: 0.03,
+            hold_yaw_in_double_support: false,
+            wbc: WbcGains {
+                damping: 0.01,
+                joint_limit_margin_rad: 0.03,
+                ..WbcGains::default()
+            },
         }
     }
 }
@@ -236,6 +260,12 @@ pub struct WholeBodyWalk {
     hold_yaw: bool,
     /// `u_d` through the filter of [`WalkGains::desired_cop_filter_s`].
     filtered_cop_m: Option<[f64; 2]>,
+    /// Height of the left sole's target above the right one's in double
+    /// support (m): foot-force difference control.
+    foot_dz_m: f64,
+    /// The nominal posture of the stacks' lowest level, if given (else the
+    /// standing configuration).
+    posture: Option<PostureSchedule>,
     /// The controller's inputs of the last tick.
     sensors: Sensors,
 }
@@ -286,6 +316,9 @@ impl WholeBodyWalk {
             gains.com_tracking_kp,
             gains.desired_cop_filter_s,
             gains.static_feedforward,
+            gains.foot_force_gain_m_per_ns,
+            gains.foot_force_leak_s,
+            gains.foot_height_limit_m,
         ]
         .iter()
         .all(|g| g.is_finite() && *g >= 0.0)
@@ -307,6 +340,8 @@ impl WholeBodyWalk {
             swing: None,
             hold_yaw: false,
             filtered_cop_m: None,
+            foot_dz_m: 0.0,
+            posture: None,
             sensors: Sensors::default(),
         })
     }
@@ -316,6 +351,13 @@ impl WholeBodyWalk {
     /// docs' known limits for what each choice does on the rapier plant.
     pub fn with_yaw_held(mut self, hold: bool) -> Self {
         self.hold_yaw = hold;
+        self
+    }
+
+    /// Makes the stacks' posture level follow the nominal gait's joint
+    /// trajectories (see [`PostureSchedule`]).
+    pub fn with_posture(mut self, posture: PostureSchedule) -> Self {
+        self.posture = Some(posture);
         self
     }
 
@@ -422,6 +464,7 @@ impl WholeBodyWalk {
         });
         self.swing = None;
         self.filtered_cop_m = None;
+        self.foot_dz_m = 0.0;
         Ok(())
     }
 
@@ -588,12 +631,22 @@ impl WholeBodyWalk {
             }
             None => {
                 let [left, right] = l.sot_anchor;
+                self.foot_dz_m = self.foot_height_difference(model, &l, m, tel.desired_cop, dt_s)?;
+                let raised = |a: Isometry3<f64>, dz: f64| {
+                    Isometry3::from_parts(
+                        Translation3::from(a.translation.vector + Vector3::new(0.0, 0.0, dz)),
+                        a.rotation,
+                    )
+                };
                 Stack::DoubleSupport(DoubleSupportStack {
-                    left: FootReference::fixed(left),
-                    right: FootReference::fixed(right),
+                    left: FootReference::fixed(raised(left, 0.5 * self.foot_dz_m)),
+                    right: FootReference::fixed(raised(right, -0.5 * self.foot_dz_m)),
                 })
             }
         };
+        if swing.is_some() {
+            self.foot_dz_m = 0.0;
+        }
         let input = WbcInput {
             pelvis: r.pelvis,
             q: self.target_q_rad,
@@ -609,8 +662,8 @@ impl WholeBodyWalk {
                 pelvis_yaw_rad: self
                     .hold_yaw
                     .then_some(l.yaw_rad)
-                    .filter(|_| swing.is_some()),
-                standing_configuration_rad: l.posture_rad,
+                    .filter(|_| swing.is_some() || self.gains.hold_yaw_in_double_support),
+                standing_configuration_rad: self.posture_target(&l, &tel),
             },
             dt_s,
         };
@@ -654,6 +707,86 @@ impl WholeBodyWalk {
             }
         }
         Ok(())
+    }
+
+    /// The posture level's target this tick (see [`PostureSchedule`]).
+    fn posture_target(&self, l: &Latched, tel: &Telemetry) -> [f64; JOINT_COUNT] {
+        let Some(p) = self.posture.as_ref() else {
+            return l.posture_rad;
+        };
+        let ss = self.controller.cycle().params.single_support_s;
+        let fraction = |elapsed: f64, left: f64| {
+            let total = elapsed + left;
+            if total > 0.0 {
+                elapsed / total
+            } else {
+                1.0
+            }
+        };
+        match tel.phase {
+            Some(PhaseKind::Single) if ss > 0.0 => p.single(tel.support, tel.tau_s / ss),
+            Some(PhaseKind::Double) => {
+                p.double(tel.support, fraction(tel.phase_time_s, tel.duration_s))
+            }
+            Some(PhaseKind::InitialDouble) => p.launch(
+                &l.posture_rad,
+                tel.support,
+                fraction(tel.phase_time_s, tel.duration_s),
+            ),
+            _ => l.posture_rad,
+        }
+    }
+
+    /// Foot-force difference control: the new height difference of the
+    /// soles' targets (left minus right, m), from the measured forces and
+    /// the split that puts the CoP at `desired_cop` (the share of the
+    /// weight on each sole from where `u_d` lies between the sole centres).
+    fn foot_height_difference(
+        &self,
+        model: &Model,
+        l: &Latched,
+        m: &BalanceMeasurement,
+        desired_cop: [f64; 2],
+        dt_s: f64,
+    ) -> Result<f64, WalkError> {
+        let g = self.gains;
+        if g.foot_force_gain_m_per_ns <= 0.0 {
+            return Ok(0.0);
+        }
+        let [fl, fr] = m.foot_force_n;
+        let total = fl + fr;
+        if !(fl.is_finite() && fr.is_finite()) || total <= 0.0 {
+            return Ok(self.foot_dz_m);
+        }
+        let foot = self.controller.cycle().params.foot;
+        let c = foot.centre();
+        let centre = |side: Side| {
+            let y = if side == Side::Left { c[1] } else { -c[1] };
+            l.estimator
+                .anchor()
+                .get(side.index())
+                .map(|a| a.transform_point(&nalgebra::Point3::new(c[0], y, 0.0)))
+        };
+        let (Some(pl), Some(pr)) = (centre(Side::Left), centre(Side::Right)) else {
+            return Ok(self.foot_dz_m);
+        };
+        let d = Vector3::new(pl.x - pr.x, pl.y - pr.y, 0.0);
+        let u = Vector3::new(desired_cop[0] - pr.x, desired_cop[1] - pr.y, 0.0);
+        let n = d.norm_squared();
+        let left = if n > 1e-9 {
+            (u.dot(&d) / n).clamp(0.0, 1.0)
+        } else {
+            0.5
+        };
+        let _ = model;
+        let error = (fl - fr) - (2.0 * left - 1.0) * total;
+        let leak = if g.foot_force_leak_s > 0.0 {
+            self.foot_dz_m / g.foot_force_leak_s
+        } else {
+            0.0
+        };
+        let dz = self.foot_dz_m + dt_s * (g.foot_force_gain_m_per_ns * error - leak);
+        Ok(dz.clamp(-g.foot_height_limit_m, g.foot_height_limit_m))
     }
 
     /// Static torques of the reference model at its new targets.

@@ -73,6 +73,9 @@
 //! | `pelvis_kd` | 20 1/s | Pelvis roll/pitch damping (critical). |
 //! | `posture_kp` | 10 1/s^2 | Pull towards the standing configuration (level 3): only resolves the redundancy (about one DoF remains), low so it never fights the upper levels' numerics. |
 //! | `posture_kd` | 6.3 1/s | Posture damping (about critical). |
+//! | `joint_limit_margin_rad` | none | Joint ranges at level 0: a joint within this margin of a limit, or that would reach it while braking, gets a row there (at most 4, the closest first). Off by default (the strict Appendix A stack); the whole-body walk keeps 0.03 rad: without it the reference model stretched the rear knee past 0 and then bent the support knee backwards. |
+//! | `joint_limit_kp`, `joint_limit_kd` | 400 1/s^2, 40 1/s | Push back out of the margin, and braking towards it. |
+//! | `damping` | 1e-6 | Least-squares damping of each level: the strict hierarchy by default; the whole-body walk uses more, so that a stretched knee (a nearly singular leg) cannot ask for unbounded accelerations. |
 
 mod solver;
 mod tasks;
@@ -85,7 +88,7 @@ use core::fmt;
 use nalgebra::{Isometry3, SVector};
 
 pub use solver::{
-    solve_hierarchy, HierarchySolution, Level, Tasks, LEVELS, MAX_ROWS, SVD_EPS,
+    solve_hierarchy, solve_hierarchy_damped, HierarchySolution, Level, Tasks, LEVELS, MAX_LIMIT_ROWS, MAX_ROWS, SVD_EPS,
     SVD_MAX_ITERATIONS, WBC_DAMPING, WBC_RANK_THRESHOLD,
 };
 pub use tasks::{build_tasks, DRIFT_STEP_S};
@@ -174,6 +177,19 @@ pub struct WbcGains {
     pub posture_kp: f64,
     /// Standing-configuration damping (1/s).
     pub posture_kd: f64,
+    /// Damping `lambda` of each level's least squares (see
+    /// [`solve_hierarchy_damped`]; default [`WBC_DAMPING`], the strict
+    /// hierarchy).
+    pub damping: f64,
+    /// Joint ranges kept at level 0 (rad inside the model's limits;
+    /// infinite: none): a joint closer than this to a limit, or that would
+    /// reach it while braking at `joint_limit_kd`, gets a row at level 0.
+    pub joint_limit_margin_rad: f64,
+    /// Stiffness (1/s^2) of a joint-limit row, pushing back out of the
+    /// margin.
+    pub joint_limit_kp: f64,
+    /// Damping (1/s) of a joint-limit row: its braking.
+    pub joint_limit_kd: f64,
 }
 
 impl Default for WbcGains {
@@ -189,6 +205,10 @@ impl Default for WbcGains {
             pelvis_kd: 20.0,
             posture_kp: 10.0,
             posture_kd: 6.3,
+            damping: WBC_DAMPING,
+            joint_limit_margin_rad: f64::INFINITY,
+            joint_limit_kp: 400.0,
+            joint_limit_kd: 40.0,
         }
     }
 }
@@ -206,9 +226,14 @@ impl WbcGains {
             self.pelvis_kd,
             self.posture_kp,
             self.posture_kd,
+            self.damping,
+            self.joint_limit_kp,
+            self.joint_limit_kd,
         ]
         .iter()
         .all(|g| g.is_finite() && *g >= 0.0)
+            && !(self.joint_limit_margin_rad < 0.0)
+            && !self.joint_limit_margin_rad.is_nan()
     }
 }
 
@@ -422,7 +447,7 @@ impl StackOfTasks {
             return Err(WbcError::InvalidTimeStep);
         }
         build_tasks(model, input, &self.gains, &mut self.tasks)?;
-        solve_hierarchy(&self.tasks, &mut self.solution)?;
+        solve_hierarchy_damped(&self.tasks, self.gains.damping, &mut self.solution)?;
         let acc: SVector<f64, DOF> = self.solution.acceleration;
         let mut q_t = self.position_target_rad;
         let mut qd_t = self.velocity_target_rad_s;

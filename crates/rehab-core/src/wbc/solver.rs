@@ -47,8 +47,11 @@ use nalgebra::{SMatrix, SVector};
 use super::WbcError;
 use crate::kinematics::DOF;
 
-/// Maximum rows of one level (two 6D soles, or 12 joints).
-pub const MAX_ROWS: usize = 12;
+/// Maximum rows of one level (two 6D soles and up to
+/// [`MAX_LIMIT_ROWS`] joint limits, or 12 joints).
+pub const MAX_ROWS: usize = 12 + MAX_LIMIT_ROWS;
+/// Most joint-limit rows at level 0 (see [`crate::wbc`]).
+pub const MAX_LIMIT_ROWS: usize = 4;
 /// Number of priority levels of both stacks (Appendix A: levels 0 to 3).
 pub const LEVELS: usize = 4;
 /// Damping `lambda` of the per-level least squares (see the module docs).
@@ -120,6 +123,21 @@ impl Default for HierarchySolution {
 /// [`WbcError::DecompositionFailed`] if an SVD does not converge,
 /// [`WbcError::NonFiniteSolution`] if the result is not finite.
 pub fn solve_hierarchy(tasks: &Tasks, out: &mut HierarchySolution) -> Result<(), WbcError> {
+    solve_hierarchy_damped(tasks, WBC_DAMPING, out)
+}
+
+/// [`solve_hierarchy`] with the damping `lambda` instead of
+/// [`WBC_DAMPING`]: a larger one trades each level's accuracy on its
+/// nearly singular directions (a stretched knee) for bounded accelerations
+/// there (at most `1/(2 lambda)` per unit of task error).
+///
+/// # Errors
+/// As [`solve_hierarchy`].
+pub fn solve_hierarchy_damped(
+    tasks: &Tasks,
+    lambda: f64,
+    out: &mut HierarchySolution,
+) -> Result<(), WbcError> {
     for (level, l) in tasks.levels.iter().enumerate() {
         let finite =
             l.jacobian.iter().all(|v| v.is_finite()) && l.target.iter().all(|v| v.is_finite());
@@ -127,7 +145,7 @@ pub fn solve_hierarchy(tasks: &Tasks, out: &mut HierarchySolution) -> Result<(),
             return Err(WbcError::NonFiniteTask { level });
         }
     }
-    let lambda2 = WBC_DAMPING * WBC_DAMPING;
+    let lambda2 = lambda * lambda;
     let mut x = SVector::<f64, DOF>::zeros();
     let mut nullspace = SMatrix::<f64, DOF, DOF>::identity();
     let mut ranks = [0usize; LEVELS];

@@ -2,7 +2,7 @@
 
 use nalgebra::{Isometry3, SMatrix, SVector, Translation3, UnitQuaternion, Vector3};
 
-use super::{FootReference, Level, Stack, Tasks, WbcError, WbcGains, WbcInput, MAX_ROWS};
+use super::{FootReference, Level, Stack, Tasks, WbcError, WbcGains, WbcInput, MAX_LIMIT_ROWS, MAX_ROWS};
 use crate::kinematics::{Kinematics, Model, Side, DOF, JOINT_COUNT};
 
 /// Time step `h` (s) of the central difference giving `Jdot nu`.
@@ -119,6 +119,80 @@ fn joint_rows(
     }
 }
 
+/// Joint-limit rows at level 0 from `row` on (see
+/// [`WbcGains::joint_limit_margin_rad`]): the joints nearest to (or
+/// braking into) their margin first, at most [`MAX_LIMIT_ROWS`]. Returns
+/// how many were written.
+fn limit_rows(
+    level: &mut Level,
+    row: usize,
+    model: &Model,
+    q: &[f64; JOINT_COUNT],
+    nu: &SVector<f64, DOF>,
+    gains: &WbcGains,
+) -> usize {
+    let margin = gains.joint_limit_margin_rad;
+    if !margin.is_finite() {
+        return 0;
+    }
+    let (lo, hi) = model.limits_rad();
+    // (depth into the margin, joint, target acceleration)
+    let mut active = [(0.0, 0usize, 0.0); MAX_LIMIT_ROWS];
+    let mut count = 0;
+    let brake = if gains.joint_limit_kd > 0.0 {
+        1.0 / gains.joint_limit_kd
+    } else {
+        0.0
+    };
+    for j in 0..JOINT_COUNT {
+        let (Some(&qj), Some(&l), Some(&h)) = (q.get(j), lo.get(j), hi.get(j)) else {
+            continue;
+        };
+        let qd = nu.get(6 + j).copied().unwrap_or(0.0);
+        let (low, high) = (l + margin, h - margin);
+        if low >= high {
+            continue;
+        }
+        // Where the joint stops if braked now.
+        let stop = qj + qd * brake;
+        let (depth, target) = if stop < low {
+            (
+                low - stop,
+                gains.joint_limit_kp * (low - qj).max(0.0) - gains.joint_limit_kd * qd,
+            )
+        } else if stop > high {
+            (
+                stop - high,
+                gains.joint_limit_kp * (high - qj).min(0.0) - gains.joint_limit_kd * qd,
+            )
+        } else {
+            continue;
+        };
+        // Keep the deepest MAX_LIMIT_ROWS (replace the shallowest).
+        if count < MAX_LIMIT_ROWS {
+            if let Some(slot) = active.get_mut(count) {
+                *slot = (depth, j, target);
+            }
+            count += 1;
+        } else if let Some(slot) = active
+            .iter_mut()
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .filter(|s| s.0 < depth)
+        {
+            *slot = (depth, j, target);
+        }
+    }
+    for (k, (_, j, target)) in active.iter().take(count).enumerate() {
+        let r = row + k;
+        if r >= MAX_ROWS || 6 + j >= DOF {
+            return k;
+        }
+        level.jacobian[(r, 6 + j)] = 1.0;
+        level.target[r] = *target;
+    }
+    count
+}
+
 fn check(input: &WbcInput, gains: &WbcGains) -> Result<(), WbcError> {
     if !gains.is_valid() {
         return Err(WbcError::InvalidGains);
@@ -229,7 +303,7 @@ pub fn build_tasks(
             );
         }
     }
-    l0.rows = 12;
+    l0.rows = 12 + limit_rows(l0, 12, model, &input.q, &nu, gains);
 
     // Level 1: CoM, LIP Eq. (6) in x, y and a height PD in z.
     let b = &input.balance;
