@@ -175,7 +175,7 @@ pub fn walk_controller(gait: &NominalGait, plan: &WalkPlan) -> Result<Controller
     let params = ControllerParams {
         strategy: plan.strategy,
         stance: Stance::Staggered,
-        double_support_cop: if std::env::var_os("WALK_DSCOP_PLANNED").is_some() { DoubleSupportCop::Planned } else { DoubleSupportCop::Continuous },
+        double_support_cop: DoubleSupportCop::Continuous,
         ..ControllerParams::default()
     };
     let path = left_path(gait);
@@ -222,11 +222,9 @@ impl WalkLaw {
         let stance = gait.staggered_stance().ok_or(WalkLawError::NoStance)?;
         let controller = walk_controller(gait, &plan)?;
         let params = *controller.params();
-        let mut walk =
-            WholeBodyWalk::new(gains, controller, stance.q_rad).map_err(WalkLawError::Walk)?;
-        if std::env::var_os("WALK_NO_POSTURE").is_none() {
-            walk = walk.with_posture(posture_schedule(gait)?);
-        }
+        let walk = WholeBodyWalk::new(gains, controller, stance.q_rad)
+            .map_err(WalkLawError::Walk)?
+            .with_posture(posture_schedule(gait)?);
         Ok(Self {
             model: model.clone(),
             walk,

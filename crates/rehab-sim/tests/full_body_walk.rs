@@ -73,8 +73,11 @@ fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run 
     if let Some(v) = env("WALK_FFDC_LEAK") {
         gains.foot_force_leak_s = v;
     }
-    if std::env::var_os("WALK_YAW_DS").is_some() {
-        gains.hold_yaw_in_double_support = true;
+    if let Some(v) = env("WALK_TOE") {
+        gains.toe_off_rad = v;
+    }
+    if let Some(v) = env("WALK_TOE_S") {
+        gains.toe_off_s = v;
     }
     if let Some(v) = env("WALK_LIMIT") {
         gains.wbc.joint_limit_margin_rad = v;
@@ -133,6 +136,18 @@ fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run 
                 );
             }
         }
+        if std::env::var_os("WALK_LIFTDBG").is_some() {
+            if let Some(o) = law.last_output() {
+                let t = law.telemetry().copied().unwrap_or_default();
+                if t.phase == Some(PhaseKind::Single) && t.phase_time_s < 0.0015 {
+                    let p0 = law.walk().controller().path().point(0.0);
+                    let p0 = if o.swing == Some(rehab_core::kinematics::Side::Right) { rehab_core::kinematics::mirror_leg(&p0) } else { p0 };
+                    let first = o.swing.map_or(0, |s| s.index() * 6);
+                    let q: Vec<String> = (0..6).map(|j| format!("{:+.3}", truth.joint_positions_rad[first + j] - p0[j])).collect();
+                    println!("LIFTOFF t {:.3} swing {:?} q - P(0) [{}]", truth.time_s, o.swing, q.join(" "));
+                }
+            }
+        }
         let compact = std::env::var("WALK_COMPACT").ok().and_then(|v| v.parse::<u64>().ok());
         if let Some(every) = compact.filter(|e| k % e.max(&1) == 0) {
             let _ = every;
@@ -163,8 +178,22 @@ fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run 
                 .iter()
                 .enumerate()
                 .fold((0, 0.0f64), |(j, v), (k, x)| if x.abs() > v { (k, x.abs()) } else { (j, v) });
+            let err: Vec<String> = (0..12)
+                .map(|j| format!("{:+.3}", command.position_rad[j] - truth.joint_positions_rad[j]))
+                .collect();
+            let tq: Vec<String> = (0..12).map(|j| format!("{:+.0}", tau[j])).collect();
+            let tc = truth.cop_world_m().unwrap_or([f64::NAN; 3]);
+            let w = law.walk().controller().cycle().omega;
+            let tdcm = [truth.com_position_m[0] + truth.com_velocity_m_s[0] / w, truth.com_position_m[1] + truth.com_velocity_m_s[1] / w];
+            println!("      true cop {:.3} {:.3} | true dcm {:.3} {:.3} | true com vel {:.3} {:.3} est vel {:.3} {:.3}", tc[0], tc[1], tdcm[0], tdcm[1], truth.com_velocity_m_s[0], truth.com_velocity_m_s[1],
+                o.and_then(|o| o.estimate).map_or(f64::NAN, |e| e.com_velocity_m_s[0]), o.and_then(|o| o.estimate).map_or(f64::NAN, |e| e.com_velocity_m_s[1]));
+            println!("      err L [{}] R [{}] tau L [{}] R [{}]", err[..6].join(" "), err[6..].join(" "), tq[..6].join(" "), tq[6..].join(" "));
             println!(
-                "      q*' max j{jmax} {vmax:.2} | knees q* {:.3} {:.3} q {:.3} {:.3} | ankles q* {:.3} {:.3} | hip-rot q* {:.3} {:.3} q {:.3} {:.3} | com z {:.3}",
+                "      com true {:.3} {:.3} est {:.3} {:.3} ref-model {:.3} {:.3} | q*' max j{jmax} {vmax:.2} | knees q* {:.3} {:.3} q {:.3} {:.3} | ankles q* {:.3} {:.3} | hip-rot q* {:.3} {:.3} q {:.3} {:.3} | com z {:.3}",
+                truth.com_position_m[0], truth.com_position_m[1],
+                o.and_then(|o| o.estimate).map_or(f64::NAN, |e| e.com_m[0]),
+                o.and_then(|o| o.estimate).map_or(f64::NAN, |e| e.com_m[1]),
+                law.walk().reference_com_m()[0], law.walk().reference_com_m()[1],
                 command.position_rad[3], command.position_rad[9],
                 truth.joint_positions_rad[3], truth.joint_positions_rad[9],
                 command.position_rad[4], command.position_rad[10],

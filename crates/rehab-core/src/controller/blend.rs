@@ -84,9 +84,8 @@ impl CopBlend {
     ) -> Option<Self> {
         let finite = d0.iter().chain(&d1).all(|v| v.is_finite());
         let positive = |v: f64| v.is_finite() && v > 0.0;
-        if !(finite && positive(duration_s) && positive(window_s) && positive(omega))
-            || !(lead_s.is_finite() && lead_s >= 0.0)
-        {
+        let lead_ok = lead_s.is_finite() && lead_s >= 0.0;
+        if !(finite && positive(duration_s) && positive(window_s) && positive(omega) && lead_ok) {
             return None;
         }
         let lead = lead_s.min(0.5 * duration_s);

@@ -10,6 +10,7 @@
 //! | `admittance` | | kp 3 /s, ki 1 /s^2, kd 0 | DCM feedback (Eq. 7), see `admittance` |
 //! | `double_support_bounds` | 1 | [0.5, 3.0] | range of a double support's duration, times its nominal |
 //! | `stance` | | side by side | how the feet stand at the start and the end of the walk (`gait::Stance`) |
+//! | `blend_window_fraction`, `blend_lead_s` | 1, s | 0.5, 0.05 | the continuous CoP's windows (fraction of the phase, at least the nominal double support) and how early it reaches the next support |
 //! | `double_support_cop` | | planned | the double support's `u*`: Problem 1's plan, or that plan made continuous with the phases around it (`blend`); the whole-body walk needs the latter |
 
 use crate::admittance::{AdmittanceError, AdmittanceGains};
@@ -47,6 +48,12 @@ pub struct ControllerParams {
     pub stance: Stance,
     /// The reference CoP of the double supports.
     pub double_support_cop: DoubleSupportCop,
+    /// With [`DoubleSupportCop::Continuous`]: the blend's windows, as a
+    /// fraction of the phase (at least the nominal double support).
+    pub blend_window_fraction: f64,
+    /// With [`DoubleSupportCop::Continuous`]: how long before the end of
+    /// the phase the CoP reaches the next support (s).
+    pub blend_lead_s: f64,
 }
 
 /// The reference CoP `u*` of a double support.
@@ -83,6 +90,8 @@ impl Default for ControllerParams {
             double_support_bounds: [0.5, 3.0],
             stance: Stance::SideBySide,
             double_support_cop: DoubleSupportCop::Planned,
+            blend_window_fraction: 0.5,
+            blend_lead_s: 0.05,
         }
     }
 }
@@ -96,6 +105,9 @@ pub enum ControllerError {
     InvalidRateBounds,
     /// `double_support_bounds` not finite or not `0 < min <= 1 <= max`.
     InvalidDoubleSupportBounds,
+    /// `blend_window_fraction` not in `(0, 1]` or `blend_lead_s` not finite
+    /// and >= 0.
+    InvalidBlend,
     /// The Virtual-Guide gains are invalid.
     Guide(GuideError),
     /// The admittance gains are invalid.
@@ -121,6 +133,10 @@ impl core::fmt::Display for ControllerError {
             Self::InvalidDoubleSupportBounds => {
                 write!(f, "double_support_bounds must satisfy 0 < min <= 1 <= max")
             }
+            Self::InvalidBlend => write!(
+                f,
+                "blend_window_fraction must be in (0, 1] and blend_lead_s finite and >= 0"
+            ),
             Self::Guide(e) => write!(f, "virtual guide: {e}"),
             Self::Admittance(e) => write!(f, "admittance: {e}"),
             Self::Path(e) => write!(f, "swing path: {e}"),
@@ -151,6 +167,10 @@ impl ControllerParams {
         let [c, d] = self.double_support_bounds;
         if !(c.is_finite() && d.is_finite() && c > 0.0 && c <= 1.0 && d >= 1.0) {
             return Err(ControllerError::InvalidDoubleSupportBounds);
+        }
+        let (w, lead) = (self.blend_window_fraction, self.blend_lead_s);
+        if !(w.is_finite() && w > 0.0 && w <= 1.0 && lead.is_finite() && lead >= 0.0) {
+            return Err(ControllerError::InvalidBlend);
         }
         self.guide.validate().map_err(ControllerError::Guide)?;
         self.admittance

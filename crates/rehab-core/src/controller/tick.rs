@@ -19,12 +19,6 @@ use crate::reference::{self, Reference, Strategy};
 /// plenty, and keep the controller small enough for a thread's stack.
 pub const MAX_SWING_SAMPLES: usize = 512;
 
-/// How long before the end of a blended double support its CoP reaches the
-/// next support (s): the robot's CoP lags the reference by about that much
-/// (measured on the rapier plant), and the foot must be unloaded when it
-/// lifts.
-const BLEND_LEAD_S: f64 = 0.05;
-
 /// The controller: built once, then `tick` at `dt_s`.
 #[derive(Clone, Debug)]
 pub struct Controller {
@@ -618,8 +612,10 @@ impl Controller {
             [start[0] - u0[0], start[1] - u0[1]],
             [end[0] - u1[0], end[1] - u1[1]],
             plan.duration(),
-            (0.5 * plan.duration()).max(self.cycle.params.double_support_s) - BLEND_LEAD_S,
-            BLEND_LEAD_S,
+            (self.params.blend_window_fraction * plan.duration())
+                .max(self.cycle.params.double_support_s)
+                - self.params.blend_lead_s,
+            self.params.blend_lead_s,
             w,
         )
     }

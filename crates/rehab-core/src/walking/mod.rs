@@ -134,9 +134,14 @@ pub struct WalkGains {
     pub foot_force_leak_s: f64,
     /// Bound of the height difference (m).
     pub foot_height_limit_m: f64,
-    /// With the yaw held ([`WholeBodyWalk::with_yaw_held`]), hold it in
-    /// double support too.
-    pub hold_yaw_in_double_support: bool,
+    /// Toe-off: at the end of a double support followed by a step, the
+    /// rear sole's target turns about its toe edge, heel up, to this pitch
+    /// (rad; 0: off). The rear leg of the committed gait is straight to
+    /// 0.055 rad of knee at lift-off; flat, the reference model's rear
+    /// knee met its limit and the CoM task then turned the pelvis instead.
+    pub toe_off_rad: f64,
+    /// Duration of the toe-off, ending with the double support (s).
+    pub toe_off_s: f64,
     /// Stack-of-tasks gains.
     pub wbc: WbcGains,
 }
@@ -154,7 +159,8 @@ impl Default for WalkGains {
             foot_force_gain_m_per_ns: 0.0,
             foot_force_leak_s: 0.5,
             foot_height_limit_m: 0.03,
-            hold_yaw_in_double_support: false,
+            toe_off_rad: 0.1,
+            toe_off_s: 0.2,
             wbc: WbcGains {
                 damping: 0.01,
                 joint_limit_margin_rad: 0.03,
@@ -266,6 +272,10 @@ pub struct WholeBodyWalk {
     /// The nominal posture of the stacks' lowest level, if given (else the
     /// standing configuration).
     posture: Option<PostureSchedule>,
+    /// The reference model's CoM of the last tick (m, world).
+    reference_com_m: [f64; 3],
+    /// The foot rising on its toes at the last tick, if any.
+    toe_off: Option<Side>,
     /// The controller's inputs of the last tick.
     sensors: Sensors,
 }
@@ -281,6 +291,26 @@ fn contact_of(swing: Option<Side>) -> Contact {
     match swing {
         Some(s) => Contact::Only(other(s)),
         None => Contact::Both,
+    }
+}
+
+/// The sole target `flat` turned heel up by `pitch` (rad) about its toe
+/// edge `x = toe_x_m` (sole frame), turning at `rate` (rad/s).
+fn on_toes(flat: &Isometry3<f64>, toe_x_m: f64, pitch: f64, rate: f64) -> FootReference {
+    let toe = Vector3::new(toe_x_m, 0.0, 0.0);
+    let turn = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), pitch);
+    // Sole origin o' = toe - R(pitch) toe, in the sole frame.
+    let local = Isometry3::from_parts(Translation3::from(toe - turn * toe), turn);
+    let pose = flat * local;
+    // Twist: angular rate about the sole's y axis through the toe.
+    let axis = flat.rotation * Vector3::y();
+    let w = axis * rate;
+    let toe_world = flat * nalgebra::Point3::from(toe);
+    let v = w.cross(&(pose.translation.vector - toe_world.coords));
+    FootReference {
+        pose,
+        velocity: [v.x, v.y, v.z, w.x, w.y, w.z],
+        acceleration: [0.0; 6],
     }
 }
 
@@ -314,6 +344,8 @@ impl WholeBodyWalk {
             gains.com_admittance_gain,
             gains.com_admittance_damping,
             gains.com_tracking_kp,
+            gains.toe_off_rad,
+            gains.toe_off_s,
             gains.desired_cop_filter_s,
             gains.static_feedforward,
             gains.foot_force_gain_m_per_ns,
@@ -342,6 +374,8 @@ impl WholeBodyWalk {
             filtered_cop_m: None,
             foot_dz_m: 0.0,
             posture: None,
+            reference_com_m: [0.0; 3],
+            toe_off: None,
             sensors: Sensors::default(),
         })
     }
@@ -394,6 +428,11 @@ impl WholeBodyWalk {
     /// The estimator's anchors (left, right; world).
     pub fn anchor(&self) -> Option<&[Isometry3<f64>; 2]> {
         self.latched.as_ref().map(|l| l.estimator.anchor())
+    }
+
+    /// The reference model's CoM of the last tick (m, world).
+    pub fn reference_com_m(&self) -> [f64; 3] {
+        self.reference_com_m
     }
 
     /// The last stack-of-tasks output.
@@ -465,6 +504,7 @@ impl WholeBodyWalk {
         self.swing = None;
         self.filtered_cop_m = None;
         self.foot_dz_m = 0.0;
+        self.toe_off = None;
         Ok(())
     }
 
@@ -513,9 +553,13 @@ impl WholeBodyWalk {
             return Err(WalkError::NotStarted);
         };
         let omega = self.controller.cycle().omega;
+        let contact = match self.toe_off {
+            Some(rear) => Contact::Only(other(rear)),
+            None => contact_of(self.swing),
+        };
         let e = l
             .estimator
-            .estimate_on(model, m, omega, contact_of(self.swing))
+            .estimate_on(model, m, omega, contact)
             .map_err(WalkError::Estimator)?;
         out.estimate = Some(e);
         let sensors = Sensors {
@@ -558,7 +602,20 @@ impl WholeBodyWalk {
         self.latched = Some(l);
         self.swing = swing;
 
-        let r = self.reference(model, &l, swing)?;
+        let toe = self.toe_off_of(&tel);
+        self.toe_off = toe.map(|t| t.0);
+        let r = match toe {
+            Some((rear, _, _)) => reference_base_on(
+                model,
+                &l.sot_anchor,
+                &self.target_q_rad,
+                &self.target_qd_rad_s,
+                Contact::Only(other(rear)),
+            )
+            .map_err(WalkError::ReferenceModel)?,
+            None => self.reference(model, &l, swing)?,
+        };
+        self.reference_com_m = r.com_m;
         // CoM: reference LIP plus the CoM admittance, as the LIP row's CoP.
         let x = tel.reference_state;
         let measured = e.cop_m.unwrap_or(tel.desired_cop);
@@ -638,10 +695,18 @@ impl WholeBodyWalk {
                         a.rotation,
                     )
                 };
-                Stack::DoubleSupport(DoubleSupportStack {
-                    left: FootReference::fixed(raised(left, 0.5 * self.foot_dz_m)),
-                    right: FootReference::fixed(raised(right, -0.5 * self.foot_dz_m)),
-                })
+                let mut feet = [
+                    FootReference::fixed(raised(left, 0.5 * self.foot_dz_m)),
+                    FootReference::fixed(raised(right, -0.5 * self.foot_dz_m)),
+                ];
+                if let Some((rear, pitch, rate)) = toe {
+                    let toe_x = self.controller.cycle().params.foot.max[0];
+                    if let Some(f) = feet.get_mut(rear.index()) {
+                        *f = on_toes(&f.pose, toe_x, pitch, rate);
+                    }
+                }
+                let [left, right] = feet;
+                Stack::DoubleSupport(DoubleSupportStack { left, right })
             }
         };
         if swing.is_some() {
@@ -662,7 +727,7 @@ impl WholeBodyWalk {
                 pelvis_yaw_rad: self
                     .hold_yaw
                     .then_some(l.yaw_rad)
-                    .filter(|_| swing.is_some() || self.gains.hold_yaw_in_double_support),
+                    .filter(|_| swing.is_some()),
                 standing_configuration_rad: self.posture_target(&l, &tel),
             },
             dt_s,
@@ -707,6 +772,28 @@ impl WholeBodyWalk {
             }
         }
         Ok(())
+    }
+
+    /// The toe-off of this tick: the rear foot, its pitch (rad) and pitch
+    /// rate (rad/s), in the last [`WalkGains::toe_off_s`] of a double
+    /// support that a step follows.
+    fn toe_off_of(&self, tel: &Telemetry) -> Option<(Side, f64, f64)> {
+        let g = self.gains;
+        let stepping = matches!(
+            tel.phase,
+            Some(PhaseKind::Double) | Some(PhaseKind::InitialDouble)
+        );
+        if !(stepping && g.toe_off_rad > 0.0 && g.toe_off_s > 0.0) {
+            return None;
+        }
+        let end = tel.phase_time_s + tel.duration_s;
+        let r = ((tel.phase_time_s - (end - g.toe_off_s)) / g.toe_off_s).clamp(0.0, 1.0);
+        if r <= 0.0 {
+            return None;
+        }
+        let pitch = g.toe_off_rad * r * r * (3.0 - 2.0 * r);
+        let rate = g.toe_off_rad * 6.0 * r * (1.0 - r) / g.toe_off_s;
+        Some((other(tel.support), pitch, rate))
     }
 
     /// The posture level's target this tick (see [`PostureSchedule`]).

@@ -232,8 +232,7 @@ impl WbcGains {
         ]
         .iter()
         .all(|g| g.is_finite() && *g >= 0.0)
-            && !(self.joint_limit_margin_rad < 0.0)
-            && !self.joint_limit_margin_rad.is_nan()
+            && (self.joint_limit_margin_rad >= 0.0)
     }
 }
 
