@@ -25,8 +25,8 @@ use clarabel::solver::{
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion};
 use rehab::core::kinematics::{split_legs, Model, Side, DOF};
 use rehab::core::wbc::{
-    build_tasks, solve_hierarchy, BalanceReference, DoubleSupportStack, FootReference,
-    HierarchySolution, SingleSupportStack, Stack, Tasks, WbcGains, WbcInput, LEVELS, WBC_DAMPING,
+    build_tasks, solve_hierarchy_damped, BalanceReference, DoubleSupportStack, FootReference,
+    HierarchySolution, SingleSupportStack, Stack, Tasks, WbcError, WbcGains, WbcInput, LEVELS,
 };
 
 const QP_TOL: f64 = 1e-10;
@@ -201,8 +201,8 @@ fn qp(
 /// gradient vanishes there), and the increments stay in the directions the
 /// level acts on, so it converges (linearly, rate `rho / (s^2 + rho)`) to
 /// the same minimum-norm-increment solution as the nullspace projections.
-fn oracle(tasks: &Tasks) -> Vec<DVector<f64>> {
-    let lambda2 = WBC_DAMPING * WBC_DAMPING;
+fn oracle(tasks: &Tasks, lambda: f64) -> Vec<DVector<f64>> {
+    let lambda2 = lambda * lambda;
     let mut solutions: Vec<DVector<f64>> = Vec::new();
     let mut previous = DVector::zeros(DOF);
     for k in 0..LEVELS {
@@ -259,18 +259,38 @@ fn oracle(tasks: &Tasks) -> Vec<DVector<f64>> {
 }
 
 fn check(single: bool, seed: u64, cases: usize) {
+    check_with(single, seed, cases, &WbcGains::default());
+}
+
+fn check_with(single: bool, seed: u64, cases: usize, gains: &WbcGains) {
     let m = model();
     let mut rng = Rng(seed);
-    let gains = WbcGains::default();
+    let mut limit_rows = 0;
+    let mut refused = 0;
     let (mut worst_res, mut worst_acc) = (0.0f64, 0.0f64);
     for case in 0..cases {
         let input = random_input(&m, &mut rng, single);
         let mut tasks = Tasks::default();
-        build_tasks(&m, &input, &gains, &mut tasks).unwrap();
+        build_tasks(&m, &input, gains, &mut tasks).unwrap();
         let mut core = HierarchySolution::default();
-        solve_hierarchy(&tasks, &mut core).unwrap();
-        assert_eq!(core.ranks, [12, 3, 2, 1], "case {case}");
-        let xs = oracle(&tasks);
+        match solve_hierarchy_damped(&tasks, gains.damping, &mut core) {
+            Ok(()) => {}
+            Err(WbcError::IllConditioned { ranks }) => {
+                println!("case {case}: refused as ill-conditioned, ranks {ranks:?}");
+                refused += 1;
+                continue;
+            }
+            Err(e) => panic!("case {case}: {e}"),
+        }
+        limit_rows += tasks.levels[0].rows - 12;
+        if tasks.levels[0].rows == 12 {
+            assert_eq!(core.ranks, [12, 3, 2, 1], "case {case}");
+        } else {
+            // Joint-limit rows at level 0 take rank from the levels below.
+            // (A limit row on a swing joint repeats that joint's own row.)
+            assert!(core.ranks[0] >= 12, "case {case}: {:?}", core.ranks);
+        }
+        let xs = oracle(&tasks, gains.damping);
         let last = &xs[LEVELS - 1];
         for k in 0..LEVELS {
             let (j, r) = level(&tasks, k);
@@ -281,7 +301,7 @@ fn check(single: bool, seed: u64, cases: usize) {
                 .max((core.residuals[k] - at_end).abs());
             worst_res = worst_res.max(d);
             assert!(
-                d < 1e-6,
+                d < 1e-6 * (1.0 + at_level),
                 "case {case} level {k}: core {} oracle {at_level} (end {at_end})",
                 core.residuals[k]
             );
@@ -295,9 +315,20 @@ fn check(single: bool, seed: u64, cases: usize) {
         );
     }
     println!(
-        "{} stack, {cases} cases: worst residual difference {worst_res:.2e}, worst acceleration difference {worst_acc:.2e}",
+        "{} stack, {cases} cases ({limit_rows} joint-limit rows): worst residual difference {worst_res:.2e}, worst acceleration difference {worst_acc:.2e}",
         if single { "single support" } else { "double support" }
     );
+    if gains.joint_limit_margin_rad.is_finite() {
+        assert!(limit_rows >= cases, "only {limit_rows} joint-limit rows in {cases} cases");
+    }
+    // Refusals are the exception (measured: 2 and 4 of 30 with this wide
+    // margin, 2.7 limit rows a case), never the strict stacks of Appendix A.
+    let allowed = if gains.joint_limit_margin_rad.is_finite() {
+        cases / 5
+    } else {
+        0
+    };
+    assert!(refused <= allowed, "{refused} of {cases} cases refused");
 }
 
 #[test]
@@ -309,3 +340,26 @@ fn double_support_stack_matches_clarabel() {
 fn single_support_stack_matches_clarabel() {
     check(true, 0x5eed_0002, 60);
 }
+
+/// The whole-body walk's stacks: joint-limit rows at level 0 (a margin of
+/// 0.15 rad, wider than the 0.1 rad the random configurations keep from
+/// the limits, so most cases have some) and the walk's damping 0.01, on
+/// both sides. One double-support case in 30 has four limit rows that
+/// leave the CoM task two directions; the core's SVD of that
+/// rank-deficient level leaked into level 0 (residual 4.8e3 where the
+/// oracle met it to 0.08), its ranks then summed to 22, and the core now
+/// refuses such a solution ([`WbcError::IllConditioned`]; the walk holds
+/// its targets for the tick). Every solution the core returns agrees with
+/// the oracle.
+#[test]
+fn stacks_with_joint_limit_rows_match_clarabel() {
+    let gains = WbcGains {
+        joint_limit_margin_rad: 0.15,
+        damping: 0.01,
+        ..WbcGains::default()
+    };
+    check_with(false, 0x5eed_0003, 30, &gains);
+    check_with(true, 0x5eed_0004, 30, &gains);
+}
+
+

@@ -73,6 +73,10 @@ fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run 
     if let Some(v) = env("WALK_FFDC_LEAK") {
         gains.foot_force_leak_s = v;
     }
+    if let Some(v) = env("WALK_SWING_KP") {
+        gains.wbc.swing_kp = v;
+        gains.wbc.swing_kd = 2.0 * v.sqrt();
+    }
     if let Some(v) = env("WALK_TOE") {
         gains.toe_off_rad = v;
     }
@@ -122,6 +126,7 @@ fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run 
             assert_eq!(law.start_error(), None);
         }
         let step = law.step(&state, &mut command);
+
         let measured = served.plant().state();
         // The plant server's law: PD plus feed-forward, within the efforts.
         let tau = command_torque(&command, &measured);

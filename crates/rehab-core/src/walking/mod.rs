@@ -96,7 +96,9 @@ use crate::balance::{
 };
 use crate::controller::{Commands, Controller, Sensors, Telemetry};
 use crate::gait::PhaseKind;
-use crate::kinematics::{mirror_leg, FootLoad, Model, Side, JOINT_COUNT, LEG_JOINTS};
+use crate::kinematics::{
+    mirror_configuration, mirror_leg, FootLoad, Model, Side, JOINT_COUNT, LEG_JOINTS,
+};
 use crate::wbc::{
     BalanceReference, DoubleSupportStack, FootReference, SingleSupportStack, Stack, StackOfTasks,
     WbcError, WbcGains, WbcInput, WbcOutput,
@@ -820,7 +822,22 @@ impl WholeBodyWalk {
                 tel.support,
                 fraction(tel.phase_time_s, tel.duration_s),
             ),
-            _ => l.posture_rad,
+            // The final transfer and standing: the standing stance, legs
+            // swapped after an odd number of steps (the rear foot is then
+            // the other one).
+            _ => {
+                let steps = self
+                    .controller
+                    .schedule()
+                    .phases()
+                    .last()
+                    .map_or(0, |p| p.step);
+                if steps % 2 == 1 {
+                    mirror_configuration(&l.posture_rad)
+                } else {
+                    l.posture_rad
+                }
+            }
         }
     }
 

@@ -126,6 +126,12 @@ pub enum WbcError {
     },
     /// The accelerations, residuals or integrated targets are not finite.
     NonFiniteSolution,
+    /// The levels used more directions than the 18 there are: the solution
+    /// cannot be vouched for (see [`solve_hierarchy`]).
+    IllConditioned {
+        /// The rank each level used.
+        ranks: [usize; LEVELS],
+    },
 }
 
 impl fmt::Display for WbcError {
@@ -142,6 +148,10 @@ impl fmt::Display for WbcError {
                 write!(f, "SVD of level {level} did not converge")
             }
             Self::NonFiniteSolution => write!(f, "solution is not finite"),
+            Self::IllConditioned { ranks } => write!(
+                f,
+                "the levels used ranks {ranks:?}, more than the 18 degrees of freedom"
+            ),
         }
     }
 }

@@ -121,7 +121,8 @@ impl Default for HierarchySolution {
 /// # Errors
 /// [`WbcError::NonFiniteTask`] if a Jacobian or target is not finite,
 /// [`WbcError::DecompositionFailed`] if an SVD does not converge,
-/// [`WbcError::NonFiniteSolution`] if the result is not finite.
+/// [`WbcError::NonFiniteSolution`] if the result is not finite,
+/// [`WbcError::IllConditioned`] if the levels used more than 18 directions.
 pub fn solve_hierarchy(tasks: &Tasks, out: &mut HierarchySolution) -> Result<(), WbcError> {
     solve_hierarchy_damped(tasks, WBC_DAMPING, out)
 }
@@ -149,30 +150,72 @@ pub fn solve_hierarchy_damped(
     let mut x = SVector::<f64, DOF>::zeros();
     let mut nullspace = SMatrix::<f64, DOF, DOF>::identity();
     let mut ranks = [0usize; LEVELS];
+    let mut used = 0usize;
     for ((level, l), rank) in tasks.levels.iter().enumerate().zip(ranks.iter_mut()) {
+        if used >= DOF {
+            // No direction left: the lower levels cannot act.
+            break;
+        }
         let a = l.jacobian * nullspace;
         let b = l.target - l.jacobian * x;
-        let svd = a
-            .try_svd_unordered(true, true, SVD_EPS, SVD_MAX_ITERATIONS)
+        // The level's singular triplets from the symmetric eigenproblem of
+        // `A A^T`, and `v = A^T u / s`: `v` is then in the row space of `A`,
+        // inside the nullspace of the levels above, by construction.
+        // (nalgebra's SVD of these padded, rank-deficient `A` returned `v`
+        // up to 2e-3 outside it, and its singular values moved by 1e-5 under
+        // 1e-16 perturbations; the lower levels then leaked into the higher
+        // ones: see `tests/sot_oracle.rs`.)
+        let gram = a * a.transpose();
+        let eig = gram
+            .try_symmetric_eigen(SVD_EPS, SVD_MAX_ITERATIONS)
             .ok_or(WbcError::DecompositionFailed { level })?;
-        let (Some(u), Some(v_t)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
-            return Err(WbcError::DecompositionFailed { level });
-        };
+        let mut order = [0usize; MAX_ROWS];
+        for (k, o) in order.iter_mut().enumerate() {
+            *o = k;
+        }
+        let mu = &eig.eigenvalues;
+        order.sort_unstable_by(|&i, &j| {
+            let (a, b) = (mu.get(j).copied().unwrap_or(0.0), mu.get(i).copied().unwrap_or(0.0));
+            a.total_cmp(&b)
+        });
         let mut dz = SVector::<f64, DOF>::zeros();
-        for ((s, u_i), v_i) in svd
-            .singular_values
-            .iter()
-            .zip(u.column_iter())
-            .zip(v_t.row_iter())
-        {
-            if *s > WBC_RANK_THRESHOLD {
-                let v = v_i.transpose();
-                dz += v * (*s / (*s * *s + lambda2) * u_i.dot(&b));
-                nullspace -= v * v.transpose();
-                *rank += 1;
+        let mut kept = [SVector::<f64, DOF>::zeros(); MAX_ROWS];
+        let mut count = 0usize;
+        for &i in order.iter() {
+            let s = libm::sqrt(mu.get(i).copied().unwrap_or(0.0).max(0.0));
+            if s <= WBC_RANK_THRESHOLD || used >= DOF {
+                break;
             }
+            let u_i = eig.eigenvectors.column(i);
+            let mut v = a.transpose() * u_i / s;
+            // Orthogonal to this level's directions kept so far (they are
+            // already, up to rounding).
+            for w in kept.iter().take(count) {
+                v -= w * w.dot(&v);
+            }
+            let norm = v.norm();
+            if norm < 0.5 {
+                continue;
+            }
+            v /= norm;
+            if let Some(slot) = kept.get_mut(count) {
+                *slot = v;
+            }
+            count += 1;
+            dz += v * (s / (s * s + lambda2) * u_i.dot(&b));
+            nullspace -= v * v.transpose();
+            *rank += 1;
+            used += 1;
         }
         x += dz;
+    }
+    // The levels together cannot use more directions than there are: more
+    // means the nullspace has lost its meaning (a level rank-deficient in
+    // the nullspace of those above, whose SVD then leaked into them; met
+    // with four joint-limit rows that left the CoM task two directions, see
+    // `tests/sot_oracle.rs`).
+    if ranks.iter().sum::<usize>() > DOF {
+        return Err(WbcError::IllConditioned { ranks });
     }
     let mut residuals = [0.0; LEVELS];
     for (r, l) in residuals.iter_mut().zip(tasks.levels.iter()) {

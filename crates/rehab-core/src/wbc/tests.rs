@@ -387,3 +387,133 @@ fn a_held_yaw_adds_a_third_pelvis_row_that_drives_the_heading() {
     let mut t = Tasks::default();
     assert!(build_tasks(&m, &inp, &WbcGains::default(), &mut t).is_err());
 }
+
+/// A configuration with the left knee `knee_rad` from its lower limit,
+/// closing at `rate_rad_s`.
+fn near_knee_limit(m: &Model, knee_rad: f64, rate_rad_s: f64) -> WbcInput {
+    let mut rng = Rng::new(11);
+    let (p, _) = configuration(&mut rng, 0.0);
+    // Every joint mid-range, the left knee near its lower limit.
+    let (lo, hi) = m.limits_rad();
+    let mut q: [f64; JOINT_COUNT] = core::array::from_fn(|j| 0.5 * (lo[j] + hi[j]));
+    q[3] = lo[3] + knee_rad;
+    let mut nu = [0.0; DOF];
+    nu[6 + 3] = rate_rad_s;
+    input(m, p, q, nu, false)
+}
+
+fn solve_with(m: &Model, inp: &WbcInput, gains: &WbcGains) -> (Tasks, HierarchySolution) {
+    let mut tasks = Tasks::default();
+    build_tasks(m, inp, gains, &mut tasks).unwrap();
+    let mut sol = HierarchySolution::default();
+    solve_hierarchy_damped(&tasks, gains.damping, &mut sol).unwrap();
+    (tasks, sol)
+}
+
+#[test]
+fn joint_limit_rows_appear_only_near_a_limit_and_push_back() {
+    let m = model();
+    let gains = WbcGains {
+        joint_limit_margin_rad: 0.03,
+        ..WbcGains::default()
+    };
+    // Far from every limit: level 0 is the soles alone, as without limits.
+    let far = near_knee_limit(&m, 0.5, 0.0);
+    let (tasks, _) = solve_with(&m, &far, &gains);
+    assert_eq!(tasks.levels[0].rows, 12);
+    // Inside the margin: one more row, on the knee, pushing it out.
+    let inside = near_knee_limit(&m, 0.01, 0.0);
+    let (tasks, sol) = solve_with(&m, &inside, &gains);
+    assert_eq!(tasks.levels[0].rows, 13);
+    assert_eq!(tasks.levels[0].jacobian[(12, 6 + 3)], 1.0);
+    let expected = gains.joint_limit_kp * (0.03 - 0.01);
+    assert!((tasks.levels[0].target[12] - expected).abs() < 1e-9);
+    assert!(sol.residuals[0] < 1e-6, "{:?}", sol.residuals);
+    assert!(sol.acceleration[6 + 3] > 0.9 * expected, "{}", sol.acceleration[6 + 3]);
+    // Outside the margin but closing fast enough to cross it while
+    // braking: a braking row (no spring).
+    let closing = near_knee_limit(&m, 0.05, -2.0);
+    let (tasks, sol) = solve_with(&m, &closing, &gains);
+    assert_eq!(tasks.levels[0].rows, 13);
+    assert!((tasks.levels[0].target[12] - gains.joint_limit_kd * 2.0).abs() < 1e-9);
+    assert!(sol.acceleration[6 + 3] > 0.0);
+    // Off by default (the strict stack of Appendix A).
+    let (tasks, _) = solve_with(&m, &inside, &WbcGains::default());
+    assert_eq!(tasks.levels[0].rows, 12);
+}
+
+#[test]
+fn at_most_four_limit_rows_the_deepest_first() {
+    let m = model();
+    let gains = WbcGains {
+        joint_limit_margin_rad: 0.03,
+        ..WbcGains::default()
+    };
+    let mut inp = near_knee_limit(&m, 0.001, 0.0);
+    let (lo, _) = m.limits_rad();
+    // Six joints inside their margins, the deepest the left knee (0.029
+    // deep) and the right ankle flexion (0.025 deep).
+    for (j, depth) in [(2, 0.01), (4, 0.005), (8, 0.012), (9, 0.015), (10, 0.025)] {
+        inp.q[j] = lo[j] + 0.03 - depth;
+    }
+    let (tasks, _) = solve_with(&m, &inp, &gains);
+    assert_eq!(tasks.levels[0].rows, 12 + MAX_LIMIT_ROWS);
+    let joints: std::vec::Vec<usize> = (12..16)
+        .map(|r| {
+            (0..JOINT_COUNT)
+                .find(|j| tasks.levels[0].jacobian[(r, 6 + j)] == 1.0)
+                .unwrap()
+        })
+        .collect();
+    for j in [3, 10, 9, 8] {
+        assert!(joints.contains(&j), "{joints:?}");
+    }
+}
+
+#[test]
+fn damping_bounds_the_acceleration_of_a_stretched_knee() {
+    // Both knees straight: the soles' rows are nearly singular along the
+    // legs, and a 2 cm CoM-height error asks for a large knee acceleration
+    // of the strict hierarchy; more damping, less of it.
+    let m = model();
+    let mut rng = Rng::new(12);
+    let (p, mut q) = configuration(&mut rng, 0.0);
+    for j in [2, 3, 4, 8, 9, 10] {
+        q[j] = if j % 6 == 3 { 1e-4 } else { 0.0 };
+    }
+    let mut inp = input(&m, p, q, [0.0; DOF], false);
+    inp.balance.com_height_m += 0.02;
+    let strict = solve_with(&m, &inp, &WbcGains::default()).1;
+    let damped = solve_with(
+        &m,
+        &inp,
+        &WbcGains {
+            damping: 0.01,
+            ..WbcGains::default()
+        },
+    )
+    .1;
+    let knee = |s: &HierarchySolution| {
+        s.acceleration[6 + 3]
+            .abs()
+            .max(s.acceleration[6 + 9].abs())
+    };
+    // Measured: 1461 rad/s^2 strict, 813 with 0.01, 161 with 0.03: the
+    // legs' smallest singular value here is about 0.01.
+    assert!(knee(&damped) < 0.6 * knee(&strict), "{} vs {}", knee(&damped), knee(&strict));
+    let mut last = knee(&strict);
+    for lambda in [0.003, 0.01, 0.03, 0.1] {
+        let d = solve_with(
+            &m,
+            &inp,
+            &WbcGains {
+                damping: lambda,
+                ..WbcGains::default()
+            },
+        )
+        .1;
+        assert!(knee(&d) < last, "lambda {lambda}: {} after {last}", knee(&d));
+        last = knee(&d);
+    }
+    assert!(damped.acceleration.iter().all(|a| a.is_finite()));
+}
