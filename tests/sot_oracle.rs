@@ -26,7 +26,7 @@ use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion};
 use rehab::core::kinematics::{split_legs, Model, Side, DOF};
 use rehab::core::wbc::{
     build_tasks, solve_hierarchy_damped, BalanceReference, DoubleSupportStack, FootReference,
-    HierarchySolution, SingleSupportStack, Stack, Tasks, WbcError, WbcGains, WbcInput, LEVELS,
+    HierarchySolution, SingleSupportStack, Stack, Tasks, WbcGains, WbcInput, LEVELS,
 };
 
 const QP_TOL: f64 = 1e-10;
@@ -266,22 +266,13 @@ fn check_with(single: bool, seed: u64, cases: usize, gains: &WbcGains) {
     let m = model();
     let mut rng = Rng(seed);
     let mut limit_rows = 0;
-    let mut refused = 0;
     let (mut worst_res, mut worst_acc) = (0.0f64, 0.0f64);
     for case in 0..cases {
         let input = random_input(&m, &mut rng, single);
         let mut tasks = Tasks::default();
         build_tasks(&m, &input, gains, &mut tasks).unwrap();
         let mut core = HierarchySolution::default();
-        match solve_hierarchy_damped(&tasks, gains.damping, &mut core) {
-            Ok(()) => {}
-            Err(WbcError::IllConditioned { ranks }) => {
-                println!("case {case}: refused as ill-conditioned, ranks {ranks:?}");
-                refused += 1;
-                continue;
-            }
-            Err(e) => panic!("case {case}: {e}"),
-        }
+        solve_hierarchy_damped(&tasks, gains.damping, &mut core).unwrap();
         limit_rows += tasks.levels[0].rows - 12;
         if tasks.levels[0].rows == 12 {
             assert_eq!(core.ranks, [12, 3, 2, 1], "case {case}");
@@ -321,14 +312,6 @@ fn check_with(single: bool, seed: u64, cases: usize, gains: &WbcGains) {
     if gains.joint_limit_margin_rad.is_finite() {
         assert!(limit_rows >= cases, "only {limit_rows} joint-limit rows in {cases} cases");
     }
-    // Refusals are the exception (measured: 2 and 4 of 30 with this wide
-    // margin, 2.7 limit rows a case), never the strict stacks of Appendix A.
-    let allowed = if gains.joint_limit_margin_rad.is_finite() {
-        cases / 5
-    } else {
-        0
-    };
-    assert!(refused <= allowed, "{refused} of {cases} cases refused");
 }
 
 #[test]
@@ -344,13 +327,11 @@ fn single_support_stack_matches_clarabel() {
 /// The whole-body walk's stacks: joint-limit rows at level 0 (a margin of
 /// 0.15 rad, wider than the 0.1 rad the random configurations keep from
 /// the limits, so most cases have some) and the walk's damping 0.01, on
-/// both sides. One double-support case in 30 has four limit rows that
-/// leave the CoM task two directions; the core's SVD of that
-/// rank-deficient level leaked into level 0 (residual 4.8e3 where the
-/// oracle met it to 0.08), its ranks then summed to 22, and the core now
-/// refuses such a solution ([`WbcError::IllConditioned`]; the walk holds
-/// its targets for the tick). Every solution the core returns agrees with
-/// the oracle.
+/// both sides. Found here: one double-support case in 30 has four limit
+/// rows that leave the CoM task two directions; an SVD of that
+/// rank-deficient level (the core's, before it moved to the eigenproblem
+/// of `A A^T`) leaked into level 0, residual 4.8e3 where the oracle met it
+/// to 0.08.
 #[test]
 fn stacks_with_joint_limit_rows_match_clarabel() {
     let gains = WbcGains {

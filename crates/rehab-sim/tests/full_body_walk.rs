@@ -1,13 +1,20 @@
 //! The whole-body walk ([`WalkLaw`]: the seed's controller with SoT1/SoT2
 //! and the device PD) on the rapier plant, in lockstep in-process (issue 7).
-//! `WALK_TRACE=1` prints a trace every 50 ms; `WALK_SWING_SCALE=k` tracks
-//! the swing leg with `k` times the device gains.
 //!
 //! What holds today is the first step: the weight transfer from the
-//! staggered stance, the lift-off, one single support of the nominal
-//! duration and the touchdown. The second single support falls (see
-//! docs/controller.md, "Whole-body walk"), so the test stops at the first
-//! touchdown and checks what must hold up to there.
+//! staggered stance, the toe-off and lift-off, one single support of the
+//! nominal duration and the touchdown; and a one-step walk back to
+//! standing. The second single support falls (see docs/controller.md,
+//! "Whole-body walk"), so the tests stop at the first touchdown.
+//!
+//! For retuning: `WALK_LANDINGS=n` runs on to `n` touchdowns,
+//! `WALK_COMPACT=k` prints one line every `k` ticks (forces, CoP, DCM and
+//! its reference, yaw, soles' attitude, joint errors and torques),
+//! `WALK_TRACE=1` a longer trace every 50 ms; `WALK_A`, `WALK_B`,
+//! `WALK_UDF`, `WALK_FFDC`, `WALK_TOE`, `WALK_TOE_S`, `WALK_DAMP`,
+//! `WALK_LIMIT`, `WALK_SWING_KP`, ... override the gains of the same
+//! names in [`WalkGains`] (see `run`); `WALK_SWING_SCALE=k` tracks the
+//! swing leg with `k` times the device gains.
 
 mod common;
 
@@ -139,18 +146,6 @@ fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run 
                     o.landed_reference_m,
                     truth.feet.iter().map(|f| f.cop_world_m).collect::<Vec<_>>()
                 );
-            }
-        }
-        if std::env::var_os("WALK_LIFTDBG").is_some() {
-            if let Some(o) = law.last_output() {
-                let t = law.telemetry().copied().unwrap_or_default();
-                if t.phase == Some(PhaseKind::Single) && t.phase_time_s < 0.0015 {
-                    let p0 = law.walk().controller().path().point(0.0);
-                    let p0 = if o.swing == Some(rehab_core::kinematics::Side::Right) { rehab_core::kinematics::mirror_leg(&p0) } else { p0 };
-                    let first = o.swing.map_or(0, |s| s.index() * 6);
-                    let q: Vec<String> = (0..6).map(|j| format!("{:+.3}", truth.joint_positions_rad[first + j] - p0[j])).collect();
-                    println!("LIFTOFF t {:.3} swing {:?} q - P(0) [{}]", truth.time_s, o.swing, q.join(" "));
-                }
             }
         }
         let compact = std::env::var("WALK_COMPACT").ok().and_then(|v| v.parse::<u64>().ok());
@@ -357,12 +352,38 @@ fn the_first_nominal_step_lifts_swings_and_lands() {
     assert!(airborne > 0.7, "airborne {airborne}");
     // The pelvis stayed near its nominal 11 deg pitch (no tip-over).
     assert!(r.max_tilt_rad < 0.35, "{}", r.max_tilt_rad);
-    // The left foot landed near its footstep: within 5 cm on each axis
-    // (measured: 3.4 cm short, 2.7 cm wide; the issue asks for 1 cm, which
-    // is not reached yet).
+    // The left foot landed near its footstep (measured: 0.2 mm long and
+    // 1.6 cm wide; the issue asks for 1 cm).
     let l = &r.landings[0];
-    assert!((l.landed_m[0] - l.footstep_m[0]).abs() < 0.05, "{l:?}");
-    assert!((l.landed_m[1] - l.footstep_m[1]).abs() < 0.05, "{l:?}");
+    let miss = (l.landed_m[0] - l.footstep_m[0]).hypot(l.landed_m[1] - l.footstep_m[1]);
+    assert!(miss < 0.025, "{l:?}: {miss} m");
+}
+
+/// The first step does not hang on one gain: with the CoM admittance 20 %
+/// weaker or stronger the foot still lands within 4 cm (measured 0.7 and
+/// 2.3 cm; before the continuous double-support CoP, the damped stack with
+/// joint limits and the toe-off, 1.8 to 15 cm over the same changes).
+#[test]
+fn the_first_landing_holds_when_the_admittance_gain_changes() {
+    for a in [40.0, 60.0] {
+        let r = run(
+            WalkPlan {
+                steps: 10,
+                strategy: Strategy::OnlinePlanning,
+                rate: Some(InjectedRate::NOMINAL),
+                hold_s: 1.0,
+            },
+            WalkGains {
+                com_admittance_gain: a,
+                ..WalkGains::default()
+            },
+            1,
+        );
+        assert!(!r.fell, "A = {a}: fell at {:?}", r.fall_time_s);
+        let l = r.landings.first().expect("a landing");
+        let miss = (l.landed_m[0] - l.footstep_m[0]).hypot(l.landed_m[1] - l.footstep_m[1]);
+        assert!(miss < 0.04, "A = {a}: {l:?}: {miss} m");
+    }
 }
 
 #[test]

@@ -189,6 +189,38 @@ pub enum WalkError {
     ReferenceModel(BalanceError),
     /// The stack of tasks failed.
     Wbc(WbcError),
+    /// The new targets left what a joint can do: a rate above
+    /// [`MAX_TARGET_RATE_RAD_S`] or an angle more than
+    /// [`MAX_TARGET_OVERSHOOT_RAD`] beyond its range (the stack of tasks
+    /// has diverged; the last good targets are held).
+    Diverged {
+        /// The first joint out of bounds.
+        joint: usize,
+    },
+}
+
+/// Largest joint target rate the walk emits (rad/s). The device's fastest
+/// joint is rated 5.2 rad/s; the nominal swing peaks near 4.
+pub const MAX_TARGET_RATE_RAD_S: f64 = 20.0;
+/// Largest excursion of a joint target beyond the joint's range (rad).
+pub const MAX_TARGET_OVERSHOOT_RAD: f64 = 0.5;
+
+/// The first joint whose target `(q, qd)` is out of the bounds above, if
+/// any (non-finite values are out of bounds).
+pub fn diverged_joint(
+    model: &Model,
+    q: &[f64; JOINT_COUNT],
+    qd: &[f64; JOINT_COUNT],
+) -> Option<usize> {
+    let (lo, hi) = model.limits_rad();
+    (0..JOINT_COUNT).find(|&j| {
+        let (Some(q), Some(qd), Some(l), Some(h)) = (q.get(j), qd.get(j), lo.get(j), hi.get(j))
+        else {
+            return true;
+        };
+        let inside = *q >= l - MAX_TARGET_OVERSHOOT_RAD && *q <= h + MAX_TARGET_OVERSHOOT_RAD;
+        !(inside && qd.abs() <= MAX_TARGET_RATE_RAD_S)
+    })
 }
 
 impl fmt::Display for WalkError {
@@ -201,6 +233,10 @@ impl fmt::Display for WalkError {
             Self::Estimator(e) => write!(f, "{e}"),
             Self::ReferenceModel(e) => write!(f, "reference model: {e}"),
             Self::Wbc(e) => write!(f, "stack of tasks: {e}"),
+            Self::Diverged { joint } => write!(
+                f,
+                "joint {joint}'s target left its bounds: the stack of tasks diverged"
+            ),
         }
     }
 }
@@ -737,8 +773,20 @@ impl WholeBodyWalk {
         self.sot
             .process(model, &input, &mut self.wbc_out)
             .map_err(WalkError::Wbc)?;
-        self.target_q_rad = self.wbc_out.joint_position_target_rad;
-        self.target_qd_rad_s = self.wbc_out.joint_velocity_target_rad_s;
+        let (q_new, qd_new) = (
+            self.wbc_out.joint_position_target_rad,
+            self.wbc_out.joint_velocity_target_rad_s,
+        );
+        if let Some(joint) = diverged_joint(model, &q_new, &qd_new) {
+            // Back to the last good targets, at rest, for the next tick.
+            self.sot
+                .reset(&self.target_q_rad, &[0.0; JOINT_COUNT])
+                .map_err(WalkError::Wbc)?;
+            self.target_qd_rad_s = [0.0; JOINT_COUNT];
+            return Err(WalkError::Diverged { joint });
+        }
+        self.target_q_rad = q_new;
+        self.target_qd_rad_s = qd_new;
         if g.joint_range_margin_rad.is_finite() {
             // The reference model stays inside what the joints can do.
             let (lo, hi) = model.limits_rad();

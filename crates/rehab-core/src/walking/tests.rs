@@ -104,3 +104,60 @@ fn bad_ticks_hold_the_last_targets() {
     // And it resumes.
     assert_eq!(w.step(&m, &meas, 1.0, 1e-3).fault, None);
 }
+
+#[test]
+fn targets_out_of_bounds_are_caught() {
+    use super::{diverged_joint, MAX_TARGET_OVERSHOOT_RAD, MAX_TARGET_RATE_RAD_S};
+    let model = crate::kinematics::fixture::model();
+    let (lo, hi) = model.limits_rad();
+    let mid: [f64; JOINT_COUNT] = core::array::from_fn(|j| 0.5 * (lo[j] + hi[j]));
+    assert_eq!(diverged_joint(&model, &mid, &[0.0; JOINT_COUNT]), None);
+    // Just inside every bound.
+    let mut q = mid;
+    q[3] = hi[3] + 0.9 * MAX_TARGET_OVERSHOOT_RAD;
+    let mut qd = [0.0; JOINT_COUNT];
+    qd[7] = -0.9 * MAX_TARGET_RATE_RAD_S;
+    assert_eq!(diverged_joint(&model, &q, &qd), None);
+    // Beyond them, and non-finite.
+    q[3] = hi[3] + 1.1 * MAX_TARGET_OVERSHOOT_RAD;
+    assert_eq!(diverged_joint(&model, &q, &qd), Some(3));
+    q[3] = mid[3];
+    qd[7] = -1.1 * MAX_TARGET_RATE_RAD_S;
+    assert_eq!(diverged_joint(&model, &q, &qd), Some(7));
+    qd[7] = 0.0;
+    q[10] = f64::NAN;
+    assert_eq!(diverged_joint(&model, &q, &qd), Some(10));
+}
+
+#[test]
+fn on_toes_turns_the_sole_about_its_toe_edge_heel_up() {
+    use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+    let flat = Isometry3::from_parts(
+        Translation3::new(0.3, -0.08, 0.0),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -0.14),
+    );
+    let toe_x = 0.2275;
+    let (pitch, rate) = (0.1, 0.5);
+    let f = super::on_toes(&flat, toe_x, pitch, rate);
+    // The toe edge stays where it was.
+    let toe = Point3::new(toe_x, 0.0, 0.0);
+    assert!(((f.pose * toe) - (flat * toe)).norm() < 1e-12);
+    // The heel rises by the heel-to-toe length times sin(pitch).
+    let heel = Point3::new(-0.073, 0.0, 0.0);
+    let rise = (f.pose * heel).z - (flat * heel).z;
+    assert!((rise - (toe_x + 0.073) * libm::sin(pitch)).abs() < 1e-12, "{rise}");
+    // Its heading is kept.
+    let x = f.pose.rotation * Vector3::x();
+    assert!((libm::atan2(x.y, x.x) + 0.14).abs() < 1e-12);
+    // The twist is the finite difference of the pose in pitch.
+    let h = 1e-6;
+    let g = super::on_toes(&flat, toe_x, pitch + rate * h, rate);
+    let v = (g.pose.translation.vector - f.pose.translation.vector) / h;
+    for (k, vk) in v.iter().enumerate() {
+        assert!((f.velocity[k] - vk).abs() < 1e-6, "{k}: {} vs {vk}", f.velocity[k]);
+    }
+    let w = flat.rotation * Vector3::y() * rate;
+    for k in 0..3 {
+        assert!((f.velocity[3 + k] - w[k]).abs() < 1e-12);
+    }
+}

@@ -118,7 +118,7 @@ pub enum WbcError {
         /// Level 0 to 3.
         level: usize,
     },
-    /// The SVD of this level did not converge within
+    /// The eigenproblem of this level did not converge within
     /// [`SVD_MAX_ITERATIONS`].
     DecompositionFailed {
         /// Level 0 to 3.
@@ -126,12 +126,6 @@ pub enum WbcError {
     },
     /// The accelerations, residuals or integrated targets are not finite.
     NonFiniteSolution,
-    /// The levels used more directions than the 18 there are: the solution
-    /// cannot be vouched for (see [`solve_hierarchy`]).
-    IllConditioned {
-        /// The rank each level used.
-        ranks: [usize; LEVELS],
-    },
 }
 
 impl fmt::Display for WbcError {
@@ -145,13 +139,9 @@ impl fmt::Display for WbcError {
             Self::Kinematics(e) => write!(f, "kinematics: {e}"),
             Self::NonFiniteTask { level } => write!(f, "level {level} task is not finite"),
             Self::DecompositionFailed { level } => {
-                write!(f, "SVD of level {level} did not converge")
+                write!(f, "decomposition of level {level} did not converge")
             }
             Self::NonFiniteSolution => write!(f, "solution is not finite"),
-            Self::IllConditioned { ranks } => write!(
-                f,
-                "the levels used ranks {ranks:?}, more than the 18 degrees of freedom"
-            ),
         }
     }
 }

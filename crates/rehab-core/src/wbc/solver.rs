@@ -7,7 +7,7 @@
 //!
 //! ```text
 //! A_k = J_k N_{k-1},  b_k = r_k - J_k x_{k-1}
-//! A_k = U S V^T                       (bounded SVD, one per level)
+//! A_k A_k^T = U S^2 U^T,  v_i = A_k^T u_i / s_i   (bounded symmetric eigenproblem, one per level)
 //! z_k = sum_{s_i > s_min} s_i / (s_i^2 + lambda^2) v_i u_i^T b_k
 //! x_k = x_{k-1} + z_k
 //! N_k = N_{k-1} - sum_{s_i > s_min} v_i v_i^T
@@ -24,6 +24,15 @@
 //! ```
 //!
 //! that the Clarabel oracle (`tests/sot_oracle.rs`) solves.
+//!
+//! The singular triplets come from the eigenproblem of `A_k A_k^T` rather
+//! than an SVD of `A_k`: `v_i = A_k^T u_i / s_i` then lies in the row space
+//! of `A_k`, inside the nullspace of the levels above, by construction. An
+//! SVD (nalgebra's, of these zero-padded and often rank-deficient levels)
+//! returned a `v` 2e-3 outside it when four joint-limit rows left the CoM
+//! task two directions, and levels 2 and 3 then moved level 0 by 4.8e3.
+//! The largest singular values are taken first, and no more directions
+//! than are left (18 in all).
 //!
 //! # Damping and rank threshold
 //!
@@ -58,10 +67,10 @@ pub const LEVELS: usize = 4;
 pub const WBC_DAMPING: f64 = 1e-6;
 /// Singular values at or below this are treated as zero.
 pub const WBC_RANK_THRESHOLD: f64 = 1e-7;
-/// Convergence tolerance handed to nalgebra's SVD.
+/// Convergence tolerance handed to nalgebra's symmetric eigensolver.
 pub const SVD_EPS: f64 = 1e-15;
-/// Iteration bound of one SVD (nalgebra counts QR sweeps); a 12 x 18 SVD
-/// converges in well under 100.
+/// Iteration bound of one level's eigenproblem (nalgebra counts QR
+/// sweeps); a 16 x 16 one converges in well under 100.
 pub const SVD_MAX_ITERATIONS: usize = 1000;
 
 /// One priority level: `rows` task rows `J x = r`; rows `rows..MAX_ROWS`
@@ -116,13 +125,13 @@ impl Default for HierarchySolution {
 }
 
 /// Solves the strict hierarchy `tasks` (see the module docs). Bounded work:
-/// four SVDs of 12 x 18 with at most [`SVD_MAX_ITERATIONS`] each.
+/// four symmetric eigenproblems of 16 x 16 with at most
+/// [`SVD_MAX_ITERATIONS`] sweeps each.
 ///
 /// # Errors
 /// [`WbcError::NonFiniteTask`] if a Jacobian or target is not finite,
 /// [`WbcError::DecompositionFailed`] if an SVD does not converge,
-/// [`WbcError::NonFiniteSolution`] if the result is not finite,
-/// [`WbcError::IllConditioned`] if the levels used more than 18 directions.
+/// [`WbcError::NonFiniteSolution`] if the result is not finite.
 pub fn solve_hierarchy(tasks: &Tasks, out: &mut HierarchySolution) -> Result<(), WbcError> {
     solve_hierarchy_damped(tasks, WBC_DAMPING, out)
 }
@@ -208,14 +217,6 @@ pub fn solve_hierarchy_damped(
             used += 1;
         }
         x += dz;
-    }
-    // The levels together cannot use more directions than there are: more
-    // means the nullspace has lost its meaning (a level rank-deficient in
-    // the nullspace of those above, whose SVD then leaked into them; met
-    // with four joint-limit rows that left the CoM task two directions, see
-    // `tests/sot_oracle.rs`).
-    if ranks.iter().sum::<usize>() > DOF {
-        return Err(WbcError::IllConditioned { ranks });
     }
     let mut residuals = [0.0; LEVELS];
     for (r, l) in residuals.iter_mut().zip(tasks.levels.iter()) {
