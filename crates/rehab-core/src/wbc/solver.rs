@@ -124,13 +124,81 @@ impl Default for HierarchySolution {
     }
 }
 
+/// Defines `$name`, one level's step at `$n` rows (nalgebra's eigensolver
+/// wants a concrete size).
+macro_rules! level_step {
+    ($name:ident, $n:expr) => {
+        /// One level's damped least-squares step `z` from the first `N` rows of
+        /// `a` (the rest must be zero) and `b`; removes the directions it used
+        /// from `nullspace` and counts them in `used`. Returns `z` and the rank
+        /// used, `None` if the eigenproblem did not converge.
+        fn $name(
+            a: &SMatrix<f64, MAX_ROWS, DOF>,
+            b: &SVector<f64, MAX_ROWS>,
+            lambda2: f64,
+            nullspace: &mut SMatrix<f64, DOF, DOF>,
+            used: &mut usize,
+        ) -> Option<(SVector<f64, DOF>, usize)> {
+            let a_n: SMatrix<f64, $n, DOF> = a.fixed_rows::<$n>(0).into_owned();
+            let b_n: SVector<f64, $n> = b.fixed_rows::<$n>(0).into_owned();
+            let gram = a_n * a_n.transpose();
+            let eig = gram.try_symmetric_eigen(SVD_EPS, SVD_MAX_ITERATIONS)?;
+            let mut order = [0usize; $n];
+            for (k, o) in order.iter_mut().enumerate() {
+                *o = k;
+            }
+            let mu = &eig.eigenvalues;
+            order.sort_unstable_by(|&i, &j| {
+                let (x, y) = (
+                    mu.get(j).copied().unwrap_or(0.0),
+                    mu.get(i).copied().unwrap_or(0.0),
+                );
+                x.total_cmp(&y)
+            });
+            let mut dz = SVector::<f64, DOF>::zeros();
+            let mut kept = [SVector::<f64, DOF>::zeros(); $n];
+            let mut count = 0usize;
+            for &i in order.iter() {
+                let s = libm::sqrt(mu.get(i).copied().unwrap_or(0.0).max(0.0));
+                if s <= WBC_RANK_THRESHOLD || *used >= DOF {
+                    break;
+                }
+                let u_i = eig.eigenvectors.column(i);
+                let mut v = a_n.transpose() * u_i / s;
+                // Orthogonal to this level's directions kept so far (they are
+                // already, up to rounding).
+                for w in kept.iter().take(count) {
+                    v -= w * w.dot(&v);
+                }
+                let norm = v.norm();
+                if norm < 0.5 {
+                    continue;
+                }
+                v /= norm;
+                if let Some(slot) = kept.get_mut(count) {
+                    *slot = v;
+                }
+                count += 1;
+                dz += v * (s / (s * s + lambda2) * u_i.dot(&b_n));
+                *nullspace -= v * v.transpose();
+                *used += 1;
+            }
+            Some((dz, count))
+        }
+    };
+}
+
+level_step!(level_step_4, 4);
+level_step!(level_step_12, 12);
+level_step!(level_step_16, 16);
+
 /// Solves the strict hierarchy `tasks` (see the module docs). Bounded work:
-/// four symmetric eigenproblems of 16 x 16 with at most
+/// four symmetric eigenproblems of at most 16 x 16 (4, 12 or 16 rows) with at most
 /// [`SVD_MAX_ITERATIONS`] sweeps each.
 ///
 /// # Errors
 /// [`WbcError::NonFiniteTask`] if a Jacobian or target is not finite,
-/// [`WbcError::DecompositionFailed`] if an SVD does not converge,
+/// [`WbcError::DecompositionFailed`] if an eigenproblem does not converge,
 /// [`WbcError::NonFiniteSolution`] if the result is not finite.
 pub fn solve_hierarchy(tasks: &Tasks, out: &mut HierarchySolution) -> Result<(), WbcError> {
     solve_hierarchy_damped(tasks, WBC_DAMPING, out)
@@ -174,48 +242,17 @@ pub fn solve_hierarchy_damped(
         // up to 2e-3 outside it, and its singular values moved by 1e-5 under
         // 1e-16 perturbations; the lower levels then leaked into the higher
         // ones: see `tests/sot_oracle.rs`.)
-        let gram = a * a.transpose();
-        let eig = gram
-            .try_symmetric_eigen(SVD_EPS, SVD_MAX_ITERATIONS)
-            .ok_or(WbcError::DecompositionFailed { level })?;
-        let mut order = [0usize; MAX_ROWS];
-        for (k, o) in order.iter_mut().enumerate() {
-            *o = k;
-        }
-        let mu = &eig.eigenvalues;
-        order.sort_unstable_by(|&i, &j| {
-            let (a, b) = (mu.get(j).copied().unwrap_or(0.0), mu.get(i).copied().unwrap_or(0.0));
-            a.total_cmp(&b)
-        });
-        let mut dz = SVector::<f64, DOF>::zeros();
-        let mut kept = [SVector::<f64, DOF>::zeros(); MAX_ROWS];
-        let mut count = 0usize;
-        for &i in order.iter() {
-            let s = libm::sqrt(mu.get(i).copied().unwrap_or(0.0).max(0.0));
-            if s <= WBC_RANK_THRESHOLD || used >= DOF {
-                break;
-            }
-            let u_i = eig.eigenvectors.column(i);
-            let mut v = a.transpose() * u_i / s;
-            // Orthogonal to this level's directions kept so far (they are
-            // already, up to rounding).
-            for w in kept.iter().take(count) {
-                v -= w * w.dot(&v);
-            }
-            let norm = v.norm();
-            if norm < 0.5 {
-                continue;
-            }
-            v /= norm;
-            if let Some(slot) = kept.get_mut(count) {
-                *slot = v;
-            }
-            count += 1;
-            dz += v * (s / (s * s + lambda2) * u_i.dot(&b));
-            nullspace -= v * v.transpose();
-            *rank += 1;
-            used += 1;
-        }
+        // Only the level's meaningful rows (the rest are zero padding):
+        // the eigenproblem is solved at the smallest of 4, 12 and 16 rows.
+        let step = if l.rows <= 4 {
+            level_step_4(&a, &b, lambda2, &mut nullspace, &mut used)
+        } else if l.rows <= 12 {
+            level_step_12(&a, &b, lambda2, &mut nullspace, &mut used)
+        } else {
+            level_step_16(&a, &b, lambda2, &mut nullspace, &mut used)
+        };
+        let (dz, kept) = step.ok_or(WbcError::DecompositionFailed { level })?;
+        *rank = kept;
         x += dz;
     }
     let mut residuals = [0.0; LEVELS];
