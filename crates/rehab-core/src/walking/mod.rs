@@ -28,16 +28,19 @@
 //!    realized by the stack's LIP row `c'' = omega^2 (c - u_sot)` with
 //!    `u_sot = c* - c*''/omega^2` (Eq. 6 as written). Standing still
 //!    (`x*' = 0`, `x* = u*`) it is the standing balance's law.
-//! 5. SoT1 ([`Stack::DoubleSupport`], both soles at their anchors) or
-//!    SoT2 ([`Stack::SingleSupport`], support sole at its anchor, swing
-//!    joints to `P(sigma*)` at `sigma_dot* T(sigma*)`), then CoM, pelvis
-//!    roll and pitch, and in single support the yaw (held at their initial
-//!    values; the yaw row is ours, see [`BalanceReference::pelvis_yaw_rad`];
-//!    in double support the two soles already fix the heading and a yaw
-//!    row would leave no slack for the stretched rear knee), initial
-//!    posture; the
-//!    accelerations are integrated into `(q*, q*')`.
-//! 6. Output: `(q*, q*')` for every joint. On the swing leg these are the
+//! 5. SoT1 ([`Stack::DoubleSupport`], both soles at their anchors; in
+//!    the last [`WalkGains::toe_off_s`] before a step the rear sole's
+//!    target turns heel up about its toe) or SoT2
+//!    ([`Stack::SingleSupport`], support sole at its anchor, swing joints
+//!    to `P(sigma*)` at `sigma_dot* T(sigma*)`), with joint-limit rows at
+//!    level 0 and the walk's damping; then CoM, pelvis roll and pitch (and
+//!    the yaw in single support if held, see [`WholeBodyWalk::with_yaw_held`]), and
+//!    the posture: the nominal gait's joints at the phase's nominal time
+//!    ([`PostureSchedule`]) when given, else the standing configuration.
+//!    The accelerations are integrated into `(q*, q*')`.
+//! 6. The targets are checked ([`diverged_joint`]); out of bounds, the
+//!    last good ones are held ([`WalkError::Diverged`]).
+//! 7. Output: `(q*, q*')` for every joint. On the swing leg these are the
 //!    stack's integrated tracking of `(P(sigma*), sigma_dot* T(sigma*))`
 //!    (SoT2 level 0), tracked with the Virtual Guide's gains: Eq. (3)
 //!    with its targets reached through a critically damped second-order
@@ -75,7 +78,9 @@
 //! | `desired_cop_filter_s` | 0.05 s | Filter of `u_d` in the admittance term. `u_d` jumps by up to 16 cm at a lift-off; unfiltered, `A (u_m - u_d)` asked 8.6 m/s^2 of the reference CoM and the first landing was 6 cm short, filtered 3.4 cm. 0.1 s: 1.7 cm, but the second step fell sooner. |
 //! | `joint_range_margin_rad` | none | Clamp of the reference model's targets into the joint ranges (less the margin). Margin 0: first landing 1.8 cm short, falls at 3.7 s instead of 3.5 s; margin 0.01 rad: falls in the second step's launch. Off until the stack has joint-range tasks. |
 //! | `static_feedforward` | 0 | Scale of the static torques sent as feed-forward ([`Model::static_torques`], weight at `u_d`). They halve the PD's standing deflection, but with `u_d` saturated at a sole edge after lift-off they tip the foot: 1 fell in the first single support. Off. |
-//! | `wbc` | [`WbcGains::default`] | Task gains of the stacks (see [`crate::wbc`]). |
+//! | `foot_force_gain_m_per_ns`, `foot_force_leak_s`, `foot_height_limit_m` | 0 (off), 0.5 s, 0.03 m | Foot-force difference control in double support: the soles' height targets part so that the measured `f_l - f_r` follows the split that puts the CoP at `u_d`. 1e-4 unloads the lifting foot to 10 N (300-600 N without); the walk gets no further. |
+//! | `toe_off_rad`, `toe_off_s` | 0.1 rad, 0.2 s | The rear sole turns heel up about its toe before a step. Without it the reference model's rear knee sat on its limit row and the CoM task turned the pelvis instead; the first landing then ranged over 1.8-15 cm with 20 % gain changes, 0.7-3.6 cm with it. |
+//! | `wbc` | [`WbcGains`] with `damping` 0.01 and `joint_limit_margin_rad` 0.03 | Task gains of the stacks (see [`crate::wbc`]). Strict (1e-6, no limits): the reference model's rear knee passed 0 rad at the end of the launch and its targets diverged. |
 //!
 //! The DCM admittance (Eq. 7), the guide's gains and the planner are the
 //! controller's ([`crate::controller::ControllerParams`]).
