@@ -56,48 +56,29 @@ fn gait() -> NominalGait {
 fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run {
     let model = common::model();
     let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
-    if let Some(v) = env("WALK_A") {
-        gains.com_admittance_gain = v;
-    }
-    if let Some(v) = env("WALK_B") {
-        gains.com_admittance_damping = v;
-    }
-    if let Some(v) = env("WALK_ALIM") {
-        gains.com_admittance_limit_m_s2 = v;
-    }
-    if let Some(v) = env("WALK_UDF") {
-        gains.desired_cop_filter_s = v;
-    }
-    if let Some(v) = env("WALK_FF") {
-        gains.static_feedforward = v;
-    }
-    if let Some(v) = env("WALK_RANGE") {
-        gains.joint_range_margin_rad = v;
-    }
-    if let Some(v) = env("WALK_FFDC") {
-        gains.foot_force_gain_m_per_ns = v;
-    }
-    if let Some(v) = env("WALK_FFDC_LEAK") {
-        gains.foot_force_leak_s = v;
+    // Gain overrides for retuning (see the module docs).
+    for (name, gain) in [
+        ("WALK_A", &mut gains.com_admittance_gain),
+        ("WALK_B", &mut gains.com_admittance_damping),
+        ("WALK_ALIM", &mut gains.com_admittance_limit_m_s2),
+        ("WALK_UDF", &mut gains.desired_cop_filter_s),
+        ("WALK_FF", &mut gains.static_feedforward),
+        ("WALK_RANGE", &mut gains.joint_range_margin_rad),
+        ("WALK_FFDC", &mut gains.foot_force_gain_m_per_ns),
+        ("WALK_FFDC_LEAK", &mut gains.foot_force_leak_s),
+        ("WALK_TOE", &mut gains.toe_off_rad),
+        ("WALK_TOE_S", &mut gains.toe_off_s),
+        ("WALK_LIMIT", &mut gains.wbc.joint_limit_margin_rad),
+        ("WALK_DAMP", &mut gains.wbc.damping),
+        ("WALK_KTRACK", &mut gains.com_tracking_kp),
+    ] {
+        if let Some(v) = env(name) {
+            *gain = v;
+        }
     }
     if let Some(v) = env("WALK_SWING_KP") {
         gains.wbc.swing_kp = v;
         gains.wbc.swing_kd = 2.0 * v.sqrt();
-    }
-    if let Some(v) = env("WALK_TOE") {
-        gains.toe_off_rad = v;
-    }
-    if let Some(v) = env("WALK_TOE_S") {
-        gains.toe_off_s = v;
-    }
-    if let Some(v) = env("WALK_LIMIT") {
-        gains.wbc.joint_limit_margin_rad = v;
-    }
-    if let Some(v) = env("WALK_DAMP") {
-        gains.wbc.damping = v;
-    }
-    if let Some(v) = env("WALK_KTRACK") {
-        gains.com_tracking_kp = v;
     }
     let hold_yaw = std::env::var_os("WALK_HOLD_YAW").is_some();
     let mut law = WalkLaw::new(&model, &gait(), plan, gains).expect("walk law");

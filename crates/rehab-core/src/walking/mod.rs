@@ -337,6 +337,20 @@ fn contact_of(swing: Option<Side>) -> Contact {
     }
 }
 
+/// The share of the weight on the left sole (0 to 1) that puts the CoP at
+/// `cop` (m, world): where `cop` projects on the segment between the sole
+/// centres `left` and `right`.
+fn left_share(left: &nalgebra::Point3<f64>, right: &nalgebra::Point3<f64>, cop: [f64; 2]) -> f64 {
+    let d = Vector3::new(left.x - right.x, left.y - right.y, 0.0);
+    let u = Vector3::new(cop[0] - right.x, cop[1] - right.y, 0.0);
+    let n = d.norm_squared();
+    if n > 1e-9 {
+        (u.dot(&d) / n).clamp(0.0, 1.0)
+    } else {
+        0.5
+    }
+}
+
 /// The sole target `flat` turned heel up by `pitch` (rad) about its toe
 /// edge `x = toe_x_m` (sole frame), turning at `rate` (rad/s).
 fn on_toes(flat: &Isometry3<f64>, toe_x_m: f64, pitch: f64, rate: f64) -> FootReference {
@@ -731,7 +745,7 @@ impl WholeBodyWalk {
             }
             None => {
                 let [left, right] = l.sot_anchor;
-                self.foot_dz_m = self.foot_height_difference(model, &l, m, tel.desired_cop, dt_s)?;
+                self.foot_dz_m = self.foot_height_difference(&l, m, tel.desired_cop, dt_s)?;
                 let raised = |a: Isometry3<f64>, dz: f64| {
                     Isometry3::from_parts(
                         Translation3::from(a.translation.vector + Vector3::new(0.0, 0.0, dz)),
@@ -900,7 +914,6 @@ impl WholeBodyWalk {
     /// weight on each sole from where `u_d` lies between the sole centres).
     fn foot_height_difference(
         &self,
-        model: &Model,
         l: &Latched,
         m: &BalanceMeasurement,
         desired_cop: [f64; 2],
@@ -927,15 +940,7 @@ impl WholeBodyWalk {
         let (Some(pl), Some(pr)) = (centre(Side::Left), centre(Side::Right)) else {
             return Ok(self.foot_dz_m);
         };
-        let d = Vector3::new(pl.x - pr.x, pl.y - pr.y, 0.0);
-        let u = Vector3::new(desired_cop[0] - pr.x, desired_cop[1] - pr.y, 0.0);
-        let n = d.norm_squared();
-        let left = if n > 1e-9 {
-            (u.dot(&d) / n).clamp(0.0, 1.0)
-        } else {
-            0.5
-        };
-        let _ = model;
+        let left = left_share(&pl, &pr, desired_cop);
         let error = (fl - fr) - (2.0 * left - 1.0) * total;
         let leak = if g.foot_force_leak_s > 0.0 {
             self.foot_dz_m / g.foot_force_leak_s
@@ -983,14 +988,7 @@ impl WholeBodyWalk {
             }
             None => {
                 let (pl, pr) = (sole_centre(Side::Left), sole_centre(Side::Right));
-                let d = Vector3::new(pl.x - pr.x, pl.y - pr.y, 0.0);
-                let u = Vector3::new(desired_cop[0] - pr.x, desired_cop[1] - pr.y, 0.0);
-                let n = d.norm_squared();
-                let left = if n > 1e-9 {
-                    (u.dot(&d) / n).clamp(0.0, 1.0)
-                } else {
-                    0.5
-                };
+                let left = left_share(&pl, &pr, desired_cop);
                 // Both feet's CoPs moved by the same offset so that the
                 // combined CoP is `u_d` (the ankles' torques depend on it).
                 let dx = desired_cop[0] - (left * pl.x + (1.0 - left) * pr.x);
