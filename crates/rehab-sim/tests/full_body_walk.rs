@@ -302,15 +302,20 @@ fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run 
     out
 }
 
+/// `steps` steps at the nominal rate (injected), online planning, 1 s held.
+fn nominal_plan(steps: usize) -> WalkPlan {
+    WalkPlan {
+        steps,
+        strategy: Strategy::OnlinePlanning,
+        rate: Some(InjectedRate::NOMINAL),
+        hold_s: 1.0,
+    }
+}
+
 #[test]
 fn the_first_nominal_step_lifts_swings_and_lands() {
     let r = run(
-        WalkPlan {
-            steps: 10,
-            strategy: Strategy::OnlinePlanning,
-            rate: Some(InjectedRate::NOMINAL),
-            hold_s: 1.0,
-        },
+        nominal_plan(10),
         WalkGains::default(),
         1,
     );
@@ -348,12 +353,7 @@ fn the_first_nominal_step_lifts_swings_and_lands() {
 fn the_first_landing_holds_when_the_admittance_gain_changes() {
     for a in [40.0, 60.0] {
         let r = run(
-            WalkPlan {
-                steps: 10,
-                strategy: Strategy::OnlinePlanning,
-                rate: Some(InjectedRate::NOMINAL),
-                hold_s: 1.0,
-            },
+            nominal_plan(10),
             WalkGains {
                 com_admittance_gain: a,
                 ..WalkGains::default()
@@ -370,12 +370,7 @@ fn the_first_landing_holds_when_the_admittance_gain_changes() {
 #[test]
 fn a_one_step_walk_ends_standing_at_rest() {
     let r = run(
-        WalkPlan {
-            steps: 1,
-            strategy: Strategy::OnlinePlanning,
-            rate: Some(InjectedRate::NOMINAL),
-            hold_s: 1.0,
-        },
+        nominal_plan(1),
         WalkGains::default(),
         usize::MAX,
     );
