@@ -310,7 +310,10 @@ fn check_with(single: bool, seed: u64, cases: usize, gains: &WbcGains) {
         if single { "single support" } else { "double support" }
     );
     if gains.joint_limit_margin_rad.is_finite() {
-        assert!(limit_rows >= cases, "only {limit_rows} joint-limit rows in {cases} cases");
+        assert!(
+            limit_rows >= cases,
+            "only {limit_rows} joint-limit rows in {cases} cases"
+        );
     }
 }
 
@@ -342,5 +345,3 @@ fn stacks_with_joint_limit_rows_match_clarabel() {
     check_with(false, 0x5eed_0003, 30, &gains);
     check_with(true, 0x5eed_0004, 30, &gains);
 }
-
-

@@ -67,14 +67,25 @@ fn the_reference_cop_of_the_walk_law_is_continuous_and_the_walk_ends_at_rest() {
     }
     // The planned CoP jumps by the half step width, 8.6 cm, at each lift-off;
     // blended, it moves by at most a few millimetres a tick.
-    assert!(worst.0 < 0.006, "u* jumps by {} m at {} s", worst.0, worst.1);
+    assert!(
+        worst.0 < 0.006,
+        "u* jumps by {} m at {} s",
+        worst.0,
+        worst.1
+    );
     for t in &log {
-        assert_eq!(t.flags & rehab_core::controller::flags::PLANNER_FALLBACK, 0, "{t:?}");
+        assert_eq!(
+            t.flags & rehab_core::controller::flags::PLANNER_FALLBACK,
+            0,
+            "{t:?}"
+        );
         if t.phase == Some(PhaseKind::Single) {
             assert!(t.reference_cop_excess_m <= 1e-9, "{t:?}");
         }
     }
     let c = x.com();
-    assert!((c[0] - goal[0]).hypot(c[1] - goal[1]) < 0.01, "{c:?} vs {goal:?}");
+    assert!(
+        (c[0] - goal[0]).hypot(c[1] - goal[1]) < 0.01,
+        "{c:?} vs {goal:?}"
+    );
 }
-

@@ -129,7 +129,9 @@ fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run 
                 );
             }
         }
-        let compact = std::env::var("WALK_COMPACT").ok().and_then(|v| v.parse::<u64>().ok());
+        let compact = std::env::var("WALK_COMPACT")
+            .ok()
+            .and_then(|v| v.parse::<u64>().ok());
         if let Some(every) = compact.filter(|e| k % e.max(&1) == 0) {
             let _ = every;
             let t = law.telemetry().copied().unwrap_or_default();
@@ -137,7 +139,10 @@ fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run 
             let poses = served.plant().body_poses();
             let (lr, lp, ly) = poses[6].rotation.euler_angles();
             let (rr, rp, ry) = poses[12].rotation.euler_angles();
-            let cop = o.and_then(|o| o.estimate).and_then(|e| e.cop_m).unwrap_or([f64::NAN; 2]);
+            let cop = o
+                .and_then(|o| o.estimate)
+                .and_then(|e| e.cop_m)
+                .unwrap_or([f64::NAN; 2]);
             println!(
                 "{:.3} {:>13} fz {:>5.0} {:>5.0} cop {:>6.3} {:>6.3} ud {:>6.3} {:>6.3} u* {:>6.3} {:>6.3} dcm {:>6.3} {:>6.3} ref {:>6.3} {:>6.3} yaw {:>6.3} feet rpy L {:>5.2} {:>5.2} {:>5.2} R {:>5.2} {:>5.2} {:>5.2} tilt {:.2} fl {}",
                 truth.time_s,
@@ -154,21 +159,39 @@ fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run 
                 truth.pelvis_tilt_rad(),
                 t.flags,
             );
-            let (jmax, vmax) = command
-                .velocity_rad_s
-                .iter()
-                .enumerate()
-                .fold((0, 0.0f64), |(j, v), (k, x)| if x.abs() > v { (k, x.abs()) } else { (j, v) });
+            let (jmax, vmax) =
+                command
+                    .velocity_rad_s
+                    .iter()
+                    .enumerate()
+                    .fold(
+                        (0, 0.0f64),
+                        |(j, v), (k, x)| if x.abs() > v { (k, x.abs()) } else { (j, v) },
+                    );
             let err: Vec<String> = (0..12)
-                .map(|j| format!("{:+.3}", command.position_rad[j] - truth.joint_positions_rad[j]))
+                .map(|j| {
+                    format!(
+                        "{:+.3}",
+                        command.position_rad[j] - truth.joint_positions_rad[j]
+                    )
+                })
                 .collect();
             let tq: Vec<String> = (0..12).map(|j| format!("{:+.0}", tau[j])).collect();
             let tc = truth.cop_world_m().unwrap_or([f64::NAN; 3]);
             let w = law.walk().controller().cycle().omega;
-            let tdcm = [truth.com_position_m[0] + truth.com_velocity_m_s[0] / w, truth.com_position_m[1] + truth.com_velocity_m_s[1] / w];
+            let tdcm = [
+                truth.com_position_m[0] + truth.com_velocity_m_s[0] / w,
+                truth.com_position_m[1] + truth.com_velocity_m_s[1] / w,
+            ];
             println!("      true cop {:.3} {:.3} | true dcm {:.3} {:.3} | true com vel {:.3} {:.3} est vel {:.3} {:.3}", tc[0], tc[1], tdcm[0], tdcm[1], truth.com_velocity_m_s[0], truth.com_velocity_m_s[1],
                 o.and_then(|o| o.estimate).map_or(f64::NAN, |e| e.com_velocity_m_s[0]), o.and_then(|o| o.estimate).map_or(f64::NAN, |e| e.com_velocity_m_s[1]));
-            println!("      err L [{}] R [{}] tau L [{}] R [{}]", err[..6].join(" "), err[6..].join(" "), tq[..6].join(" "), tq[6..].join(" "));
+            println!(
+                "      err L [{}] R [{}] tau L [{}] R [{}]",
+                err[..6].join(" "),
+                err[6..].join(" "),
+                tq[..6].join(" "),
+                tq[6..].join(" ")
+            );
             println!(
                 "      com true {:.3} {:.3} est {:.3} {:.3} ref-model {:.3} {:.3} | q*' max j{jmax} {vmax:.2} | knees q* {:.3} {:.3} q {:.3} {:.3} | ankles q* {:.3} {:.3} | hip-rot q* {:.3} {:.3} q {:.3} {:.3} | com z {:.3}",
                 truth.com_position_m[0], truth.com_position_m[1],
@@ -314,11 +337,7 @@ fn nominal_plan(steps: usize) -> WalkPlan {
 
 #[test]
 fn the_first_nominal_step_lifts_swings_and_lands() {
-    let r = run(
-        nominal_plan(10),
-        WalkGains::default(),
-        1,
-    );
+    let r = run(nominal_plan(10), WalkGains::default(), 1);
     println!("{r:#?}");
     // Up to the first touchdown and 0.1 s after it: no fall, no held tick.
     assert!(!r.fell, "fell at {:?}", r.fall_time_s);
@@ -369,11 +388,7 @@ fn the_first_landing_holds_when_the_admittance_gain_changes() {
 
 #[test]
 fn a_one_step_walk_ends_standing_at_rest() {
-    let r = run(
-        nominal_plan(1),
-        WalkGains::default(),
-        usize::MAX,
-    );
+    let r = run(nominal_plan(1), WalkGains::default(), usize::MAX);
     println!("{r:#?}");
     // Launch, one step, the final double support back to rest, 1 s held.
     assert!(!r.fell, "fell at {:?}", r.fall_time_s);

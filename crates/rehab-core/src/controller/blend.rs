@@ -183,7 +183,10 @@ mod tests {
         let mut last = b.cop(0.0);
         for k in 1..=200 {
             let u = b.cop(k as f64 * 0.001);
-            assert!(u[0] >= last[0] && u[1] >= last[1], "{k}: {u:?} after {last:?}");
+            assert!(
+                u[0] >= last[0] && u[1] >= last[1],
+                "{k}: {u:?} after {last:?}"
+            );
             last = u;
         }
     }
@@ -218,7 +221,10 @@ mod tests {
         let dip = (800..1000)
             .map(|k| b.cop(k as f64 * 0.001)[1])
             .fold(f64::NEG_INFINITY, f64::max);
-        assert!(dip > 0.005 && dip < 0.04, "push towards the swing foot {dip}");
+        assert!(
+            dip > 0.005 && dip < 0.04,
+            "push towards the swing foot {dip}"
+        );
         assert!((b.cop(1.0)[1] + 0.0858).abs() < 1e-12);
         assert_eq!(b.cop(0.0), [0.007, 0.012]);
         let dcm = run(&mut b, 1.0, 0.001).dcm(W);

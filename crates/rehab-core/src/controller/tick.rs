@@ -499,8 +499,14 @@ impl Controller {
             // double support's rectangle: the admittance may follow it.
             Some(_) if phase.kind != PhaseKind::Single => grow(
                 &SupportPolygon::new(
-                    [phase.polygon.min[0].min(r.cop[0]), phase.polygon.min[1].min(r.cop[1])],
-                    [phase.polygon.max[0].max(r.cop[0]), phase.polygon.max[1].max(r.cop[1])],
+                    [
+                        phase.polygon.min[0].min(r.cop[0]),
+                        phase.polygon.min[1].min(r.cop[1]),
+                    ],
+                    [
+                        phase.polygon.max[0].max(r.cop[0]),
+                        phase.polygon.max[1].max(r.cop[1]),
+                    ],
                 ),
                 margin,
             ),
@@ -774,7 +780,10 @@ mod tests {
         let last = *ctrl.schedule().phases().last().unwrap();
         let goal = last.to_world(last.terminal.com());
         let c = x.com();
-        assert!(libm::hypot(c[0] - goal[0], c[1] - goal[1]) < 0.01, "{c:?} vs {goal:?}");
+        assert!(
+            libm::hypot(c[0] - goal[0], c[1] - goal[1]) < 0.01,
+            "{c:?} vs {goal:?}"
+        );
     }
 
     #[test]

@@ -150,7 +150,11 @@ impl PostureSchedule {
         fraction: f64,
     ) -> [f64; JOINT_COUNT] {
         let r = fraction.clamp(0.0, 1.0);
-        lerp(standing, &self.single(support, 0.0), r * r * (3.0 - 2.0 * r))
+        lerp(
+            standing,
+            &self.single(support, 0.0),
+            r * r * (3.0 - 2.0 * r),
+        )
     }
 
     /// The sample period (s).
@@ -181,7 +185,10 @@ mod tests {
         assert_eq!(s.double(Side::Left, 2.0), s.double(Side::Left, 1.0));
         let standing = [0.5; JOINT_COUNT];
         assert_eq!(s.launch(&standing, Side::Left, 0.0), standing);
-        assert_eq!(s.launch(&standing, Side::Right, 1.0), s.single(Side::Right, 0.0));
+        assert_eq!(
+            s.launch(&standing, Side::Right, 1.0),
+            s.single(Side::Right, 0.0)
+        );
     }
 
     #[test]

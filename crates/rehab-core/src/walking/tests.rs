@@ -145,7 +145,10 @@ fn on_toes_turns_the_sole_about_its_toe_edge_heel_up() {
     // The heel rises by the heel-to-toe length times sin(pitch).
     let heel = Point3::new(-0.073, 0.0, 0.0);
     let rise = (f.pose * heel).z - (flat * heel).z;
-    assert!((rise - (toe_x + 0.073) * libm::sin(pitch)).abs() < 1e-12, "{rise}");
+    assert!(
+        (rise - (toe_x + 0.073) * libm::sin(pitch)).abs() < 1e-12,
+        "{rise}"
+    );
     // Its heading is kept.
     let x = f.pose.rotation * Vector3::x();
     assert!((libm::atan2(x.y, x.x) + 0.14).abs() < 1e-12);
@@ -154,7 +157,11 @@ fn on_toes_turns_the_sole_about_its_toe_edge_heel_up() {
     let g = super::on_toes(&flat, toe_x, pitch + rate * h, rate);
     let v = (g.pose.translation.vector - f.pose.translation.vector) / h;
     for (k, vk) in v.iter().enumerate() {
-        assert!((f.velocity[k] - vk).abs() < 1e-6, "{k}: {} vs {vk}", f.velocity[k]);
+        assert!(
+            (f.velocity[k] - vk).abs() < 1e-6,
+            "{k}: {} vs {vk}",
+            f.velocity[k]
+        );
     }
     let w = flat.rotation * Vector3::y() * rate;
     for k in 0..3 {

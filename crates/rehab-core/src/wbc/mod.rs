@@ -88,8 +88,8 @@ use core::fmt;
 use nalgebra::{Isometry3, SVector};
 
 pub use solver::{
-    solve_hierarchy, solve_hierarchy_damped, HierarchySolution, Level, Tasks, LEVELS, MAX_LIMIT_ROWS, MAX_ROWS, SVD_EPS,
-    SVD_MAX_ITERATIONS, WBC_DAMPING, WBC_RANK_THRESHOLD,
+    solve_hierarchy, solve_hierarchy_damped, HierarchySolution, Level, Tasks, LEVELS,
+    MAX_LIMIT_ROWS, MAX_ROWS, SVD_EPS, SVD_MAX_ITERATIONS, WBC_DAMPING, WBC_RANK_THRESHOLD,
 };
 pub use tasks::{build_tasks, DRIFT_STEP_S};
 

@@ -2,7 +2,9 @@
 
 use nalgebra::{Isometry3, SMatrix, SVector, Translation3, UnitQuaternion, Vector3};
 
-use super::{FootReference, Level, Stack, Tasks, WbcError, WbcGains, WbcInput, MAX_LIMIT_ROWS, MAX_ROWS};
+use super::{
+    FootReference, Level, Stack, Tasks, WbcError, WbcGains, WbcInput, MAX_LIMIT_ROWS, MAX_ROWS,
+};
 use crate::kinematics::{Kinematics, Model, Side, DOF, JOINT_COUNT};
 
 /// Time step `h` (s) of the central difference giving `Jdot nu`.

@@ -429,7 +429,11 @@ fn joint_limit_rows_appear_only_near_a_limit_and_push_back() {
     let expected = gains.joint_limit_kp * (0.03 - 0.01);
     assert!((tasks.levels[0].target[12] - expected).abs() < 1e-9);
     assert!(sol.residuals[0] < 1e-6, "{:?}", sol.residuals);
-    assert!(sol.acceleration[6 + 3] > 0.9 * expected, "{}", sol.acceleration[6 + 3]);
+    assert!(
+        sol.acceleration[6 + 3] > 0.9 * expected,
+        "{}",
+        sol.acceleration[6 + 3]
+    );
     // Outside the margin but closing fast enough to cross it while
     // braking: a braking row (no spring).
     let closing = near_knee_limit(&m, 0.05, -2.0);
@@ -493,14 +497,15 @@ fn damping_bounds_the_acceleration_of_a_stretched_knee() {
         },
     )
     .1;
-    let knee = |s: &HierarchySolution| {
-        s.acceleration[6 + 3]
-            .abs()
-            .max(s.acceleration[6 + 9].abs())
-    };
+    let knee = |s: &HierarchySolution| s.acceleration[6 + 3].abs().max(s.acceleration[6 + 9].abs());
     // Measured: 1461 rad/s^2 strict, 813 with 0.01, 161 with 0.03: the
     // legs' smallest singular value here is about 0.01.
-    assert!(knee(&damped) < 0.6 * knee(&strict), "{} vs {}", knee(&damped), knee(&strict));
+    assert!(
+        knee(&damped) < 0.6 * knee(&strict),
+        "{} vs {}",
+        knee(&damped),
+        knee(&strict)
+    );
     let mut last = knee(&strict);
     for lambda in [0.003, 0.01, 0.03, 0.1] {
         let d = solve_with(
@@ -512,7 +517,11 @@ fn damping_bounds_the_acceleration_of_a_stretched_knee() {
             },
         )
         .1;
-        assert!(knee(&d) < last, "lambda {lambda}: {} after {last}", knee(&d));
+        assert!(
+            knee(&d) < last,
+            "lambda {lambda}: {} after {last}",
+            knee(&d)
+        );
         last = knee(&d);
     }
     assert!(damped.acceleration.iter().all(|a| a.is_finite()));
