@@ -5,6 +5,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+echo "== Rust: cargo fmt --check"
+cargo fmt --all -- --check
+
 echo "== Rust: cargo test --workspace"
 cargo test --workspace --locked
 

@@ -51,12 +51,25 @@ fn f(v: &serde_json::Value, key: &str) -> f64 {
     v[key].as_f64().unwrap_or_else(|| panic!("{key} in {v}"))
 }
 
+/// SIGKILLs the executive and checks the plant damps within 5 ms of the
+/// deadline it then misses.
+fn kill_and_expect_damping(plant: &mut Proc, mut exec: Proc) {
+    exec.child.kill().expect("SIGKILL the executive");
+    let (code, _) = exec.finish(LONG);
+    assert_eq!(code, None, "killed by a signal");
+    let damping = plant
+        .wait_for("event", "damping", Duration::from_secs(5))
+        .expect("the plant damps");
+    let after = f(&damping, "after_deadline_ms");
+    assert!(after < 5.0, "damping {after} ms after the missed deadline");
+}
+
 #[test]
 fn a_killed_executive_gets_damping_within_5_ms_and_a_restarted_one_resumes() {
     let _serial = serial();
     let ns = namespace("killexec");
     let mut plant = ready_plant(&["--namespace", &ns]);
-    let mut exec = Proc::spawn(
+    let exec = Proc::spawn(
         "rehab-exec",
         &[
             "--namespace",
@@ -74,15 +87,7 @@ fn a_killed_executive_gets_damping_within_5_ms_and_a_restarted_one_resumes() {
         .wait_for("event", "connected", LONG)
         .expect("executive connected");
     std::thread::sleep(Duration::from_millis(400));
-    exec.child.kill().expect("SIGKILL the executive");
-    let (code, _) = exec.finish(LONG);
-    assert_eq!(code, None, "killed by a signal");
-
-    let damping = plant
-        .wait_for("event", "damping", Duration::from_secs(5))
-        .expect("the plant damps");
-    let after = f(&damping, "after_deadline_ms");
-    assert!(after < 5.0, "damping {after} ms after the missed deadline");
+    kill_and_expect_damping(&mut plant, exec);
 
     // A new executive: stale resources of the killed one are cleaned, it
     // connects, ramps back to the standing posture and holds.
@@ -378,13 +383,6 @@ fn an_executive_killed_mid_step_gets_damping_within_5_ms() {
     exec.wait_for("phase", "Single", LONG)
         .expect("the executive reaches the single support");
     std::thread::sleep(Duration::from_millis(100));
-    exec.child.kill().expect("SIGKILL the executive");
-    let (code, _) = exec.finish(LONG);
-    assert_eq!(code, None, "killed by a signal");
-    let damping = plant
-        .wait_for("event", "damping", Duration::from_secs(5))
-        .expect("the plant damps");
-    let after = f(&damping, "after_deadline_ms");
-    assert!(after < 5.0, "damping {after} ms after the missed deadline");
+    kill_and_expect_damping(&mut plant, exec);
     let _ = plant_summary(plant);
 }

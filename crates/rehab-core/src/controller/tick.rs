@@ -46,9 +46,6 @@ pub struct Controller {
     /// The double support's continuous-CoP perturbation
     /// ([`DoubleSupportCop::Continuous`]), made with its plan.
     blend: Option<CopBlend>,
-    /// The reference CoP of the last tick (world), where a blended double
-    /// support starts.
-    last_reference_cop: Option<[f64; 2]>,
     /// Rate of the previous tick, and the mean rate of the last single support.
     rate: f64,
     previous_step_rate: f64,
@@ -139,7 +136,6 @@ impl Controller {
             phase_plan: None,
             launch_plan,
             blend: None,
-            last_reference_cop: None,
             rate: 1.0,
             previous_step_rate: 1.0,
             time: 0.0,
@@ -550,7 +546,6 @@ impl Controller {
         let pos = phase.to_world([x[0], x[1]]);
         t.reference_state = [pos[0], pos[1], x[2], x[3]];
         t.reference_cop = phase.to_world(r.cop);
-        self.last_reference_cop = Some(t.reference_cop);
         t.reference_cop_excess_m = phase.polygon.excess(r.cop);
         t.desired_cop = out.desired_cop;
         t.dcm = phase.to_world(xi);
@@ -601,16 +596,16 @@ impl Controller {
     /// under the CoM at rest).
     fn blend_for(&self, phase: &Phase, plan: &StepPlan) -> Option<CopBlend> {
         let w = self.cycle.omega;
-        let ss = self.cycle.params.single_support_s;
         let start = self
-            .last_reference_cop
+            .telemetry
+            .phase
+            .map(|_| self.telemetry.reference_cop)
             .map_or(plan.state(0.0).com(), |c| phase.to_local(c));
         let next = self.schedule.phases().get(self.phase + 1);
         let end = match next.filter(|n| n.kind == PhaseKind::Single) {
-            Some(n) => {
-                let p = planner::plan(&n.problem(n.initial, w, ss, [ss, ss])).ok()?;
-                phase.to_local(n.to_world(p.cop(0.0)))
-            }
+            // The nominal plan the single support starts from (the launch
+            // plan on the first step), already made: no planning here.
+            Some(n) => phase.to_local(n.to_world(self.rescaled_nominal(n, 0.0, 1.0).cop)),
             None => phase.terminal.com(),
         };
         let (u0, u1) = (plan.cop(0.0), plan.cop(plan.duration()));

@@ -330,8 +330,10 @@ fn other(side: Side) -> Side {
     }
 }
 
-fn contact_of(swing: Option<Side>) -> Contact {
-    match swing {
+/// The soles the robot stands on: the support one while the other swings
+/// or rises on its toes, else both.
+fn contact_of(swing: Option<Side>, toe_off: Option<Side>) -> Contact {
+    match swing.or(toe_off) {
         Some(s) => Contact::Only(other(s)),
         None => Contact::Both,
     }
@@ -610,13 +612,9 @@ impl WholeBodyWalk {
             return Err(WalkError::NotStarted);
         };
         let omega = self.controller.cycle().omega;
-        let contact = match self.toe_off {
-            Some(rear) => Contact::Only(other(rear)),
-            None => contact_of(self.swing),
-        };
         let e = l
             .estimator
-            .estimate_on(model, m, omega, contact)
+            .estimate_on(model, m, omega, contact_of(self.swing, self.toe_off))
             .map_err(WalkError::Estimator)?;
         out.estimate = Some(e);
         let sensors = Sensors {
@@ -643,7 +641,7 @@ impl WholeBodyWalk {
             l.estimator
                 .set_anchor(landed, sole)
                 .map_err(WalkError::Estimator)?;
-            let r = self.reference(model, &l, self.swing)?;
+            let r = self.reference(model, &l, contact_of(self.swing, None))?;
             let reference = model
                 .forward(&r.pelvis, &self.target_q_rad)
                 .map_err(|k| WalkError::Wbc(WbcError::Kinematics(k)))?;
@@ -661,17 +659,7 @@ impl WholeBodyWalk {
 
         let toe = self.toe_off_of(&tel);
         self.toe_off = toe.map(|t| t.0);
-        let r = match toe {
-            Some((rear, _, _)) => reference_base_on(
-                model,
-                &l.sot_anchor,
-                &self.target_q_rad,
-                &self.target_qd_rad_s,
-                Contact::Only(other(rear)),
-            )
-            .map_err(WalkError::ReferenceModel)?,
-            None => self.reference(model, &l, swing)?,
-        };
+        let r = self.reference(model, &l, contact_of(swing, self.toe_off))?;
         self.reference_com_m = r.com_m;
         // CoM: reference LIP plus the CoM admittance, as the LIP row's CoP.
         let x = tel.reference_state;
@@ -1016,14 +1004,14 @@ impl WholeBodyWalk {
         &self,
         model: &Model,
         l: &Latched,
-        swing: Option<Side>,
+        contact: Contact,
     ) -> Result<ReferenceBase, WalkError> {
         reference_base_on(
             model,
             &l.sot_anchor,
             &self.target_q_rad,
             &self.target_qd_rad_s,
-            contact_of(swing),
+            contact,
         )
         .map_err(WalkError::ReferenceModel)
     }

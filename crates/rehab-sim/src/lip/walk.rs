@@ -98,6 +98,21 @@ pub struct WalkReport {
 }
 
 impl WalkReport {
+    /// A report of nothing yet, room for `steps` steps.
+    pub fn empty(steps: usize) -> Self {
+        Self {
+            steps_completed: 0,
+            fall: None,
+            steps: Vec::with_capacity(steps),
+            max_cop_excess_m: 0.0,
+            ticks: 0,
+            tick_median_ns: 0,
+            tick_max_ns: 0,
+            fallback_ticks: 0,
+            telemetry: Vec::new(),
+        }
+    }
+
     /// Counts the fallbacks and the reference-CoP excess of a tick.
     pub fn count_tick(&mut self, tel: &Telemetry) {
         use rehab_core::controller::flags;
@@ -187,17 +202,7 @@ pub fn run_walk_with(
     let swing_start_velocity = ctrl.path().nominal_velocity(0.0);
     let mut cmd = Commands::default();
     let mut sensors = Sensors::default();
-    let mut report = WalkReport {
-        steps_completed: 0,
-        fall: None,
-        steps: Vec::new(),
-        max_cop_excess_m: 0.0,
-        ticks: 0,
-        tick_median_ns: 0,
-        tick_max_ns: 0,
-        fallback_ticks: 0,
-        telemetry: Vec::new(),
-    };
+    let mut report = WalkReport::empty(cfg.steps);
     let (mut ss_time, mut ss_excess) = (0.0_f64, 0.0_f64);
     let limit = 4.0 * ctrl.schedule().duration() + 10.0;
     let mut times = Vec::with_capacity((limit / dt) as usize + 2);

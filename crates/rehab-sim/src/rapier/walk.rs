@@ -126,17 +126,7 @@ pub fn run_full_body_walk_with(
     let mut served = ServedPlant::new(plant, Vec::new());
     let mut state = JointState::default();
     let mut command = JointCommand::default();
-    let mut report = WalkReport {
-        steps_completed: 0,
-        fall: None,
-        steps: Vec::with_capacity(cfg.steps),
-        max_cop_excess_m: 0.0,
-        ticks: 0,
-        tick_median_ns: 0,
-        tick_max_ns: 0,
-        fallback_ticks: 0,
-        telemetry: Vec::new(),
-    };
+    let mut report = WalkReport::empty(cfg.steps);
     let limit = 4.0 * law.walk().controller().schedule().duration() + 10.0;
     let mut times = Vec::with_capacity((limit / dt) as usize + 2);
     let (mut ss_time, mut ss_excess) = (0.0_f64, 0.0_f64);
