@@ -238,3 +238,49 @@ fn the_full_body_plant_walks_one_step_logged_and_its_map_tells_one_from_two() {
         );
     }
 }
+
+/// `rehab gait` for another patient: a checked gait whose header carries
+/// the patient's LIP, and a typed refusal where none exists.
+#[test]
+fn gait_for_another_patient_moves_the_lip_or_says_why_not() {
+    let d = scratch("patient-gait");
+    let out = d.join("gait.csv");
+    let o = rehab(&[
+        "gait",
+        "--patient-height",
+        "1.95",
+        "--patient-mass",
+        "110",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("patient 1.95 m / 110 kg"), "{err}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    let height: f64 = text
+        .lines()
+        .find_map(|l| l.strip_prefix("# com_height_m = "))
+        .and_then(|v| v.trim().parse().ok())
+        .expect("a com_height_m header");
+    // The heavier patient carries the CoM higher than the committed 0.9055 m.
+    assert!(height > 0.93 && height < 0.97, "{height}");
+    // At 0.16 m steps the small patient's legs cannot follow any LIP tried.
+    let o = rehab(&[
+        "gait",
+        "--patient-height",
+        "1.55",
+        "--patient-mass",
+        "50",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("no nominal gait for"), "{err}");
+    // Out of range: the patient's own error.
+    let o = rehab(&["gait", "--patient-height", "3.0", "--patient-mass", "75"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("outside"), "{err}");
+}

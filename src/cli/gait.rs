@@ -44,6 +44,15 @@ pub struct GaitArgs {
     /// The model.
     #[arg(long, default_value = "assets/atalante.urdf")]
     pub model: PathBuf,
+    /// Another patient's height (m), with `--patient-mass`: the gait of the
+    /// exoskeleton with that patient, built on this command's gait for
+    /// `--model` (its LIP moved to the patient's CoM, see
+    /// `rehab_hal::gait_gen::patient_gait`).
+    #[arg(long, requires = "patient_mass")]
+    pub patient_height: Option<f64>,
+    /// Another patient's mass (kg), with `--patient-height`.
+    #[arg(long, requires = "patient_height")]
+    pub patient_mass: Option<f64>,
     /// Output file.
     #[arg(long, default_value = "assets/gait/nominal.csv")]
     pub out: PathBuf,
@@ -67,7 +76,22 @@ pub fn run(a: &GaitArgs) -> Result<(), String> {
         swing_lead: a.swing_lead,
         pelvis_pitch_rad: a.pelvis_pitch.to_radians(),
     };
-    let gait = generate_with_shape(&model, &params, &shape, a.rate).map_err(|e| e.to_string())?;
+    let mut gait =
+        generate_with_shape(&model, &params, &shape, a.rate).map_err(|e| e.to_string())?;
+    let mut model = model;
+    if let (Some(height_m), Some(mass_kg)) = (a.patient_height, a.patient_mass) {
+        let patient = rehab_hal::Patient { height_m, mass_kg };
+        let urdf = rehab_hal::generate_urdf(&patient).map_err(|e| e.to_string())?;
+        model = rehab_hal::load_model_str(&urdf).map_err(|e| e.to_string())?;
+        gait = gait_gen::patient_gait(&model, &gait, a.step_length)
+            .map_err(|e| format!("no nominal gait for {patient:?}: {e}"))?;
+        eprintln!(
+            "patient {height_m} m / {mass_kg} kg: CoM height {:.4} m, CoP cost origin {:.4} m, pelvis pitch {:.1} deg",
+            gait.params.com_height_m,
+            gait.params.cop_origin_x_m,
+            gait.shape.pelvis_pitch_rad.to_degrees()
+        );
+    }
     let report = check_gait(&gait, &model).map_err(|e| e.to_string())?;
     eprintln!("{}", report.summary());
     if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {

@@ -14,16 +14,23 @@
 //! `WALK_UDF`, `WALK_FFDC`, `WALK_TOE`, `WALK_TOE_S`, `WALK_DAMP`,
 //! `WALK_LIMIT`, `WALK_SWING_KP`, ... override the gains of the same
 //! names in [`WalkGains`] (see `run`); `WALK_SWING_SCALE=k` tracks the
-//! swing leg with `k` times the device gains.
+//! swing leg with `k` times the device gains. For diagnosis:
+//! `WALK_GAIT=file.csv` walks another gait (`rehab gait --out`),
+//! `WALK_PATIENT=height,mass,step` another patient on its own gait, and
+//! `WALK_FOOT_HALF_WIDTH=m` widens the plant's foot boxes only (the
+//! controller keeps the model's soles).
 
 mod common;
 
 use rehab_core::gait::PhaseKind;
+use rehab_core::kinematics::Model;
 use rehab_core::reference::Strategy;
 use rehab_core::walking::WalkGains;
 use rehab_hal::exec::ControlLaw;
+use rehab_hal::gait_gen::patient_gait;
 use rehab_hal::msg::{JointCommand, JointState};
 use rehab_hal::plant_side::Actuated;
+use rehab_hal::urdf_gen::{generate_urdf, Patient};
 use rehab_hal::walk_law::{InjectedRate, Landing, WalkLaw, WalkPlan};
 use rehab_hal::NominalGait;
 use rehab_sim::rapier::{command_torque, stance_config, FullBodyPlant, ServedPlant};
@@ -48,13 +55,56 @@ struct Run {
 
 fn gait() -> NominalGait {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/gait/nominal.csv");
-    NominalGait::read_csv(std::path::Path::new(path)).expect("nominal gait")
+    let path = std::env::var("WALK_GAIT").unwrap_or(path.to_string());
+    NominalGait::read_csv(std::path::Path::new(&path)).expect("nominal gait")
+}
+
+/// The exoskeleton with `patient` and its own nominal gait, steps of
+/// `step_length_m` (m), built on the committed one
+/// ([`rehab_hal::gait_gen::patient_gait`]).
+fn patient_model_and_gait(patient: Patient, step_length_m: f64) -> (Model, NominalGait) {
+    let urdf = generate_urdf(&patient).expect("patient in range");
+    let model = rehab_hal::load_model_str(&urdf).expect("generated URDF loads");
+    let gait = patient_gait(&model, &gait(), step_length_m).expect("a gait for this patient");
+    (model, gait)
+}
+
+/// The committed model and gait, or those of `WALK_PATIENT=height,mass,step`.
+fn model_and_gait() -> (Model, NominalGait) {
+    let patient = std::env::var("WALK_PATIENT").ok().and_then(|v| {
+        let f: Vec<f64> = v.split(',').filter_map(|x| x.trim().parse().ok()).collect();
+        match f[..] {
+            [h, m, step] => Some((
+                Patient {
+                    height_m: h,
+                    mass_kg: m,
+                },
+                step,
+            )),
+            _ => None,
+        }
+    });
+    match patient {
+        Some((p, step)) => patient_model_and_gait(p, step),
+        None => (common::model(), gait()),
+    }
 }
 
 /// Runs the walk until it finishes, falls, or `stop_after_landings`
 /// touchdowns (and 0.1 s more) have happened.
-fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run {
-    let model = common::model();
+fn run(plan: WalkPlan, gains: WalkGains, stop_after_landings: usize) -> Run {
+    let (model, gait) = model_and_gait();
+    run_on(&model, &gait, plan, gains, stop_after_landings)
+}
+
+/// [`run`] on a given model and gait.
+fn run_on(
+    model: &Model,
+    gait: &NominalGait,
+    plan: WalkPlan,
+    mut gains: WalkGains,
+    stop_after_landings: usize,
+) -> Run {
     let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
     // Gain overrides for retuning (see the module docs).
     for (name, gain) in [
@@ -81,7 +131,7 @@ fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run 
         gains.wbc.swing_kd = 2.0 * v.sqrt();
     }
     let hold_yaw = std::env::var_os("WALK_HOLD_YAW").is_some();
-    let mut law = WalkLaw::new(&model, &gait(), plan, gains).expect("walk law");
+    let mut law = WalkLaw::new(model, gait, plan, gains).expect("walk law");
     if let Some(k) = std::env::var("WALK_SWING_SCALE")
         .ok()
         .and_then(|v| v.parse::<f64>().ok())
@@ -97,8 +147,11 @@ fn run(plan: WalkPlan, mut gains: WalkGains, stop_after_landings: usize) -> Run 
         law = law.with_yaw_held(true);
     }
     let stance = *law.stance();
-    let config = stance_config(&stance);
-    let plant = FullBodyPlant::new(&model, &config).expect("plant");
+    let mut config = stance_config(&stance);
+    if let Some(w) = env("WALK_FOOT_HALF_WIDTH") {
+        config.foot.half_width_m = w;
+    }
+    let plant = FullBodyPlant::new(model, &config).expect("plant");
     let dt = plant.config().dt_s;
     let mut served = ServedPlant::new(plant, Vec::new());
     let mut state = JointState::default();
@@ -395,4 +448,40 @@ fn a_one_step_walk_ends_standing_at_rest() {
     assert!(r.done, "{r:?}");
     assert_eq!(r.fault_ticks, 0);
     assert_eq!(r.landings.len(), 1);
+}
+
+/// The two other patients of the issue, each on its own gait
+/// ([`rehab_hal::gait_gen::patient_gait`]; 0.14 m steps for the small
+/// patient: at 0.16 m no gait exists) with the default gains, untuned: the
+/// first step lifts, swings and lands. Measured: the 1.95 m / 110 kg patient
+/// lands 7.9 cm short of the footstep (the 1.75 m / 75 kg one 1.6 cm), the
+/// 1.55 m / 50 kg one 3.3 cm; the 10-step walks fall after 1 and 3
+/// touchdowns (docs/controller.md).
+#[test]
+fn the_first_step_lands_for_the_smallest_and_the_largest_patient() {
+    for (patient, step) in [
+        (
+            Patient {
+                height_m: 1.55,
+                mass_kg: 50.0,
+            },
+            0.14,
+        ),
+        (
+            Patient {
+                height_m: 1.95,
+                mass_kg: 110.0,
+            },
+            0.16,
+        ),
+    ] {
+        let (model, gait) = patient_model_and_gait(patient, step);
+        let r = run_on(&model, &gait, nominal_plan(10), WalkGains::default(), 1);
+        assert!(!r.fell, "{patient:?}: fell at {:?}", r.fall_time_s);
+        assert_eq!(r.fault_ticks, 0, "{patient:?}");
+        let l = r.landings.first().expect("a landing");
+        let miss = (l.landed_m[0] - l.footstep_m[0]).hypot(l.landed_m[1] - l.footstep_m[1]);
+        println!("{patient:?}: first landing {miss:.3} m from its footstep");
+        assert!(miss < 0.1, "{patient:?}: {l:?}: {miss} m");
+    }
 }

@@ -78,11 +78,13 @@
 
 mod checks;
 mod csv;
+mod patient;
 mod stance;
 pub mod swing;
 
 pub use checks::{check_gait, CheckFailure, CheckThresholds, GaitReport};
 pub use csv::CsvError;
+pub use patient::{patient_gait, patient_params};
 pub use stance::StaggeredStance;
 
 use std::fmt;
