@@ -18,7 +18,8 @@
 //! `WALK_GAIT=file.csv` walks another gait (`rehab gait --out`),
 //! `WALK_PATIENT=height,mass,step` another patient on its own gait, and
 //! `WALK_FOOT_HALF_WIDTH=m` widens the plant's foot boxes only (the
-//! controller keeps the model's soles).
+//! controller keeps the model's soles), `WALK_FRICTION=mu` changes the
+//! plant's friction.
 
 mod common;
 
@@ -148,6 +149,9 @@ fn run_on(
     }
     let stance = *law.stance();
     let mut config = stance_config(&stance);
+    if let Some(mu) = env("WALK_FRICTION") {
+        config.friction = mu;
+    }
     if let Some(w) = env("WALK_FOOT_HALF_WIDTH") {
         config.foot.half_width_m = w;
     }
