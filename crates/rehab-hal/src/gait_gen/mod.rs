@@ -75,6 +75,13 @@
 //! (positions) and 2.2e-4 (velocities). The neighbourhood is narrow: a
 //! millimetre of CoM height or a degree of pitch either way loses the
 //! margin or the IK (see `tests/gait_feasibility.rs`).
+//!
+//! # Other patients
+//!
+//! [`patient_gait`] builds another patient's gait on this one. It keeps
+//! the leg motion and moves the LIP height and cost origin to that
+//! patient's CoM, then tries the nearest heights and pitches (see the
+//! module `patient`).
 
 mod checks;
 mod csv;
