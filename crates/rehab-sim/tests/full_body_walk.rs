@@ -11,7 +11,8 @@
 //! `WALK_COMPACT=k` prints one line every `k` ticks (forces, CoP, DCM and
 //! its reference, yaw, soles' attitude, joint errors and torques),
 //! `WALK_TRACE=1` a longer trace every 50 ms; `WALK_A`, `WALK_B`,
-//! `WALK_UDF`, `WALK_FFDC`, `WALK_TOE`, `WALK_TOE_S`, `WALK_DAMP`,
+//! `WALK_UDF`, `WALK_FFDC`, `WALK_TOE`, `WALK_TOE_S`, `WALK_SWING_BLEND`,
+//! `WALK_FDC` (foot damping gain), `WALK_FDC_LEAK`, `WALK_FDC_MARGIN`, `WALK_DAMP`,
 //! `WALK_LIMIT`, `WALK_SWING_KP`, ... override the gains of the same
 //! names in [`WalkGains`] (see `run`); `WALK_SWING_SCALE=k` tracks the
 //! swing leg with `k` times the device gains. For diagnosis:
@@ -119,6 +120,10 @@ fn run_on(
         ("WALK_FFDC_LEAK", &mut gains.foot_force_leak_s),
         ("WALK_TOE", &mut gains.toe_off_rad),
         ("WALK_TOE_S", &mut gains.toe_off_s),
+        ("WALK_SWING_BLEND", &mut gains.swing_start_blend),
+        ("WALK_FDC", &mut gains.foot_damping.gain_rad_per_ms),
+        ("WALK_FDC_LEAK", &mut gains.foot_damping.leak_s),
+        ("WALK_FDC_MARGIN", &mut gains.foot_damping.margin_m),
         ("WALK_LIMIT", &mut gains.wbc.joint_limit_margin_rad),
         ("WALK_DAMP", &mut gains.wbc.damping),
         ("WALK_KTRACK", &mut gains.com_tracking_kp),

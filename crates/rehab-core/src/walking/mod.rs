@@ -39,7 +39,9 @@
 //!    ([`PostureSchedule`]) when given, else the standing configuration.
 //!    The accelerations are integrated into `(q*, q*')`.
 //! 6. The targets are checked ([`diverged_joint`]); out of bounds, the
-//!    last good ones are held ([`WalkError::Diverged`]).
+//!    last good ones are held ([`WalkError::Diverged`]). With
+//!    [`WalkGains::foot_damping`] on, the support ankle's output targets
+//!    then get the damping offsets ([`FootDamping`]).
 //! 7. Output: `(q*, q*')` for every joint. On the swing leg these are the
 //!    stack's integrated tracking of `(P(sigma*), sigma_dot* T(sigma*))`
 //!    (SoT2 level 0), tracked with the Virtual Guide's gains: Eq. (3)
@@ -80,15 +82,19 @@
 //! | `static_feedforward` | 0 | Scale of the static torques sent as feed-forward ([`Model::static_torques`], weight at `u_d`). They halve the PD's standing deflection, but with `u_d` saturated at a sole edge after lift-off they tip the foot: 1 fell in the first single support. Off. |
 //! | `foot_force_gain_m_per_ns`, `foot_force_leak_s`, `foot_height_limit_m` | 0 (off), 0.5 s, 0.03 m | Foot-force difference control in double support: the soles' height targets part so that the measured `f_l - f_r` follows the split that puts the CoP at `u_d`. 1e-4 unloads the lifting foot to 10 N (300-600 N without); the walk gets no further. |
 //! | `toe_off_rad`, `toe_off_s` | 0.1 rad, 0.2 s | The rear sole turns heel up about its toe before a step. Without it the reference model's rear knee sat on its limit row and the CoM task turned the pelvis instead; the first landing then ranged over 1.8-15 cm with 20 % gain changes, 0.7-3.6 cm with it. |
+//! | `swing_start_blend` | 0 (off) | Fraction of the swing path over which the swing leg's offset from `P(0)` at lift-off fades out (smoothstep in `sigma`). It removes the lift-off yank: the swing hip abduction pushed with 330 N m, and the support hip saturated at 350 N m. The walk gets no further with it alone. |
+//! | `foot_damping` | off | Foot damping control of the support sole in single support ([`FootDamping`]): the ankle targets turn so that the measured CoP follows `u_d`. At 30 rad/(s m) it follows to 1 cm, where it lagged by 3-5 cm. One forward kinematics a tick when on. |
 //! | `wbc` | [`WbcGains`] with `damping` 0.01 and `joint_limit_margin_rad` 0.03 | Task gains of the stacks (see [`crate::wbc`]). Strict (1e-6, no limits): the reference model's rear knee passed 0 rad at the end of the launch and its targets diverged. |
 //!
 //! The DCM admittance (Eq. 7), the guide's gains and the planner are the
 //! controller's ([`crate::controller::ControllerParams`]).
 
+mod damping;
 mod posture;
 #[cfg(test)]
 mod tests;
 
+pub use damping::{FootDamping, FootDampingGains};
 pub use posture::{PostureError, PostureSchedule, MAX_POSTURE_SAMPLES};
 
 use core::fmt;
@@ -149,6 +155,13 @@ pub struct WalkGains {
     pub toe_off_rad: f64,
     /// Duration of the toe-off, ending with the double support (s).
     pub toe_off_s: f64,
+    /// Fraction of the swing path (0: off) over which the swing leg's
+    /// offset from `P(0)` at lift-off fades out: the swing starts where
+    /// the double support left the leg instead of jumping to `P(0)`.
+    pub swing_start_blend: f64,
+    /// Foot damping control of the support sole in single support (see
+    /// [`FootDamping`]; off by default).
+    pub foot_damping: FootDampingGains,
     /// Stack-of-tasks gains.
     pub wbc: WbcGains,
 }
@@ -168,6 +181,8 @@ impl Default for WalkGains {
             foot_height_limit_m: 0.03,
             toe_off_rad: 0.1,
             toe_off_s: 0.2,
+            swing_start_blend: 0.0,
+            foot_damping: FootDampingGains::default(),
             wbc: WbcGains {
                 damping: 0.01,
                 joint_limit_margin_rad: 0.03,
@@ -319,6 +334,12 @@ pub struct WholeBodyWalk {
     reference_com_m: [f64; 3],
     /// The foot rising on its toes at the last tick, if any.
     toe_off: Option<Side>,
+    /// The swing leg's targets minus `P(0)` at lift-off (rad, the left
+    /// leg's convention, see [`WalkGains::swing_start_blend`]).
+    swing_offset_rad: [f64; LEG_JOINTS],
+    /// The support ankle's damping offsets, and the leg they apply to.
+    foot_damping: FootDamping,
+    damped: Option<Side>,
     /// The controller's inputs of the last tick.
     sensors: Sensors,
 }
@@ -405,11 +426,17 @@ impl WholeBodyWalk {
             gains.com_tracking_kp,
             gains.toe_off_rad,
             gains.toe_off_s,
+            gains.swing_start_blend,
             gains.desired_cop_filter_s,
             gains.static_feedforward,
             gains.foot_force_gain_m_per_ns,
             gains.foot_force_leak_s,
             gains.foot_height_limit_m,
+            gains.foot_damping.gain_rad_per_ms,
+            gains.foot_damping.leak_s,
+            gains.foot_damping.limit_rad,
+            gains.foot_damping.margin_m,
+            gains.foot_damping.min_force_n,
         ]
         .iter()
         .all(|g| g.is_finite() && *g >= 0.0)
@@ -435,6 +462,9 @@ impl WholeBodyWalk {
             posture: None,
             reference_com_m: [0.0; 3],
             toe_off: None,
+            swing_offset_rad: [0.0; LEG_JOINTS],
+            foot_damping: FootDamping::default(),
+            damped: None,
             sensors: Sensors::default(),
         })
     }
@@ -655,6 +685,7 @@ impl WholeBodyWalk {
         // The phase and the anchors are the plant's facts: kept even if the
         // stack fails below (a landing is counted once).
         self.latched = Some(l);
+        let lifted_off = swing.is_some() && self.swing != swing;
         self.swing = swing;
 
         let toe = self.toe_off_of(&tel);
@@ -700,12 +731,45 @@ impl WholeBodyWalk {
         out.sot_cop_m = sot_cop;
 
         let path = self.controller.path();
+        if let Some(s) = swing.filter(|_| lifted_off) {
+            let o = s.index() * LEG_JOINTS;
+            let leg: [f64; LEG_JOINTS] =
+                core::array::from_fn(|j| self.target_q_rad.get(o + j).copied().unwrap_or(0.0));
+            let leg = if s == Side::Right {
+                mirror_leg(&leg)
+            } else {
+                leg
+            };
+            let p0 = path.point(0.0);
+            self.swing_offset_rad = core::array::from_fn(|j| {
+                leg.get(j).copied().unwrap_or(0.0) - p0.get(j).copied().unwrap_or(0.0)
+            });
+        }
         let (swing_q, swing_qd) = match swing {
             Some(s) => {
                 let p = path.point(tel.sigma);
                 let t = path.tangent(tel.sigma);
+                let span = g.swing_start_blend * tel.path_length;
+                let (fade, fade_rate) = if span > 0.0 {
+                    let r = (tel.sigma / span).clamp(0.0, 1.0);
+                    (
+                        1.0 - r * r * (3.0 - 2.0 * r),
+                        if r < 1.0 {
+                            -6.0 * r * (1.0 - r) / span * tel.planned_velocity
+                        } else {
+                            0.0
+                        },
+                    )
+                } else {
+                    (0.0, 0.0)
+                };
+                let p: [f64; LEG_JOINTS] = core::array::from_fn(|j| {
+                    p.get(j).copied().unwrap_or(0.0)
+                        + fade * self.swing_offset_rad.get(j).copied().unwrap_or(0.0)
+                });
                 let v: [f64; LEG_JOINTS] = core::array::from_fn(|j| {
                     t.get(j).copied().unwrap_or(0.0) * tel.planned_velocity
+                        + fade_rate * self.swing_offset_rad.get(j).copied().unwrap_or(0.0)
                 });
                 if s == Side::Right {
                     (mirror_leg(&p), mirror_leg(&v))
@@ -822,11 +886,82 @@ impl WholeBodyWalk {
         }
         out.joint_position_target_rad = self.target_q_rad;
         out.joint_velocity_target_rad_s = self.target_qd_rad_s;
+        self.damp_support_sole(model, m, &e, &l, swing, tel.desired_cop, dt_s, out)?;
         if g.static_feedforward > 0.0 {
             out.feedforward_nm = self.feedforward(model, &l, &r, swing, tel.desired_cop)?;
             for t in out.feedforward_nm.iter_mut() {
                 *t *= g.static_feedforward;
             }
+        }
+        Ok(())
+    }
+
+    /// Foot damping control ([`FootDamping`]) of the support sole in single
+    /// support; in double support the offsets leak away on the last support.
+    #[allow(clippy::too_many_arguments)]
+    fn damp_support_sole(
+        &mut self,
+        model: &Model,
+        m: &BalanceMeasurement,
+        e: &FloatingBaseEstimate,
+        l: &Latched,
+        swing: Option<Side>,
+        desired_cop: [f64; 2],
+        dt_s: f64,
+        out: &mut WalkOutput,
+    ) -> Result<(), WalkError> {
+        let g = self.gains.foot_damping;
+        if !(g.gain_rad_per_ms > 0.0) {
+            return Ok(());
+        }
+        let loaded = swing.map(other).filter(|s| {
+            m.foot_force_n
+                .get(s.index())
+                .is_some_and(|f| *f > g.min_force_n)
+        });
+        match loaded {
+            Some(s) => {
+                let kin = model
+                    .forward(&e.pelvis, &m.q_rad)
+                    .map_err(|k| WalkError::Estimator(EstimatorError::Kinematics(k)))?;
+                let anchor = l
+                    .sot_anchor
+                    .get(s.index())
+                    .copied()
+                    .unwrap_or_else(Isometry3::identity);
+                let foot = self.controller.cycle().params.foot;
+                let local = anchor.inverse_transform_point(&nalgebra::Point3::new(
+                    desired_cop[0],
+                    desired_cop[1],
+                    anchor.translation.z,
+                ));
+                let clamp = |v: f64, lo: f64, hi: f64| {
+                    if lo < hi {
+                        v.clamp(lo, hi)
+                    } else {
+                        0.5 * (lo + hi)
+                    }
+                };
+                let inside = nalgebra::Point3::new(
+                    clamp(local.x, foot.min[0] + g.margin_m, foot.max[0] - g.margin_m),
+                    clamp(local.y, foot.min[1] + g.margin_m, foot.max[1] - g.margin_m),
+                    0.0,
+                );
+                let d = anchor.transform_point(&inside);
+                let measured = m
+                    .foot_cop_m
+                    .get(s.index())
+                    .copied()
+                    .unwrap_or([f64::NAN; 2]);
+                self.foot_damping
+                    .update(&g, &kin, s, [d.x, d.y], measured, dt_s);
+                self.damped = Some(s);
+            }
+            None => self.foot_damping.relax(&g, dt_s),
+        }
+        if let Some(s) = self.damped {
+            self.foot_damping
+                .apply(s, &mut out.joint_position_target_rad);
         }
         Ok(())
     }

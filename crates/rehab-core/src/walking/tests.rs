@@ -21,12 +21,16 @@ fn swing() -> [[f64; LEG_JOINTS]; 96] {
 }
 
 fn walk(m: &Model) -> (WholeBodyWalk, BalanceMeasurement) {
+    walk_with(m, WalkGains::default())
+}
+
+fn walk_with(m: &Model, gains: WalkGains) -> (WholeBodyWalk, BalanceMeasurement) {
     let cycle = periodic_cycle(&GaitParams::default()).unwrap();
     let samples = swing();
     let dt = cycle.params.single_support_s / 95.0;
     let controller = Controller::new(&cycle, 2, &samples, dt, ControllerParams::default()).unwrap();
     let q = m.standing_posture(0.01, 0.04).unwrap();
-    let w = WholeBodyWalk::new(WalkGains::default(), controller, q).unwrap();
+    let w = WholeBodyWalk::new(gains, controller, q).unwrap();
     let meas = BalanceMeasurement {
         q_rad: q,
         qd_rad_s: [0.0; JOINT_COUNT],
@@ -167,4 +171,54 @@ fn on_toes_turns_the_sole_about_its_toe_edge_heel_up() {
     for k in 0..3 {
         assert!((f.velocity[3 + k] - w[k]).abs() < 1e-12);
     }
+}
+
+/// The swing leg's targets 40 ms after lift-off, and at the end of the
+/// double support (rad).
+fn swing_targets_after_lift_off(gains: WalkGains) -> ([f64; LEG_JOINTS], [f64; LEG_JOINTS]) {
+    let m = model();
+    let (mut w, meas) = walk_with(&m, gains);
+    w.start(&m, &meas, 0.0).unwrap();
+    let mut last = [0.0; JOINT_COUNT];
+    for _ in 0..3000 {
+        let out = w.step(&m, &meas, 1.0, 1e-3);
+        assert_eq!(out.fault, None);
+        if let Some(side) = out.swing {
+            let o = side.index() * LEG_JOINTS;
+            let before: [f64; LEG_JOINTS] = core::array::from_fn(|j| last[o + j]);
+            let mut after = out.joint_position_target_rad;
+            for _ in 0..40 {
+                let out = w.step(&m, &meas, 1.0, 1e-3);
+                assert_eq!(out.fault, None);
+                after = out.joint_position_target_rad;
+            }
+            return (core::array::from_fn(|j| after[o + j]), before);
+        }
+        last = out.joint_position_target_rad;
+    }
+    panic!("no lift-off");
+}
+
+#[test]
+fn with_the_swing_start_blend_the_leg_leaves_from_where_it_stands() {
+    let dist = |a: &[f64; LEG_JOINTS], b: &[f64; LEG_JOINTS]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    };
+    let (jump, from) = swing_targets_after_lift_off(WalkGains::default());
+    let (blend, from_b) = swing_targets_after_lift_off(WalkGains {
+        swing_start_blend: 0.5,
+        ..WalkGains::default()
+    });
+    // The same double support up to the lift-off ...
+    assert!(dist(&from, &from_b) < 1e-12);
+    // ... then, towards the path's start (0.2 rad of hip flexion and knee
+    // away here), the targets have moved at least twice as far without.
+    let (d_jump, d_blend) = (dist(&jump, &from), dist(&blend, &from));
+    assert!(
+        d_jump > 0.02 && d_blend < 0.5 * d_jump,
+        "{d_jump} {d_blend}"
+    );
 }

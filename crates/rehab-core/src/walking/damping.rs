@@ -1,0 +1,209 @@
+//! Foot damping control of the support sole in single support (after
+//! Caron et al. 2019, HRP-4 stair climbing); units m, rad, s.
+//!
+//! The stack of tasks places the CoP only through the whole body (the CoM
+//! admittance); the measured CoP then lags `u_d` by centimetres when the
+//! DCM needs it fast. Here the support ankle's two joint targets (flexion
+//! and inversion) get an offset `dq` that turns the sole's target about
+//! the world `x` and `y` axes, so that the ankle PD presses the edge the
+//! CoP must move to:
+//!
+//! ```text
+//! w   = k (-(u_d - u)_y, (u_d - u)_x)           (rad/s, world roll and pitch)
+//! dq' = M^-1 w - dq / T_leak,   |dq_j| <= dq_max
+//! ```
+//!
+//! with `u_d` clamped into the support sole less a margin, `u` the sole's
+//! measured CoP and `M` the `x`, `y` components of the two ankle axes in
+//! the world. Only the output targets move: the reference model keeps its
+//! flat sole.
+
+use crate::kinematics::{Kinematics, Side, LEG_JOINTS};
+
+/// Gains of [`FootDamping`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FootDampingGains {
+    /// `k` (rad/s per m of CoP error); 0: off.
+    pub gain_rad_per_ms: f64,
+    /// `T_leak` (s): how fast the offset returns to zero.
+    pub leak_s: f64,
+    /// `dq_max` (rad).
+    pub limit_rad: f64,
+    /// Margin kept from the sole's edges by the clamped `u_d` (m).
+    pub margin_m: f64,
+    /// Normal force below which the sole's CoP is not used (N).
+    pub min_force_n: f64,
+}
+
+impl Default for FootDampingGains {
+    fn default() -> Self {
+        Self {
+            gain_rad_per_ms: 0.0,
+            leak_s: 0.3,
+            limit_rad: 0.05,
+            margin_m: 0.005,
+            min_force_n: 100.0,
+        }
+    }
+}
+
+/// The ankle offsets of one support sole.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FootDamping {
+    /// `dq` of (flexion, inversion) of the leg it was last applied to.
+    offset_rad: [f64; 2],
+}
+
+/// Index of the ankle flexion within a leg; the inversion follows it.
+const ANKLE_FLEXION: usize = 4;
+
+impl FootDamping {
+    /// The current offsets (flexion, inversion), rad.
+    pub fn offset_rad(&self) -> [f64; 2] {
+        self.offset_rad
+    }
+
+    /// Leaks the offsets towards zero over `dt_s`.
+    pub fn relax(&mut self, g: &FootDampingGains, dt_s: f64) {
+        let decay = if g.leak_s > 0.0 {
+            (1.0 - dt_s / g.leak_s).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        for o in self.offset_rad.iter_mut() {
+            *o *= decay;
+        }
+    }
+
+    /// One tick on the `support` sole: `desired` (world, already clamped
+    /// into the sole) and `measured` CoP (m), the kinematics `kin` for the
+    /// ankle axes. A singular axis pair or a non-finite input leaves the
+    /// offsets leaking only.
+    pub fn update(
+        &mut self,
+        g: &FootDampingGains,
+        kin: &Kinematics,
+        support: Side,
+        desired: [f64; 2],
+        measured: [f64; 2],
+        dt_s: f64,
+    ) {
+        self.relax(g, dt_s);
+        let o = support.index() * LEG_JOINTS + ANKLE_FLEXION;
+        let (Some(a), Some(b)) = (kin.joint_axis(o), kin.joint_axis(o + 1)) else {
+            return;
+        };
+        let e = [desired[0] - measured[0], desired[1] - measured[1]];
+        if !(e[0].is_finite() && e[1].is_finite()) {
+            return;
+        }
+        let w = [-g.gain_rad_per_ms * e[1], g.gain_rad_per_ms * e[0]];
+        let det = a.x * b.y - a.y * b.x;
+        if !(det.abs() > 1e-3) {
+            return;
+        }
+        let rate = [
+            (w[0] * b.y - w[1] * b.x) / det,
+            (a.x * w[1] - a.y * w[0]) / det,
+        ];
+        for (o, r) in self.offset_rad.iter_mut().zip(rate) {
+            *o = (*o + r * dt_s).clamp(-g.limit_rad, g.limit_rad);
+        }
+    }
+
+    /// Adds the offsets to `support`'s ankle targets.
+    pub fn apply(&self, support: Side, q: &mut [f64]) {
+        let o = support.index() * LEG_JOINTS + ANKLE_FLEXION;
+        for (k, d) in self.offset_rad.iter().enumerate() {
+            if let Some(v) = q.get_mut(o + k) {
+                *v += d;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::kinematics::fixture::model;
+    use nalgebra::{Isometry3, Vector3};
+
+    fn kin() -> Kinematics {
+        let m = model();
+        let q = m.standing_posture(0.01, 0.04).unwrap();
+        m.forward(&Isometry3::identity(), &q).unwrap()
+    }
+
+    /// The world rotation the ankle offsets turn the sole's target by.
+    fn turn(k: &Kinematics, side: Side, d: &FootDamping) -> Vector3<f64> {
+        let o = side.index() * LEG_JOINTS + ANKLE_FLEXION;
+        let [a, b] = [k.joint_axis(o).unwrap(), k.joint_axis(o + 1).unwrap()];
+        a * d.offset_rad()[0] + b * d.offset_rad()[1]
+    }
+
+    fn on(g: FootDampingGains) -> FootDampingGains {
+        FootDampingGains {
+            gain_rad_per_ms: 30.0,
+            ..g
+        }
+    }
+
+    #[test]
+    fn the_sole_target_turns_to_press_the_edge_the_cop_must_reach() {
+        let k = kin();
+        let g = on(FootDampingGains::default());
+        for side in [Side::Left, Side::Right] {
+            // The CoP must move 1 cm to the left: press the left edge down
+            // (a negative roll of the target).
+            let mut d = FootDamping::default();
+            d.update(&g, &k, side, [0.0, 0.01], [0.0, 0.0], 1e-3);
+            let w = turn(&k, side, &d);
+            assert!(w.x < 0.0 && w.y.abs() < 1e-9, "{side:?}: {w:?}");
+            assert!((w.x + 30.0 * 0.01 * 1e-3).abs() < 1e-9, "{w:?}");
+            // Forwards: toe down (a positive pitch).
+            let mut d = FootDamping::default();
+            d.update(&g, &k, side, [0.01, 0.0], [0.0, 0.0], 1e-3);
+            let w = turn(&k, side, &d);
+            assert!(w.y > 0.0 && w.x.abs() < 1e-9, "{side:?}: {w:?}");
+        }
+    }
+
+    #[test]
+    fn the_offsets_stay_bounded_and_leak_away() {
+        let k = kin();
+        let g = on(FootDampingGains::default());
+        let mut d = FootDamping::default();
+        for _ in 0..5000 {
+            d.update(&g, &k, Side::Left, [0.05, 0.03], [0.0, 0.0], 1e-3);
+        }
+        assert!(d.offset_rad().iter().all(|o| o.abs() <= g.limit_rad));
+        assert!(d.offset_rad().iter().any(|o| o.abs() > 0.5 * g.limit_rad));
+        let before = d.offset_rad();
+        for _ in 0..1000 {
+            d.relax(&g, 1e-3);
+        }
+        // 1 s at a 0.3 s leak: under 4 % is left.
+        for (a, b) in d.offset_rad().iter().zip(before) {
+            assert!(a.abs() < 0.04 * b.abs() + 1e-12, "{a} from {b}");
+        }
+    }
+
+    #[test]
+    fn a_missing_cop_only_leaks() {
+        let k = kin();
+        let g = on(FootDampingGains::default());
+        let mut d = FootDamping::default();
+        d.update(&g, &k, Side::Right, [0.0, 0.01], [0.0, 0.0], 1e-3);
+        let before = d.offset_rad();
+        d.update(&g, &k, Side::Right, [0.0, 0.01], [f64::NAN; 2], 1e-3);
+        let decay = 1.0 - 1e-3 / g.leak_s;
+        for (a, b) in d.offset_rad().iter().zip(before) {
+            assert!((a - b * decay).abs() < 1e-15);
+        }
+        let mut q = [0.0; 12];
+        d.apply(Side::Right, &mut q);
+        assert_eq!(&q[..10], &[0.0; 10]);
+        assert_eq!([q[10], q[11]], d.offset_rad());
+    }
+}
