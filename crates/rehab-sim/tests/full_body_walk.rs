@@ -11,7 +11,7 @@
 //! `WALK_COMPACT=k` prints one line every `k` ticks (forces, CoP, DCM and
 //! its reference, yaw, soles' attitude, joint errors and torques),
 //! `WALK_TRACE=1` a longer trace every 50 ms; `WALK_A`, `WALK_B`,
-//! `WALK_UDF`, `WALK_FFDC`, `WALK_TOE`, `WALK_TOE_S`, `WALK_SWING_BLEND`,
+//! `WALK_UDF`, `WALK_FFDC`, `WALK_FFDC_LEAK`, `WALK_FFDC_LIMIT`, `WALK_TOE`, `WALK_TOE_S`, `WALK_SWING_BLEND`,
 //! `WALK_FDC` (foot damping gain), `WALK_FDC_LEAK`, `WALK_FDC_MARGIN`, `WALK_DAMP`,
 //! `WALK_LIMIT`, `WALK_SWING_KP`, ... override the gains of the same
 //! names in [`WalkGains`] (see `run`); `WALK_SWING_SCALE=k` tracks the
@@ -118,6 +118,7 @@ fn run_on(
         ("WALK_RANGE", &mut gains.joint_range_margin_rad),
         ("WALK_FFDC", &mut gains.foot_force_gain_m_per_ns),
         ("WALK_FFDC_LEAK", &mut gains.foot_force_leak_s),
+        ("WALK_FFDC_LIMIT", &mut gains.foot_height_limit_m),
         ("WALK_TOE", &mut gains.toe_off_rad),
         ("WALK_TOE_S", &mut gains.toe_off_s),
         ("WALK_SWING_BLEND", &mut gains.swing_start_blend),
