@@ -594,6 +594,9 @@ impl WholeBodyWalk {
         self.filtered_cop_m = None;
         self.foot_dz_m = 0.0;
         self.toe_off = None;
+        self.swing_offset_rad = [0.0; LEG_JOINTS];
+        self.foot_damping = FootDamping::default();
+        self.damped = None;
         Ok(())
     }
 
@@ -942,9 +945,14 @@ impl WholeBodyWalk {
                         0.5 * (lo + hi)
                     }
                 };
+                // The right sole's rectangle is the left one's mirror.
+                let (y_lo, y_hi) = match s {
+                    Side::Left => (foot.min[1], foot.max[1]),
+                    Side::Right => (-foot.max[1], -foot.min[1]),
+                };
                 let inside = nalgebra::Point3::new(
                     clamp(local.x, foot.min[0] + g.margin_m, foot.max[0] - g.margin_m),
-                    clamp(local.y, foot.min[1] + g.margin_m, foot.max[1] - g.margin_m),
+                    clamp(local.y, y_lo + g.margin_m, y_hi - g.margin_m),
                     0.0,
                 );
                 let d = anchor.transform_point(&inside);
