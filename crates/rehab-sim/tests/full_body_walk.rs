@@ -12,7 +12,8 @@
 //! its reference, yaw, soles' attitude, joint errors and torques),
 //! `WALK_TRACE=1` a longer trace every 50 ms; `WALK_A`, `WALK_B`,
 //! `WALK_UDF`, `WALK_FFDC`, `WALK_FFDC_LEAK`, `WALK_FFDC_LIMIT`, `WALK_TOE`, `WALK_TOE_S`, `WALK_SWING_BLEND`,
-//! `WALK_FDC` (foot damping gain), `WALK_FDC_LEAK`, `WALK_FDC_MARGIN`, `WALK_DAMP`,
+//! `WALK_FDC` (foot damping gain), `WALK_FDC_LEAK`, `WALK_FDC_MARGIN`,
+//! `WALK_LAND`, `WALK_LAND_N`, `WALK_LAND_DEPTH` (landing search), `WALK_DAMP`,
 //! `WALK_LIMIT`, `WALK_SWING_KP`, ... override the gains of the same
 //! names in [`WalkGains`] (see `run`); `WALK_SWING_SCALE=k` tracks the
 //! swing leg with `k` times the device gains. For diagnosis:
@@ -119,6 +120,9 @@ fn run_on(
         ("WALK_FFDC", &mut gains.foot_force_gain_m_per_ns),
         ("WALK_FFDC_LEAK", &mut gains.foot_force_leak_s),
         ("WALK_FFDC_LIMIT", &mut gains.foot_height_limit_m),
+        ("WALK_LAND", &mut gains.landing_search_m_s),
+        ("WALK_LAND_N", &mut gains.landing_load_n),
+        ("WALK_LAND_DEPTH", &mut gains.landing_depth_m),
         ("WALK_TOE", &mut gains.toe_off_rad),
         ("WALK_TOE_S", &mut gains.toe_off_s),
         ("WALK_SWING_BLEND", &mut gains.swing_start_blend),

@@ -84,6 +84,7 @@
 //! | `toe_off_rad`, `toe_off_s` | 0.1 rad, 0.2 s | The rear sole turns heel up about its toe before a step. Without it the reference model's rear knee sat on its limit row and the CoM task turned the pelvis instead; the first landing then ranged over 1.8-15 cm with 20 % gain changes, 0.7-3.6 cm with it. |
 //! | `swing_start_blend` | 0 (off) | Fraction of the swing path over which the swing leg's offset from `P(0)` at lift-off fades out (smoothstep in `sigma`). It removes the lift-off yank: the swing hip abduction pushed with 330 N m, and the support hip saturated at 350 N m. The walk gets no further with it alone. |
 //! | `foot_damping` | off | Foot damping control of the support sole in single support ([`FootDamping`]): the ankle targets turn so that the measured CoP follows `u_d`. At 30 rad/(s m) it follows to 1 cm, where it lagged by 3-5 cm. One forward kinematics a tick when on. |
+//! | `landing_search_m_s`, `landing_load_n`, `landing_depth_m` | 0 (off), 200 N, 0.03 m | After a touchdown, the landed sole's double-support target sinks at this rate while the sole carries less than the load, at most the depth below the ground. It lets a foot that is in the air at the controller's touchdown take its weight. |
 //! | `wbc` | [`WbcGains`] with `damping` 0.01 and `joint_limit_margin_rad` 0.03 | Task gains of the stacks (see [`crate::wbc`]). Strict (1e-6, no limits): the reference model's rear knee passed 0 rad at the end of the launch and its targets diverged. |
 //!
 //! The DCM admittance (Eq. 7), the guide's gains and the planner are the
@@ -162,6 +163,14 @@ pub struct WalkGains {
     /// Foot damping control of the support sole in single support (see
     /// [`FootDamping`]; off by default).
     pub foot_damping: FootDampingGains,
+    /// Landing search: after a touchdown, the landed sole's target sinks
+    /// at this rate (m/s; 0: off) while its measured force is below
+    /// `landing_load_n`, at most `landing_depth_m` below the ground.
+    pub landing_search_m_s: f64,
+    /// Force (N) at which the landed sole counts as carrying load.
+    pub landing_load_n: f64,
+    /// Deepest target of the landing search below the ground (m).
+    pub landing_depth_m: f64,
     /// Stack-of-tasks gains.
     pub wbc: WbcGains,
 }
@@ -183,6 +192,9 @@ impl Default for WalkGains {
             toe_off_s: 0.2,
             swing_start_blend: 0.0,
             foot_damping: FootDampingGains::default(),
+            landing_search_m_s: 0.0,
+            landing_load_n: 200.0,
+            landing_depth_m: 0.03,
             wbc: WbcGains {
                 damping: 0.01,
                 joint_limit_margin_rad: 0.03,
@@ -340,6 +352,9 @@ pub struct WholeBodyWalk {
     /// The support ankle's damping offsets, and the leg they apply to.
     foot_damping: FootDamping,
     damped: Option<Side>,
+    /// The sole searching for the ground after its touchdown, and how far
+    /// its target has sunk (m).
+    landing: Option<(Side, f64)>,
     /// The controller's inputs of the last tick.
     sensors: Sensors,
 }
@@ -437,6 +452,9 @@ impl WholeBodyWalk {
             gains.foot_damping.limit_rad,
             gains.foot_damping.margin_m,
             gains.foot_damping.min_force_n,
+            gains.landing_search_m_s,
+            gains.landing_load_n,
+            gains.landing_depth_m,
         ]
         .iter()
         .all(|g| g.is_finite() && *g >= 0.0)
@@ -465,6 +483,7 @@ impl WholeBodyWalk {
             swing_offset_rad: [0.0; LEG_JOINTS],
             foot_damping: FootDamping::default(),
             damped: None,
+            landing: None,
             sensors: Sensors::default(),
         })
     }
@@ -597,6 +616,7 @@ impl WholeBodyWalk {
         self.swing_offset_rad = [0.0; LEG_JOINTS];
         self.foot_damping = FootDamping::default();
         self.damped = None;
+        self.landing = None;
         Ok(())
     }
 
@@ -684,6 +704,7 @@ impl WholeBodyWalk {
                 *a = flat(reference.foot_pose(landed), l.ground_z_m);
             }
             out.landed = Some((landed, [sole.translation.x, sole.translation.y]));
+            self.landing = (self.gains.landing_search_m_s > 0.0).then_some((landed, 0.0));
         }
         // The phase and the anchors are the plant's facts: kept even if the
         // stack fails below (a landing is counted once).
@@ -811,6 +832,19 @@ impl WholeBodyWalk {
                     FootReference::fixed(raised(left, 0.5 * self.foot_dz_m)),
                     FootReference::fixed(raised(right, -0.5 * self.foot_dz_m)),
                 ];
+                // Landing search: the landed sole sinks until it carries load.
+                if let Some((side, depth)) = self.landing {
+                    let load = m.foot_force_n.get(side.index()).copied().unwrap_or(0.0);
+                    let depth = if load < g.landing_load_n {
+                        (depth + g.landing_search_m_s * dt_s).min(g.landing_depth_m)
+                    } else {
+                        depth
+                    };
+                    self.landing = Some((side, depth));
+                    if let Some(f) = feet.get_mut(side.index()) {
+                        *f = FootReference::fixed(raised(f.pose, -depth));
+                    }
+                }
                 if let Some((rear, pitch, rate)) = toe {
                     let toe_x = self.controller.cycle().params.foot.max[0];
                     if let Some(f) = feet.get_mut(rear.index()) {
@@ -823,6 +857,7 @@ impl WholeBodyWalk {
         };
         if swing.is_some() {
             self.foot_dz_m = 0.0;
+            self.landing = None;
         }
         let input = WbcInput {
             pelvis: r.pelvis,

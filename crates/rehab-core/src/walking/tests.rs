@@ -222,3 +222,51 @@ fn with_the_swing_start_blend_the_leg_leaves_from_where_it_stands() {
         "{d_jump} {d_blend}"
     );
 }
+
+/// The landed sole's height relative to the other sole in the targets at
+/// the end of the double support after a touchdown on which the landed
+/// foot reports `force_n`.
+fn landed_sole_height_after(gains: WalkGains, force_n: f64) -> f64 {
+    let m = model();
+    let (mut w, meas) = walk_with(&m, gains);
+    w.start(&m, &meas, 0.0).unwrap();
+    for _ in 0..4000 {
+        let out = w.step(&m, &meas, 1.0, 1e-3);
+        assert_eq!(out.fault, None);
+        if let Some((landed, _)) = out.landed {
+            let mut unloaded = meas;
+            unloaded.foot_force_n[landed.index()] = force_n;
+            let mut q = out.joint_position_target_rad;
+            for _ in 0..1000 {
+                let out = w.step(&m, &unloaded, 1.0, 1e-3);
+                assert_eq!(out.fault, None);
+                if out.swing.is_some() {
+                    break;
+                }
+                q = out.joint_position_target_rad;
+            }
+            let kin = m.forward(&Isometry3::identity(), &q).unwrap();
+            let support = other(landed);
+            return kin.foot_pose(landed).translation.z - kin.foot_pose(support).translation.z;
+        }
+    }
+    panic!("no touchdown");
+}
+
+#[test]
+fn the_landing_search_sinks_an_unloaded_landed_sole_only() {
+    let search = WalkGains {
+        landing_search_m_s: 0.3,
+        ..WalkGains::default()
+    };
+    let plain = landed_sole_height_after(WalkGains::default(), 0.0);
+    // Unloaded: over the 0.2 s double support the target sinks to its 3 cm
+    // depth (0.1 s at 0.3 m/s), and the stack pulls the leg down after it.
+    // (The fixture's static measurement leaves the landed leg far from its
+    // anchor, so only the direction is checked.)
+    let sunk = landed_sole_height_after(search, 0.0);
+    assert!(plain - sunk > 0.01, "{plain} {sunk}");
+    // Loaded: it stays where it landed.
+    let loaded = landed_sole_height_after(search, 700.0);
+    assert!((loaded - landed_sole_height_after(WalkGains::default(), 700.0)).abs() < 1e-9);
+}
