@@ -1,11 +1,13 @@
 //! The whole-body walk ([`WalkLaw`]: the seed's controller with SoT1/SoT2
 //! and the device PD) on the rapier plant, in lockstep in-process (issue 7).
 //!
-//! What holds today is the first step: the weight transfer from the
-//! staggered stance, the toe-off and lift-off, one single support of the
-//! nominal duration and the touchdown; and a one-step walk back to
-//! standing. The second single support falls (see docs/controller.md,
-//! "Whole-body walk"), so the tests stop at the first touchdown.
+//! What holds today at the default gains is the first step: the weight
+//! transfer from the staggered stance, the toe-off and lift-off, one
+//! single support of the nominal duration and the touchdown; and a
+//! one-step walk back to standing. With the stabiliser options on, two
+//! steps land on their footsteps. The walk falls in its second or third
+//! single support (see docs/controller.md, "Whole-body walk"), so the
+//! tests stop at the touchdowns that hold.
 //!
 //! For retuning: `WALK_LANDINGS=n` runs on to `n` touchdowns,
 //! `WALK_COMPACT=k` prints one line every `k` ticks (forces, CoP, DCM and
@@ -28,7 +30,7 @@ mod common;
 use rehab_core::gait::PhaseKind;
 use rehab_core::kinematics::Model;
 use rehab_core::reference::Strategy;
-use rehab_core::walking::WalkGains;
+use rehab_core::walking::{FootDampingGains, WalkGains};
 use rehab_hal::exec::ControlLaw;
 use rehab_hal::gait_gen::patient_gait;
 use rehab_hal::msg::{JointCommand, JointState};
@@ -497,5 +499,33 @@ fn the_first_step_lands_for_the_smallest_and_the_largest_patient() {
         let miss = (l.landed_m[0] - l.footstep_m[0]).hypot(l.landed_m[1] - l.footstep_m[1]);
         println!("{patient:?}: first landing {miss:.3} m from its footstep");
         assert!(miss < 0.1, "{patient:?}: {l:?}: {miss} m");
+    }
+}
+
+/// The stabiliser options together (off by default; docs/controller.md):
+/// foot-force difference control at 5e-4 m/(N s), foot damping of the
+/// support sole at 30 rad/(s m), the swing start blended over 30 % of the
+/// path and the landing search at 0.3 m/s. The first two steps land within
+/// 2 cm of their footsteps (measured 1.0 and 0.2 cm; at the defaults the
+/// second one is not reached). The walk falls in the third step.
+#[test]
+fn the_stabiliser_options_land_two_steps_on_their_footsteps() {
+    let gains = WalkGains {
+        foot_force_gain_m_per_ns: 5e-4,
+        foot_damping: FootDampingGains {
+            gain_rad_per_ms: 30.0,
+            ..FootDampingGains::default()
+        },
+        swing_start_blend: 0.3,
+        landing_search_m_s: 0.3,
+        ..WalkGains::default()
+    };
+    let r = run(nominal_plan(10), gains, 2);
+    assert!(!r.fell, "fell at {:?}", r.fall_time_s);
+    assert_eq!(r.fault_ticks, 0);
+    assert_eq!(r.landings.len(), 2, "{:?}", r.landings);
+    for l in &r.landings {
+        let miss = (l.landed_m[0] - l.footstep_m[0]).hypot(l.landed_m[1] - l.footstep_m[1]);
+        assert!(miss < 0.02, "{l:?}: {miss} m");
     }
 }
