@@ -58,6 +58,12 @@ impl SupportPolygon {
         )
     }
 
+    /// The rectangle mirrored across the `x` axis (`y -> -y`): a left
+    /// foot's rectangle as the right foot's.
+    pub fn mirrored(&self) -> Self {
+        Self::new([self.min[0], -self.max[1]], [self.max[0], -self.min[1]])
+    }
+
     /// The point clamped into the rectangle (m). NaN coordinates map to the
     /// centre. Never panics, even on an invalid rectangle (then the result is
     /// only as good as the rectangle).

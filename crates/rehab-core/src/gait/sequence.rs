@@ -249,7 +249,7 @@ impl WalkSchedule {
             if side == Side::Left {
                 *poly
             } else {
-                SupportPolygon::new([poly.min[0], -poly.max[1]], [poly.max[0], -poly.min[1]])
+                poly.mirrored()
             }
         };
         // Origin of the double support's cost frame in the cost frame of the

@@ -47,11 +47,13 @@ impl Default for FootDampingGains {
     }
 }
 
-/// The ankle offsets of one support sole.
+/// The ankle offsets of the last support sole.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FootDamping {
-    /// `dq` of (flexion, inversion) of the leg it was last applied to.
+    /// `dq` of (flexion, inversion).
     offset_rad: [f64; 2],
+    /// The leg they belong to (the last [`FootDamping::update`]'s).
+    side: Option<Side>,
 }
 
 /// Index of the ankle flexion within a leg; the inversion follows it.
@@ -89,6 +91,7 @@ impl FootDamping {
         dt_s: f64,
     ) {
         self.relax(g, dt_s);
+        self.side = Some(support);
         let o = support.index() * LEG_JOINTS + ANKLE_FLEXION;
         let (Some(a), Some(b)) = (kin.joint_axis(o), kin.joint_axis(o + 1)) else {
             return;
@@ -111,9 +114,13 @@ impl FootDamping {
         }
     }
 
-    /// Adds the offsets to `support`'s ankle targets.
-    pub fn apply(&self, support: Side, q: &mut [f64]) {
-        let o = support.index() * LEG_JOINTS + ANKLE_FLEXION;
+    /// Adds the offsets to their leg's ankle targets (nothing before the
+    /// first update).
+    pub fn apply(&self, q: &mut [f64]) {
+        let Some(side) = self.side else {
+            return;
+        };
+        let o = side.index() * LEG_JOINTS + ANKLE_FLEXION;
         for (k, d) in self.offset_rad.iter().enumerate() {
             if let Some(v) = q.get_mut(o + k) {
                 *v += d;
@@ -202,7 +209,9 @@ mod tests {
             assert!((a - b * decay).abs() < 1e-15);
         }
         let mut q = [0.0; 12];
-        d.apply(Side::Right, &mut q);
+        FootDamping::default().apply(&mut q);
+        assert_eq!(q, [0.0; 12]);
+        d.apply(&mut q);
         assert_eq!(&q[..10], &[0.0; 10]);
         assert_eq!([q[10], q[11]], d.offset_rad());
     }

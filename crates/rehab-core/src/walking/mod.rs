@@ -349,9 +349,8 @@ pub struct WholeBodyWalk {
     /// The swing leg's targets minus `P(0)` at lift-off (rad, the left
     /// leg's convention, see [`WalkGains::swing_start_blend`]).
     swing_offset_rad: [f64; LEG_JOINTS],
-    /// The support ankle's damping offsets, and the leg they apply to.
+    /// The support ankle's damping offsets.
     foot_damping: FootDamping,
-    damped: Option<Side>,
     /// The sole searching for the ground after its touchdown, and how far
     /// its target has sunk (m).
     landing: Option<(Side, f64)>,
@@ -387,6 +386,18 @@ fn left_share(left: &nalgebra::Point3<f64>, right: &nalgebra::Point3<f64>, cop: 
     } else {
         0.5
     }
+}
+
+/// The smoothstep `3 r^2 - 2 r^3` of `r` clipped to `[0, 1]`, and its
+/// derivative in `r` (0 outside).
+pub(crate) fn smoothstep(r: f64) -> [f64; 2] {
+    if !(r > 0.0) {
+        return [0.0, 0.0];
+    }
+    if r >= 1.0 {
+        return [1.0, 0.0];
+    }
+    [r * r * (3.0 - 2.0 * r), 6.0 * r * (1.0 - r)]
 }
 
 /// The sole target `flat` turned heel up by `pitch` (rad) about its toe
@@ -482,7 +493,6 @@ impl WholeBodyWalk {
             toe_off: None,
             swing_offset_rad: [0.0; LEG_JOINTS],
             foot_damping: FootDamping::default(),
-            damped: None,
             landing: None,
             sensors: Sensors::default(),
         })
@@ -615,7 +625,6 @@ impl WholeBodyWalk {
         self.toe_off = None;
         self.swing_offset_rad = [0.0; LEG_JOINTS];
         self.foot_damping = FootDamping::default();
-        self.damped = None;
         self.landing = None;
         Ok(())
     }
@@ -775,15 +784,8 @@ impl WholeBodyWalk {
                 let t = path.tangent(tel.sigma);
                 let span = g.swing_start_blend * tel.path_length;
                 let (fade, fade_rate) = if span > 0.0 {
-                    let r = (tel.sigma / span).clamp(0.0, 1.0);
-                    (
-                        1.0 - r * r * (3.0 - 2.0 * r),
-                        if r < 1.0 {
-                            -6.0 * r * (1.0 - r) / span * tel.planned_velocity
-                        } else {
-                            0.0
-                        },
-                    )
+                    let [s, ds] = smoothstep(tel.sigma / span);
+                    (1.0 - s, -ds / span * tel.planned_velocity)
                 } else {
                     (0.0, 0.0)
                 };
@@ -967,29 +969,19 @@ impl WholeBodyWalk {
                     .get(s.index())
                     .copied()
                     .unwrap_or_else(Isometry3::identity);
-                let foot = self.controller.cycle().params.foot;
                 let local = anchor.inverse_transform_point(&nalgebra::Point3::new(
                     desired_cop[0],
                     desired_cop[1],
                     anchor.translation.z,
                 ));
-                let clamp = |v: f64, lo: f64, hi: f64| {
-                    if lo < hi {
-                        v.clamp(lo, hi)
-                    } else {
-                        0.5 * (lo + hi)
-                    }
-                };
                 // The right sole's rectangle is the left one's mirror.
-                let (y_lo, y_hi) = match s {
-                    Side::Left => (foot.min[1], foot.max[1]),
-                    Side::Right => (-foot.max[1], -foot.min[1]),
+                let foot = match s {
+                    Side::Left => self.controller.cycle().params.foot,
+                    Side::Right => self.controller.cycle().params.foot.mirrored(),
                 };
-                let inside = nalgebra::Point3::new(
-                    clamp(local.x, foot.min[0] + g.margin_m, foot.max[0] - g.margin_m),
-                    clamp(local.y, y_lo + g.margin_m, y_hi - g.margin_m),
-                    0.0,
-                );
+                let sole = foot.shrunk(g.margin_m).unwrap_or(foot);
+                let [x, y] = sole.clamp([local.x, local.y]);
+                let inside = nalgebra::Point3::new(x, y, 0.0);
                 let d = anchor.transform_point(&inside);
                 let measured = m
                     .foot_cop_m
@@ -998,14 +990,10 @@ impl WholeBodyWalk {
                     .unwrap_or([f64::NAN; 2]);
                 self.foot_damping
                     .update(&g, &kin, s, [d.x, d.y], measured, dt_s);
-                self.damped = Some(s);
             }
             None => self.foot_damping.relax(&g, dt_s),
         }
-        if let Some(s) = self.damped {
-            self.foot_damping
-                .apply(s, &mut out.joint_position_target_rad);
-        }
+        self.foot_damping.apply(&mut out.joint_position_target_rad);
         Ok(())
     }
 

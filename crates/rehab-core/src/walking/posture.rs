@@ -149,12 +149,8 @@ impl PostureSchedule {
         support: Side,
         fraction: f64,
     ) -> [f64; JOINT_COUNT] {
-        let r = fraction.clamp(0.0, 1.0);
-        lerp(
-            standing,
-            &self.single(support, 0.0),
-            r * r * (3.0 - 2.0 * r),
-        )
+        let [s, _] = super::smoothstep(fraction);
+        lerp(standing, &self.single(support, 0.0), s)
     }
 
     /// The sample period (s).
