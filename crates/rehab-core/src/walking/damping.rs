@@ -91,7 +91,12 @@ impl FootDamping {
         dt_s: f64,
     ) {
         self.relax(g, dt_s);
-        self.side = Some(support);
+        if self.side != Some(support) {
+            // A new support sole starts from zero: the last sole's offsets
+            // belong to the other ankle.
+            self.offset_rad = [0.0; 2];
+            self.side = Some(support);
+        }
         let o = support.index() * LEG_JOINTS + ANKLE_FLEXION;
         let (Some(a), Some(b)) = (kin.joint_axis(o), kin.joint_axis(o + 1)) else {
             return;
@@ -194,6 +199,23 @@ mod tests {
         for (a, b) in d.offset_rad().iter().zip(before) {
             assert!(a.abs() < 0.04 * b.abs() + 1e-12, "{a} from {b}");
         }
+    }
+
+    #[test]
+    fn a_new_support_sole_starts_from_zero() {
+        let k = kin();
+        let g = on(FootDampingGains::default());
+        let mut d = FootDamping::default();
+        for _ in 0..100 {
+            d.update(&g, &k, Side::Left, [0.0, 0.01], [0.0, 0.0], 1e-3);
+        }
+        assert!(d.offset_rad().iter().any(|o| o.abs() > 1e-4));
+        // One tick on the right sole with no CoP error: nothing carried over.
+        d.update(&g, &k, Side::Right, [0.0, 0.0], [0.0, 0.0], 1e-3);
+        assert_eq!(d.offset_rad(), [0.0; 2]);
+        let mut q = [0.0; 12];
+        d.apply(&mut q);
+        assert_eq!(q, [0.0; 12]);
     }
 
     #[test]
