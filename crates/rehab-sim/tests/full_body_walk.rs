@@ -506,8 +506,8 @@ fn the_first_step_lands_for_the_smallest_and_the_largest_patient() {
 /// foot-force difference control at 5e-4 m/(N s), foot damping of the
 /// support sole at 30 rad/(s m), the swing start blended over 30 % of the
 /// path and the landing search at 0.3 m/s. The first two steps land within
-/// 2 cm of their footsteps (measured 1.0 and 0.9 cm; at the defaults the
-/// second one is not reached). The walk falls in the third step.
+/// 2 cm of their footsteps (measured 1.0 and 0.9 cm; at the defaults 1.6
+/// and 8.6 cm). The walk falls in the third step.
 #[test]
 fn the_stabiliser_options_land_two_steps_on_their_footsteps() {
     let gains = WalkGains {
