@@ -15,7 +15,9 @@
 //! `WALK_TRACE=1` a longer trace every 50 ms; `WALK_A`, `WALK_B`,
 //! `WALK_UDF`, `WALK_FFDC`, `WALK_FFDC_LEAK`, `WALK_FFDC_LIMIT`, `WALK_TOE`, `WALK_TOE_S`, `WALK_SWING_BLEND`,
 //! `WALK_FDC` (foot damping gain), `WALK_FDC_LEAK`, `WALK_FDC_MARGIN`,
-//! `WALK_LAND`, `WALK_LAND_N`, `WALK_LAND_DEPTH` (landing search), `WALK_DAMP`,
+//! `WALK_LAND`, `WALK_LAND_N`, `WALK_LAND_DEPTH` (landing search), `WALK_TD`,
+//! `WALK_TD_FRACTION` (measured touchdown), `WALK_SOFT=scale`,
+//! `WALK_SOFT_FROM`, `WALK_SOFT_RECOVER` (landing compliance), `WALK_DAMP`,
 //! `WALK_LIMIT`, `WALK_SWING_KP`, ... override the gains of the same
 //! names in [`WalkGains`] (see `run`); `WALK_SWING_SCALE=k` tracks the
 //! swing leg with `k` times the device gains. For diagnosis:
@@ -27,6 +29,7 @@
 
 mod common;
 
+use rehab_core::controller::flags;
 use rehab_core::gait::PhaseKind;
 use rehab_core::kinematics::Model;
 use rehab_core::reference::Strategy;
@@ -36,7 +39,7 @@ use rehab_hal::gait_gen::patient_gait;
 use rehab_hal::msg::{JointCommand, JointState};
 use rehab_hal::plant_side::Actuated;
 use rehab_hal::urdf_gen::{generate_urdf, Patient};
-use rehab_hal::walk_law::{InjectedRate, Landing, WalkLaw, WalkPlan};
+use rehab_hal::walk_law::{InjectedRate, Landing, LandingCompliance, WalkLaw, WalkPlan};
 use rehab_hal::NominalGait;
 use rehab_sim::rapier::{command_torque, stance_config, FullBodyPlant, ServedPlant};
 
@@ -56,6 +59,13 @@ struct Run {
     airborne_ticks: u64,
     /// Largest pelvis tilt during single supports (rad).
     max_tilt_rad: f64,
+    /// Ticks flagged [`flags::EARLY_TOUCHDOWN`]: single supports ended by a
+    /// measured touchdown.
+    early_touchdowns: u64,
+    /// Largest normal force of a sole after the first lift-off (N).
+    peak_force_n: f64,
+    /// When (s).
+    peak_force_time_s: f64,
 }
 
 fn gait() -> NominalGait {
@@ -125,6 +135,8 @@ fn run_on(
         ("WALK_LAND", &mut gains.landing_search_m_s),
         ("WALK_LAND_N", &mut gains.landing_load_n),
         ("WALK_LAND_DEPTH", &mut gains.landing_depth_m),
+        ("WALK_TD", &mut gains.touchdown_force_n),
+        ("WALK_TD_FRACTION", &mut gains.touchdown_min_fraction),
         ("WALK_TOE", &mut gains.toe_off_rad),
         ("WALK_TOE_S", &mut gains.toe_off_s),
         ("WALK_SWING_BLEND", &mut gains.swing_start_blend),
@@ -158,6 +170,18 @@ fn run_on(
     }
     if hold_yaw {
         law = law.with_yaw_held(true);
+    }
+
+    let compliance = env("WALK_SOFT").map(|scale| {
+        LandingCompliance::new(
+            scale,
+            env("WALK_SOFT_FROM").unwrap_or(0.8),
+            env("WALK_SOFT_RECOVER").unwrap_or(0.1),
+        )
+        .expect("landing compliance")
+    });
+    if let Some(c) = compliance {
+        law = law.with_landing_compliance(c);
     }
     let stance = *law.stance();
     let mut config = stance_config(&stance);
@@ -361,6 +385,20 @@ fn run_on(
         }
         served.step(&tau);
         out.ticks += 1;
+        if law
+            .telemetry()
+            .is_some_and(|t| t.flags & flags::EARLY_TOUCHDOWN != 0)
+        {
+            out.early_touchdowns += 1;
+        }
+        if out.single_ticks > 0 {
+            for f in &truth.feet {
+                if f.normal_force_n > out.peak_force_n {
+                    out.peak_force_n = f.normal_force_n;
+                    out.peak_force_time_s = truth.time_s;
+                }
+            }
+        }
         if served.fallen() {
             out.fell = true;
             out.fall_time_s = Some(truth.time_s);
@@ -395,6 +433,22 @@ fn run_on(
 }
 
 /// `steps` steps at the nominal rate (injected), online planning, 1 s held.
+/// Foot-force difference control 5e-4 m/(N s), foot damping 30 rad/(s m),
+/// the swing-start blend over 30 % of the path and the landing search at
+/// 0.3 m/s: the options that land two steps.
+fn stabiliser_options() -> WalkGains {
+    WalkGains {
+        foot_force_gain_m_per_ns: 5e-4,
+        foot_damping: FootDampingGains {
+            gain_rad_per_ms: 30.0,
+            ..FootDampingGains::default()
+        },
+        swing_start_blend: 0.3,
+        landing_search_m_s: 0.3,
+        ..WalkGains::default()
+    }
+}
+
 fn nominal_plan(steps: usize) -> WalkPlan {
     WalkPlan {
         steps,
@@ -510,17 +564,7 @@ fn the_first_step_lands_for_the_smallest_and_the_largest_patient() {
 /// and 8.6 cm). The walk falls in the third step.
 #[test]
 fn the_stabiliser_options_land_two_steps_on_their_footsteps() {
-    let gains = WalkGains {
-        foot_force_gain_m_per_ns: 5e-4,
-        foot_damping: FootDampingGains {
-            gain_rad_per_ms: 30.0,
-            ..FootDampingGains::default()
-        },
-        swing_start_blend: 0.3,
-        landing_search_m_s: 0.3,
-        ..WalkGains::default()
-    };
-    let r = run(nominal_plan(10), gains, 2);
+    let r = run(nominal_plan(10), stabiliser_options(), 2);
     assert!(!r.fell, "fell at {:?}", r.fall_time_s);
     assert_eq!(r.fault_ticks, 0);
     assert_eq!(r.landings.len(), 2, "{:?}", r.landings);
@@ -528,4 +572,30 @@ fn the_stabiliser_options_land_two_steps_on_their_footsteps() {
         let miss = (l.landed_m[0] - l.footstep_m[0]).hypot(l.landed_m[1] - l.footstep_m[1]);
         assert!(miss < 0.02, "{l:?}: {miss} m");
     }
+}
+
+/// The stabiliser options above with the measured touchdown at 100 N
+/// past 70 % of the path: the swing sole touches the ground before its
+/// path ends, and the single support ends there (flagged once), earlier
+/// than the nominal single support; the step still lands within 2 cm.
+#[test]
+fn a_measured_touchdown_ends_the_first_step_when_the_sole_lands() {
+    let gains = WalkGains {
+        touchdown_force_n: 100.0,
+        touchdown_min_fraction: 0.7,
+        ..stabiliser_options()
+    };
+    let nominal = gait().params.single_support_s;
+    let r = run(nominal_plan(10), gains, 1);
+    assert!(!r.fell, "fell at {:?}", r.fall_time_s);
+    assert_eq!(r.fault_ticks, 0);
+    assert_eq!(r.early_touchdowns, 1, "{:?}", r.landings);
+    let first = r.durations_s.first().copied().unwrap_or(f64::NAN);
+    assert!(
+        first < nominal - 0.03,
+        "single support {first} s, nominal {nominal} s"
+    );
+    let l = r.landings.first().expect("a landing");
+    let miss = (l.landed_m[0] - l.footstep_m[0]).hypot(l.landed_m[1] - l.footstep_m[1]);
+    assert!(miss < 0.02, "{l:?}: {miss} m");
 }

@@ -51,6 +51,10 @@ pub struct Controller {
     previous_step_rate: f64,
     time: f64,
     telemetry: Telemetry,
+    /// The single support was ended by [`Controller::touch_down`]: carry
+    /// the reference reached, not the nominal end state, into the next
+    /// phase; flag the next tick.
+    touched_down: bool,
 }
 
 fn other(side: Side) -> Side {
@@ -140,6 +144,7 @@ impl Controller {
             previous_step_rate: 1.0,
             time: 0.0,
             telemetry: Telemetry::default(),
+            touched_down: false,
         })
     }
 
@@ -188,6 +193,28 @@ impl Controller {
         self.params.strategy = strategy;
     }
 
+    /// Ends the current single support now: the swing foot touched the
+    /// ground before the end of its path (a touchdown measured, not
+    /// scheduled). The next tick starts the double support from the
+    /// reference state reached (OP: the plan's; TR: the time-rescaled
+    /// nominal's at the nominal time reached), not from the nominal end
+    /// state, and carries [`flags::EARLY_TOUCHDOWN`]. Returns whether a
+    /// single support was ended (false in any other phase).
+    pub fn touch_down(&mut self) -> bool {
+        let Some(phase) = self.current_phase().copied() else {
+            return false;
+        };
+        if phase.kind != PhaseKind::Single {
+            return false;
+        }
+        if self.params.strategy == Strategy::TimeRescaling {
+            self.next_reference = self.rescaled_nominal(&phase, self.tau, self.rate).state;
+        }
+        self.touched_down = true;
+        self.next_phase();
+        true
+    }
+
     /// One tick: reads `sensors`, writes `out`, records the telemetry.
     pub fn tick(&mut self, sensors: &Sensors, out: &mut Commands) {
         let dt = self.params.dt_s;
@@ -198,6 +225,9 @@ impl Controller {
         let sensors_ok = all_finite(sensors);
         if !sensors_ok {
             t.flags |= flags::SENSOR_FAULT;
+        }
+        if core::mem::take(&mut self.touched_down) {
+            t.flags |= flags::EARLY_TOUCHDOWN;
         }
         out.torque = [0.0; 12];
         out.swing = None;
@@ -570,7 +600,7 @@ impl Controller {
         }
         // The reference at the end of the phase, in the world.
         let end = match (from.kind, self.params.strategy) {
-            (PhaseKind::Single, Strategy::TimeRescaling) => from.terminal,
+            (PhaseKind::Single, Strategy::TimeRescaling) if !self.touched_down => from.terminal,
             _ => self.next_reference,
         };
         let x = end.to_array();
@@ -689,12 +719,25 @@ mod tests {
         cop: DoubleSupportCop,
         mut each: impl FnMut(&Telemetry),
     ) -> (Controller, LipState) {
-        let cycle = periodic_cycle(&GaitParams::default()).unwrap();
         let params = ControllerParams {
             stance,
             double_support_cop: cop,
             ..ControllerParams::default()
         };
+        walk_touching(params, steps, |t| {
+            each(t);
+            false
+        })
+    }
+
+    /// [`walk_with`] with `params`; after a tick whose telemetry makes
+    /// `touch` true, [`Controller::touch_down`] (a measured touchdown).
+    fn walk_touching(
+        params: ControllerParams,
+        steps: usize,
+        mut touch: impl FnMut(&Telemetry) -> bool,
+    ) -> (Controller, LipState) {
+        let cycle = periodic_cycle(&GaitParams::default()).unwrap();
         let samples = swing();
         let mut ctrl = Controller::new(&cycle, steps, &samples, 0.01, params).unwrap();
         let dt = params.dt_s;
@@ -729,7 +772,9 @@ mod tests {
             }
             assert_eq!(t.flags & flags::DOUBLE_SUPPORT_FALLBACK, 0, "{t:?}");
             assert_eq!(cmd.mode, Mode::Run);
-            each(t);
+            if touch(t) {
+                assert!(ctrl.touch_down(), "a single support ends");
+            }
             x = x.advance(cmd.desired_cop, cycle.omega, dt);
             sensors.cop = cmd.desired_cop;
         }
@@ -751,6 +796,56 @@ mod tests {
         assert!(d < 0.01, "CoM {c:?}, rest point {goal:?}: {d} m");
         let v = x.com_velocity();
         assert!(libm::hypot(v[0], v[1]) < 0.02, "{v:?}");
+    }
+
+    /// A measured touchdown at 85 % of every single support: each one is
+    /// flagged once on the next tick, which is a double support planned
+    /// from the state reached (no fallback); the reference DCM never jumps;
+    /// the walk still ends at rest between the feet, with both strategies.
+    #[test]
+    fn early_touchdowns_end_the_steps_and_the_walk_still_ends_at_rest() {
+        for strategy in [Strategy::OnlinePlanning, Strategy::TimeRescaling] {
+            let params = ControllerParams {
+                stance: Stance::Staggered,
+                strategy,
+                double_support_cop: DoubleSupportCop::Continuous,
+                ..ControllerParams::default()
+            };
+            let (mut flagged, mut ended, mut jump) = (0, 0, 0.0f64);
+            let mut last: Option<Telemetry> = None;
+            let (mut ctrl, x) = walk_touching(params, 4, |t| {
+                if t.flags & flags::EARLY_TOUCHDOWN != 0 {
+                    flagged += 1;
+                    assert_ne!(t.phase, Some(PhaseKind::Single), "{t:?}");
+                }
+                if let Some(l) = last {
+                    let d = libm::hypot(
+                        t.reference_dcm[0] - l.reference_dcm[0],
+                        t.reference_dcm[1] - l.reference_dcm[1],
+                    );
+                    jump = jump.max(d);
+                }
+                last = Some(*t);
+                let early = t.phase == Some(PhaseKind::Single) && t.sigma > 0.85 * t.path_length;
+                ended += usize::from(early);
+                early
+            });
+            assert_eq!(flagged, 4, "{strategy:?}");
+            assert_eq!(ended, 4, "{strategy:?}");
+            assert!(
+                jump < 0.005,
+                "{strategy:?}: the reference DCM jumped {jump} m"
+            );
+            let last = *ctrl.schedule().phases().last().unwrap();
+            let goal = last.to_world(last.terminal.com());
+            let c = x.com();
+            let d = libm::hypot(c[0] - goal[0], c[1] - goal[1]);
+            assert!(
+                d < 0.02,
+                "{strategy:?}: CoM {c:?}, rest point {goal:?}: {d} m"
+            );
+            assert!(!ctrl.touch_down(), "no single support after the walk");
+        }
     }
 
     #[test]

@@ -85,6 +85,7 @@
 //! | `swing_start_blend` | 0 (off) | Fraction of the swing path over which the swing leg's offset from `P(0)` at lift-off fades out (smoothstep in `sigma`). It removes the lift-off yank: the swing hip abduction pushed with 330 N m, and the support hip saturated at 350 N m. The walk gets no further with it alone. |
 //! | `foot_damping` | off | Foot damping control of the support sole in single support ([`FootDamping`]): the ankle targets turn so that the measured CoP follows `u_d`. At 30 rad/(s m) it follows to 1 cm, where it lagged by 3-5 cm. One forward kinematics a tick when on. |
 //! | `landing_search_m_s`, `landing_load_n`, `landing_depth_m` | 0 (off), 200 N, 0.03 m | After a touchdown, the landed sole's double-support target sinks at this rate while the sole carries less than the load, at most the depth below the ground. It lets a foot that is in the air at the controller's touchdown take its weight. |
+//! | `touchdown_force_n`, `touchdown_min_fraction` | 0 N (off), 0.7 | Measured touchdown ([`Controller::touch_down`]): the single support ends when the swing sole carries this force past this fraction of the path. 100 N with the options above: the first single support lasts 0.826 s instead of 0.95 s; the next double support cannot reach its end state from there and falls back to the nominal plan (the reference DCM jumps 4.3 cm). |
 //! | `wbc` | [`WbcGains`] with `damping` 0.01 and `joint_limit_margin_rad` 0.03 | Task gains of the stacks (see [`crate::wbc`]). Strict (1e-6, no limits): the reference model's rear knee passed 0 rad at the end of the launch and its targets diverged. |
 //!
 //! The DCM admittance (Eq. 7), the guide's gains and the planner are the
@@ -171,6 +172,14 @@ pub struct WalkGains {
     pub landing_load_n: f64,
     /// Deepest target of the landing search below the ground (m).
     pub landing_depth_m: f64,
+    /// Measured touchdown: the single support ends when the swing sole
+    /// carries more than this force (N; 0: off, the schedule alone ends
+    /// it) once `sigma` has passed [`Self::touchdown_min_fraction`] of the
+    /// path (see [`Controller::touch_down`]).
+    pub touchdown_force_n: f64,
+    /// Fraction of the swing path before which a swing-sole force is not a
+    /// touchdown (a scuff at lift-off).
+    pub touchdown_min_fraction: f64,
     /// Stack-of-tasks gains.
     pub wbc: WbcGains,
 }
@@ -195,6 +204,8 @@ impl Default for WalkGains {
             landing_search_m_s: 0.0,
             landing_load_n: 200.0,
             landing_depth_m: 0.03,
+            touchdown_force_n: 0.0,
+            touchdown_min_fraction: 0.7,
             wbc: WbcGains {
                 damping: 0.01,
                 joint_limit_margin_rad: 0.03,
@@ -466,6 +477,8 @@ impl WholeBodyWalk {
             gains.landing_search_m_s,
             gains.landing_load_n,
             gains.landing_depth_m,
+            gains.touchdown_force_n,
+            gains.touchdown_min_fraction,
         ]
         .iter()
         .all(|g| g.is_finite() && *g >= 0.0)
@@ -688,6 +701,9 @@ impl WholeBodyWalk {
             injected_rate,
         };
         self.sensors = sensors;
+        if self.touched_down_early(m) {
+            self.controller.touch_down();
+        }
         self.controller.tick(&sensors, &mut self.commands);
         let tel = *self.controller.telemetry();
         out.telemetry = tel;
@@ -934,6 +950,21 @@ impl WholeBodyWalk {
             }
         }
         Ok(())
+    }
+
+    /// Whether the swing sole has landed before the end of its path
+    /// ([`WalkGains::touchdown_force_n`]).
+    fn touched_down_early(&self, m: &BalanceMeasurement) -> bool {
+        let g = &self.gains;
+        let t = self.controller.telemetry();
+        self.swing.is_some_and(|s| {
+            g.touchdown_force_n > 0.0
+                && t.phase == Some(PhaseKind::Single)
+                && t.sigma >= g.touchdown_min_fraction * t.path_length
+                && m.foot_force_n
+                    .get(s.index())
+                    .is_some_and(|f| *f > g.touchdown_force_n)
+        })
     }
 
     /// Foot damping control ([`FootDamping`]) of the support sole in single
