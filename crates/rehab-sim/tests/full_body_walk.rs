@@ -66,6 +66,8 @@ struct Run {
     peak_force_n: f64,
     /// When (s).
     peak_force_time_s: f64,
+    /// Plant time of the first single-support tick (s).
+    first_single_s: Option<f64>,
 }
 
 fn gait() -> NominalGait {
@@ -137,6 +139,7 @@ fn run_on(
         ("WALK_LAND_DEPTH", &mut gains.landing_depth_m),
         ("WALK_TD", &mut gains.touchdown_force_n),
         ("WALK_TD_FRACTION", &mut gains.touchdown_min_fraction),
+        ("WALK_EST_N", &mut gains.estimator_contact_n),
         ("WALK_TOE", &mut gains.toe_off_rad),
         ("WALK_TOE_S", &mut gains.toe_off_s),
         ("WALK_SWING_BLEND", &mut gains.swing_start_blend),
@@ -299,6 +302,35 @@ fn run_on(
                 truth.com_position_m[2],
             );
         }
+        if let (Some(every), Some(s)) = (
+            compact.filter(|e| k % e.max(&1) == 0),
+            law.last_output().and_then(|o| o.swing),
+        ) {
+            let _ = every;
+            // Where the swing sole is: the plant's, with the commanded
+            // joints on the plant's pelvis, and the pelvis attitude.
+            let pelvis = truth.pelvis_pose();
+            let real = model.forward(&pelvis, &truth.joint_positions_rad);
+            let commanded = model.forward(&pelvis, &command.position_rad);
+            let rp = *law.walk().reference_pelvis();
+            let reference = model.forward(&rp, &command.position_rad);
+            if let (Ok(real), Ok(commanded), Ok(reference)) = (real, commanded, reference) {
+                let (r, p, _) = pelvis.rotation.euler_angles();
+                let (rr, rpi, _) = rp.rotation.euler_angles();
+                println!(
+                    "      swing sole z real {:.4} commanded-joints {:.4} reference {:.4} | pelvis z {:.4} roll {:.4} pitch {:.4} | reference pelvis z {:.4} roll {:.4} pitch {:.4}",
+                    real.foot_pose(s).translation.z,
+                    commanded.foot_pose(s).translation.z,
+                    reference.foot_pose(s).translation.z,
+                    pelvis.translation.z,
+                    r,
+                    p,
+                    rp.translation.z,
+                    rr,
+                    rpi
+                );
+            }
+        }
         if trace && (k % 50 == 0 || (truth.time_s > 0.985 && truth.time_s < 1.003)) {
             let t = law.telemetry().copied().unwrap_or_default();
             let o = law.last_output();
@@ -420,6 +452,7 @@ fn run_on(
                 None => 0.0,
             };
             out.single_ticks += 1;
+            out.first_single_s.get_or_insert(truth.time_s);
             if swing_force < 1.0 {
                 out.airborne_ticks += 1;
             }
@@ -576,10 +609,11 @@ fn the_stabiliser_options_land_two_steps_on_their_footsteps() {
 
 /// The stabiliser options above with the measured touchdown at 100 N
 /// past 70 % of the path: the swing sole touches the ground before its
-/// path ends, and the single support ends there (flagged once), earlier
-/// than the nominal single support; the step still lands within 2 cm.
+/// path ends, and the walk lands it there, more than 30 ms before the
+/// nominal end of the single support (whose reference runs on, flagged);
+/// the step still lands within 2 cm.
 #[test]
-fn a_measured_touchdown_ends_the_first_step_when_the_sole_lands() {
+fn a_measured_touchdown_lands_the_first_step_when_the_sole_lands() {
     let gains = WalkGains {
         touchdown_force_n: 100.0,
         touchdown_min_fraction: 0.7,
@@ -589,13 +623,18 @@ fn a_measured_touchdown_ends_the_first_step_when_the_sole_lands() {
     let r = run(nominal_plan(10), gains, 1);
     assert!(!r.fell, "fell at {:?}", r.fall_time_s);
     assert_eq!(r.fault_ticks, 0);
-    assert_eq!(r.early_touchdowns, 1, "{:?}", r.landings);
-    let first = r.durations_s.first().copied().unwrap_or(f64::NAN);
     assert!(
-        first < nominal - 0.03,
-        "single support {first} s, nominal {nominal} s"
+        r.early_touchdowns > 30,
+        "{} flagged ticks",
+        r.early_touchdowns
     );
     let l = r.landings.first().expect("a landing");
+    let start = r.first_single_s.expect("a single support");
+    assert!(
+        l.time_s < start + nominal - 0.03,
+        "landed at {} s, single support from {start} s for {nominal} s",
+        l.time_s
+    );
     let miss = (l.landed_m[0] - l.footstep_m[0]).hypot(l.landed_m[1] - l.footstep_m[1]);
     assert!(miss < 0.02, "{l:?}: {miss} m");
 }

@@ -51,10 +51,10 @@ pub struct Controller {
     previous_step_rate: f64,
     time: f64,
     telemetry: Telemetry,
-    /// The single support was ended by [`Controller::touch_down`]: carry
-    /// the reference reached, not the nominal end state, into the next
-    /// phase; flag the next tick.
-    touched_down: bool,
+    /// The swing sole has landed before the end of its path
+    /// ([`Controller::touch_down`]): the rest of the single support runs
+    /// with the leg released.
+    swing_landed: bool,
 }
 
 fn other(side: Side) -> Side {
@@ -144,7 +144,7 @@ impl Controller {
             previous_step_rate: 1.0,
             time: 0.0,
             telemetry: Telemetry::default(),
-            touched_down: false,
+            swing_landed: false,
         })
     }
 
@@ -193,25 +193,24 @@ impl Controller {
         self.params.strategy = strategy;
     }
 
-    /// Ends the current single support now: the swing foot touched the
-    /// ground before the end of its path (a touchdown measured, not
-    /// scheduled). The next tick starts the double support from the
-    /// reference state reached (OP: the plan's; TR: the time-rescaled
-    /// nominal's at the nominal time reached), not from the nominal end
-    /// state, and carries [`flags::EARLY_TOUCHDOWN`]. Returns whether a
-    /// single support was ended (false in any other phase).
+    /// The swing sole has touched the ground before the end of its path (a
+    /// touchdown measured, not scheduled). From the next tick to the end of
+    /// the single support, the swing leg is released: no Virtual Guide
+    /// torque, [`Commands::swing`] is `None` (a whole-body stack then
+    /// holds both soles), and the rate is held (Eq. 5 cannot read a leg
+    /// that stands on the ground) unless injected. The LIP reference runs
+    /// its single support to the end as planned (OP or TR), so it never
+    /// jumps, and the double support starts from it as usual. The ticks
+    /// carry [`flags::EARLY_TOUCHDOWN`]. Returns whether a swinging leg was
+    /// released (false in any other phase, or if already released).
     pub fn touch_down(&mut self) -> bool {
-        let Some(phase) = self.current_phase().copied() else {
-            return false;
-        };
-        if phase.kind != PhaseKind::Single {
+        let swinging = self
+            .current_phase()
+            .is_some_and(|p| p.kind == PhaseKind::Single);
+        if !swinging || self.swing_landed {
             return false;
         }
-        if self.params.strategy == Strategy::TimeRescaling {
-            self.next_reference = self.rescaled_nominal(&phase, self.tau, self.rate).state;
-        }
-        self.touched_down = true;
-        self.next_phase();
+        self.swing_landed = true;
         true
     }
 
@@ -226,7 +225,7 @@ impl Controller {
         if !sensors_ok {
             t.flags |= flags::SENSOR_FAULT;
         }
-        if core::mem::take(&mut self.touched_down) {
+        if self.swing_landed {
             t.flags |= flags::EARLY_TOUCHDOWN;
         }
         out.torque = [0.0; 12];
@@ -301,6 +300,9 @@ impl Controller {
         } else if s.injected_rate.is_finite() {
             t.target_velocity = s.injected_rate * speed;
             s.injected_rate
+        } else if self.swing_landed {
+            t.target_velocity = self.rate * speed;
+            self.rate
         } else {
             match self
                 .params
@@ -345,7 +347,7 @@ impl Controller {
         t.sigma = sigma;
         let at = self.path.evaluate(sigma);
         let sigma_dot = rate * norm(&self.path.nominal_velocity(self.tau));
-        if sensors_ok {
+        if sensors_ok && !self.swing_landed {
             if let Ok(torque) =
                 self.params
                     .guide
@@ -362,7 +364,7 @@ impl Controller {
                 t.flags |= flags::GUIDE_FAULT;
             }
         }
-        out.swing = Some(swing);
+        out.swing = (!self.swing_landed).then_some(swing);
         self.phase_time += dt;
         (reference, finished || self.tau >= nominal)
     }
@@ -600,7 +602,7 @@ impl Controller {
         }
         // The reference at the end of the phase, in the world.
         let end = match (from.kind, self.params.strategy) {
-            (PhaseKind::Single, Strategy::TimeRescaling) if !self.touched_down => from.terminal,
+            (PhaseKind::Single, Strategy::TimeRescaling) => from.terminal,
             _ => self.next_reference,
         };
         let x = end.to_array();
@@ -610,6 +612,7 @@ impl Controller {
         self.tau = 0.0;
         self.phase_plan = None;
         self.blend = None;
+        self.swing_landed = false;
         self.planner.reset();
         self.admittance.reset();
         if let Some(n) = next {
@@ -724,20 +727,22 @@ mod tests {
             double_support_cop: cop,
             ..ControllerParams::default()
         };
-        walk_touching(params, steps, |t| {
+        walk_touching(&GaitParams::default(), params, steps, |t, _| {
             each(t);
             false
         })
     }
 
-    /// [`walk_with`] with `params`; after a tick whose telemetry makes
-    /// `touch` true, [`Controller::touch_down`] (a measured touchdown).
+    /// [`walk_with`] on the LIP of `gait` with `params`; after a tick whose telemetry and
+    /// commands make `touch` true, [`Controller::touch_down`] (a measured
+    /// touchdown).
     fn walk_touching(
+        gait: &GaitParams,
         params: ControllerParams,
         steps: usize,
-        mut touch: impl FnMut(&Telemetry) -> bool,
+        mut touch: impl FnMut(&Telemetry, &Commands) -> bool,
     ) -> (Controller, LipState) {
-        let cycle = periodic_cycle(&GaitParams::default()).unwrap();
+        let cycle = periodic_cycle(gait).unwrap();
         let samples = swing();
         let mut ctrl = Controller::new(&cycle, steps, &samples, 0.01, params).unwrap();
         let dt = params.dt_s;
@@ -772,8 +777,9 @@ mod tests {
             }
             assert_eq!(t.flags & flags::DOUBLE_SUPPORT_FALLBACK, 0, "{t:?}");
             assert_eq!(cmd.mode, Mode::Run);
-            if touch(t) {
-                assert!(ctrl.touch_down(), "a single support ends");
+            if touch(t, &cmd) {
+                assert!(ctrl.touch_down(), "the swing leg is released");
+                assert!(!ctrl.touch_down(), "once");
             }
             x = x.advance(cmd.desired_cop, cycle.omega, dt);
             sensors.cop = cmd.desired_cop;
@@ -798,12 +804,14 @@ mod tests {
         assert!(libm::hypot(v[0], v[1]) < 0.02, "{v:?}");
     }
 
-    /// A measured touchdown at 85 % of every single support: each one is
-    /// flagged once on the next tick, which is a double support planned
-    /// from the state reached (no fallback); the reference DCM never jumps;
-    /// the walk still ends at rest between the feet, with both strategies.
+    /// A measured touchdown at 87 % of every single support (the committed
+    /// gait's first one on rapier), with the committed gait's LIP: the
+    /// swing leg is released at once (no guide torque, no swing command)
+    /// for the rest of the single support, flagged on each of those ticks;
+    /// the reference DCM never jumps, no double support falls back, and the
+    /// walk still ends at rest between the feet, with both strategies.
     #[test]
-    fn early_touchdowns_end_the_steps_and_the_walk_still_ends_at_rest() {
+    fn early_touchdowns_release_the_swing_leg_and_the_walk_still_ends_at_rest() {
         for strategy in [Strategy::OnlinePlanning, Strategy::TimeRescaling] {
             let params = ControllerParams {
                 stance: Stance::Staggered,
@@ -811,12 +819,22 @@ mod tests {
                 double_support_cop: DoubleSupportCop::Continuous,
                 ..ControllerParams::default()
             };
-            let (mut flagged, mut ended, mut jump) = (0, 0, 0.0f64);
+            let (mut flagged, mut landed, mut jump) = (0, 0, 0.0f64);
             let mut last: Option<Telemetry> = None;
-            let (mut ctrl, x) = walk_touching(params, 4, |t| {
+            // The committed gait's LIP (assets/gait/nominal.csv).
+            let gait = GaitParams {
+                com_height_m: 0.9055,
+                cop_origin_x_m: 0.021,
+                ..GaitParams::default()
+            };
+            let (mut ctrl, x) = walk_touching(&gait, params, 4, |t, cmd| {
                 if t.flags & flags::EARLY_TOUCHDOWN != 0 {
                     flagged += 1;
-                    assert_ne!(t.phase, Some(PhaseKind::Single), "{t:?}");
+                    assert_eq!(t.phase, Some(PhaseKind::Single), "{t:?}");
+                    assert_eq!(cmd.swing, None, "{t:?}");
+                    assert!(cmd.torque.iter().all(|v| *v == 0.0), "{cmd:?}");
+                } else if t.phase == Some(PhaseKind::Single) {
+                    assert!(cmd.swing.is_some(), "{t:?}");
                 }
                 if let Some(l) = last {
                     let d = libm::hypot(
@@ -826,12 +844,16 @@ mod tests {
                     jump = jump.max(d);
                 }
                 last = Some(*t);
-                let early = t.phase == Some(PhaseKind::Single) && t.sigma > 0.85 * t.path_length;
-                ended += usize::from(early);
-                early
+                let touch = t.phase == Some(PhaseKind::Single)
+                    && cmd.swing.is_some()
+                    && t.sigma > 0.87 * t.path_length;
+                landed += usize::from(touch);
+                touch
             });
-            assert_eq!(flagged, 4, "{strategy:?}");
-            assert_eq!(ended, 4, "{strategy:?}");
+            assert_eq!(landed, 4, "{strategy:?}");
+            // The last 13 % of each path: 0.1-0.2 s of each single support
+            // (the swing slows down as it lands).
+            assert!((400..=800).contains(&flagged), "{strategy:?}: {flagged}");
             assert!(
                 jump < 0.005,
                 "{strategy:?}: the reference DCM jumped {jump} m"
@@ -841,7 +863,7 @@ mod tests {
             let c = x.com();
             let d = libm::hypot(c[0] - goal[0], c[1] - goal[1]);
             assert!(
-                d < 0.02,
+                d < 0.01,
                 "{strategy:?}: CoM {c:?}, rest point {goal:?}: {d} m"
             );
             assert!(!ctrl.touch_down(), "no single support after the walk");

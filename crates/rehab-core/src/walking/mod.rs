@@ -9,10 +9,14 @@
 //!
 //! 1. Estimate ([`FloatingBaseEstimator`]) on the soles in contact: both
 //!    in double support, the support sole in single support
-//!    ([`Contact::Only`]); CoM `c` (m), `c'` (m/s), DCM, measured CoP (m).
+//!    ([`Contact::Only`]), with [`WalkGains::estimator_contact_n`] only
+//!    those that carry load; CoM `c` (m), `c'` (m/s), DCM, measured CoP
+//!    (m).
 //! 2. [`Controller::tick`] with these sensors: phase, `sigma*`,
 //!    `sigma_dot*`, reference LIP state `x*` and CoP `u*`, `u_d` (world).
-//! 3. Touchdown (the swing leg of the last tick is no longer swinging):
+//! 3. Touchdown (the swing leg of the last tick is no longer swinging: its
+//!    path ended, or with [`WalkGains::touchdown_force_n`] its sole was
+//!    measured on the ground and the controller released it):
 //!    the landed sole's anchors are moved where it landed, flat on the
 //!    ground: the measured pose for the estimator, the reference model's
 //!    pose for the stacks of tasks.
@@ -85,7 +89,8 @@
 //! | `swing_start_blend` | 0 (off) | Fraction of the swing path over which the swing leg's offset from `P(0)` at lift-off fades out (smoothstep in `sigma`). It removes the lift-off yank: the swing hip abduction pushed with 330 N m, and the support hip saturated at 350 N m. The walk gets no further with it alone. |
 //! | `foot_damping` | off | Foot damping control of the support sole in single support ([`FootDamping`]): the ankle targets turn so that the measured CoP follows `u_d`. At 30 rad/(s m) it follows to 1 cm, where it lagged by 3-5 cm. One forward kinematics a tick when on. |
 //! | `landing_search_m_s`, `landing_load_n`, `landing_depth_m` | 0 (off), 200 N, 0.03 m | After a touchdown, the landed sole's double-support target sinks at this rate while the sole carries less than the load, at most the depth below the ground. It lets a foot that is in the air at the controller's touchdown take its weight. |
-//! | `touchdown_force_n`, `touchdown_min_fraction` | 0 N (off), 0.7 | Measured touchdown ([`Controller::touch_down`]): the single support ends when the swing sole carries this force past this fraction of the path. 100 N with the options above: the first single support lasts 0.826 s instead of 0.95 s; the next double support cannot reach its end state from there and falls back to the nominal plan (the reference DCM jumps 4.3 cm). |
+//! | `touchdown_force_n`, `touchdown_min_fraction` | 0 N (off), 0.7 | Measured touchdown ([`Controller::touch_down`]): once the swing sole carries this force past this fraction of the path, the swing leg is released and the stack holds both soles, while the LIP reference runs its single support to the end. 100 N with the options above: the first sole lands at 1.826 s, 0.124 s before the end of its path, within 2 cm. |
+//! | `estimator_contact_n` | 0 N (off) | The estimator rests only on soles carrying this force: a sole the phase puts down but that hovers (it moves) is dropped while the other carries load. Without it, the toe-off at the start of a double support left the estimator on a landed sole still in the air, and the estimated DCM jumped by 18 cm. |
 //! | `wbc` | [`WbcGains`] with `damping` 0.01 and `joint_limit_margin_rad` 0.03 | Task gains of the stacks (see [`crate::wbc`]). Strict (1e-6, no limits): the reference model's rear knee passed 0 rad at the end of the launch and its targets diverged. |
 //!
 //! The DCM admittance (Eq. 7), the guide's gains and the planner are the
@@ -180,6 +185,10 @@ pub struct WalkGains {
     /// Fraction of the swing path before which a swing-sole force is not a
     /// touchdown (a scuff at lift-off).
     pub touchdown_min_fraction: f64,
+    /// The estimator rests only on soles that carry at least this force
+    /// (N; 0: on the soles the phase says, loaded or not), see
+    /// [`WholeBodyWalk::step`].
+    pub estimator_contact_n: f64,
     /// Stack-of-tasks gains.
     pub wbc: WbcGains,
 }
@@ -206,6 +215,7 @@ impl Default for WalkGains {
             landing_depth_m: 0.03,
             touchdown_force_n: 0.0,
             touchdown_min_fraction: 0.7,
+            estimator_contact_n: 0.0,
             wbc: WbcGains {
                 damping: 0.01,
                 joint_limit_margin_rad: 0.03,
@@ -355,6 +365,8 @@ pub struct WholeBodyWalk {
     posture: Option<PostureSchedule>,
     /// The reference model's CoM of the last tick (m, world).
     reference_com_m: [f64; 3],
+    /// The reference model's pelvis of the last tick (world).
+    reference_pelvis: Isometry3<f64>,
     /// The foot rising on its toes at the last tick, if any.
     toe_off: Option<Side>,
     /// The swing leg's targets minus `P(0)` at lift-off (rad, the left
@@ -382,6 +394,27 @@ fn contact_of(swing: Option<Side>, toe_off: Option<Side>) -> Contact {
     match swing.or(toe_off) {
         Some(s) => Contact::Only(other(s)),
         None => Contact::Both,
+    }
+}
+
+/// The soles of `planned` that the estimator may rest on: a sole of it
+/// that carries less than `min_n` (N) while the other sole carries more is
+/// replaced by the other (a foot the schedule says is down but that hovers
+/// or bounces moves, and an estimate resting on it is wrong); `min_n` 0:
+/// `planned` as it is.
+fn loaded_contact(planned: Contact, force_n: &[f64; 2], min_n: f64) -> Contact {
+    if !(min_n > 0.0) {
+        return planned;
+    }
+    let loaded = |s: Side| force_n.get(s.index()).is_some_and(|f| *f >= min_n);
+    match planned {
+        Contact::Both => match (loaded(Side::Left), loaded(Side::Right)) {
+            (false, true) => Contact::Only(Side::Right),
+            (true, false) => Contact::Only(Side::Left),
+            _ => Contact::Both,
+        },
+        Contact::Only(s) if !loaded(s) && loaded(other(s)) => Contact::Only(other(s)),
+        c => c,
     }
 }
 
@@ -479,6 +512,7 @@ impl WholeBodyWalk {
             gains.landing_depth_m,
             gains.touchdown_force_n,
             gains.touchdown_min_fraction,
+            gains.estimator_contact_n,
         ]
         .iter()
         .all(|g| g.is_finite() && *g >= 0.0)
@@ -503,6 +537,7 @@ impl WholeBodyWalk {
             foot_dz_m: 0.0,
             posture: None,
             reference_com_m: [0.0; 3],
+            reference_pelvis: Isometry3::identity(),
             toe_off: None,
             swing_offset_rad: [0.0; LEG_JOINTS],
             foot_damping: FootDamping::default(),
@@ -564,6 +599,11 @@ impl WholeBodyWalk {
     /// The reference model's CoM of the last tick (m, world).
     pub fn reference_com_m(&self) -> [f64; 3] {
         self.reference_com_m
+    }
+
+    /// The reference model's pelvis of the last tick (world).
+    pub fn reference_pelvis(&self) -> &Isometry3<f64> {
+        &self.reference_pelvis
     }
 
     /// The last stack-of-tasks output.
@@ -689,7 +729,16 @@ impl WholeBodyWalk {
         let omega = self.controller.cycle().omega;
         let e = l
             .estimator
-            .estimate_on(model, m, omega, contact_of(self.swing, self.toe_off))
+            .estimate_on(
+                model,
+                m,
+                omega,
+                loaded_contact(
+                    contact_of(self.swing, self.toe_off),
+                    &m.foot_force_n,
+                    self.gains.estimator_contact_n,
+                ),
+            )
             .map_err(WalkError::Estimator)?;
         out.estimate = Some(e);
         let sensors = Sensors {
@@ -741,6 +790,7 @@ impl WholeBodyWalk {
         self.toe_off = toe.map(|t| t.0);
         let r = self.reference(model, &l, contact_of(swing, self.toe_off))?;
         self.reference_com_m = r.com_m;
+        self.reference_pelvis = r.pelvis;
         // CoM: reference LIP plus the CoM admittance, as the LIP row's CoP.
         let x = tel.reference_state;
         let measured = e.cop_m.unwrap_or(tel.desired_cop);

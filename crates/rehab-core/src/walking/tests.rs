@@ -270,3 +270,48 @@ fn the_landing_search_sinks_an_unloaded_landed_sole_only() {
     let loaded = landed_sole_height_after(search, 700.0);
     assert!((loaded - landed_sole_height_after(WalkGains::default(), 700.0)).abs() < 1e-9);
 }
+
+#[test]
+fn the_estimator_rests_on_loaded_soles_only_when_asked() {
+    use Contact::{Both, Only};
+    use Side::{Left, Right};
+    // Off: the phase's soles, loaded or not.
+    assert_eq!(loaded_contact(Both, &[0.0, 900.0], 0.0), Both);
+    assert_eq!(loaded_contact(Only(Left), &[0.0, 900.0], 0.0), Only(Left));
+    // A sole the phase puts down but that hovers is dropped ...
+    assert_eq!(loaded_contact(Both, &[10.0, 900.0], 150.0), Only(Right));
+    assert_eq!(loaded_contact(Both, &[900.0, 10.0], 150.0), Only(Left));
+    assert_eq!(
+        loaded_contact(Only(Left), &[10.0, 900.0], 150.0),
+        Only(Right)
+    );
+    // ... unless the other carries nothing either (a jump, a bad sensor).
+    assert_eq!(loaded_contact(Both, &[10.0, 20.0], 150.0), Both);
+    assert_eq!(loaded_contact(Only(Left), &[10.0, 20.0], 150.0), Only(Left));
+    assert_eq!(
+        loaded_contact(Only(Right), &[f64::NAN, 900.0], 150.0),
+        Only(Right)
+    );
+    assert_eq!(loaded_contact(Both, &[600.0, 800.0], 150.0), Both);
+}
+
+#[test]
+fn an_estimator_threshold_that_is_not_a_force_is_refused() {
+    let cycle = periodic_cycle(&GaitParams::default()).unwrap();
+    let samples = swing();
+    let dt = cycle.params.single_support_s / 95.0;
+    for bad in [f64::NAN, -1.0, f64::INFINITY] {
+        let controller =
+            Controller::new(&cycle, 2, &samples, dt, ControllerParams::default()).unwrap();
+        let gains = WalkGains {
+            estimator_contact_n: bad,
+            ..WalkGains::default()
+        };
+        let q = [0.0; JOINT_COUNT];
+        assert_eq!(
+            WholeBodyWalk::new(gains, controller, q).err(),
+            Some(WalkError::InvalidGains),
+            "{bad}"
+        );
+    }
+}
