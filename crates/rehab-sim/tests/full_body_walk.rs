@@ -154,6 +154,9 @@ fn run_on(
             *gain = v;
         }
     }
+    if std::env::var_os("WALK_EST_WEIGHTED").is_some() {
+        gains.estimator_force_weighted = true;
+    }
     if let Some(v) = env("WALK_SWING_KP") {
         gains.wbc.swing_kp = v;
         gains.wbc.swing_kd = 2.0 * v.sqrt();

@@ -120,6 +120,14 @@ pub enum Contact {
     Only(Side),
 }
 
+/// What an estimate rests on: the soles of a contact, or both with a
+/// share on the left one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Rest {
+    Contact(Contact),
+    Left(f64),
+}
+
 /// The anchored estimator (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FloatingBaseEstimator {
@@ -252,6 +260,41 @@ impl FloatingBaseEstimator {
         omega: f64,
         contact: Contact,
     ) -> Result<FloatingBaseEstimate, EstimatorError> {
+        self.estimate_resting(model, m, omega, Rest::Contact(contact))
+    }
+
+    /// [`Self::estimate`] resting on both soles with the share
+    /// `left_weight` on the left one (0 to 1, clamped; not a number: an
+    /// even share), the right one taking the rest: the pelvis position and
+    /// velocity are the two soles' estimates mixed by that share. Given the
+    /// measured share of the weight, the estimate moves with the load from
+    /// sole to sole instead of jumping when a contact changes (the anchor
+    /// frame of Caron et al. 2019).
+    ///
+    /// # Errors
+    /// As [`Self::estimate`].
+    pub fn estimate_weighted(
+        &self,
+        model: &Model,
+        m: &BalanceMeasurement,
+        omega: f64,
+        left_weight: f64,
+    ) -> Result<FloatingBaseEstimate, EstimatorError> {
+        let w = if left_weight.is_nan() {
+            0.5
+        } else {
+            left_weight.clamp(0.0, 1.0)
+        };
+        self.estimate_resting(model, m, omega, Rest::Left(w))
+    }
+
+    fn estimate_resting(
+        &self,
+        model: &Model,
+        m: &BalanceMeasurement,
+        omega: f64,
+        rest: Rest,
+    ) -> Result<FloatingBaseEstimate, EstimatorError> {
         if !(omega.is_finite() && omega > 0.0) {
             return Err(EstimatorError::InvalidOmega);
         }
@@ -271,10 +314,11 @@ impl FloatingBaseEstimator {
             a - kin0.foot_pose(side).translation.vector
         };
         let (dl, dr) = (offset(Side::Left), offset(Side::Right));
-        let mean = |l: Vector3<f64>, r: Vector3<f64>| match contact {
-            Contact::Both => 0.5 * (l + r),
-            Contact::Only(Side::Left) => l,
-            Contact::Only(Side::Right) => r,
+        let mean = |l: Vector3<f64>, r: Vector3<f64>| match rest {
+            Rest::Contact(Contact::Both) => 0.5 * (l + r),
+            Rest::Contact(Contact::Only(Side::Left)) => l,
+            Rest::Contact(Contact::Only(Side::Right)) => r,
+            Rest::Left(w) => l * w + r * (1.0 - w),
         };
         let p = mean(dl, dr);
         let pelvis = Isometry3::from_parts(Translation3::from(p), r);

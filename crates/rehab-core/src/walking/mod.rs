@@ -90,6 +90,7 @@
 //! | `foot_damping` | off | Foot damping control of the support sole in single support ([`FootDamping`]): the ankle targets turn so that the measured CoP follows `u_d`. At 30 rad/(s m) it follows to 1 cm, where it lagged by 3-5 cm. One forward kinematics a tick when on. |
 //! | `landing_search_m_s`, `landing_load_n`, `landing_depth_m` | 0 (off), 200 N, 0.03 m | After a touchdown, the landed sole's double-support target sinks at this rate while the sole carries less than the load, at most the depth below the ground. It lets a foot that is in the air at the controller's touchdown take its weight. |
 //! | `touchdown_force_n`, `touchdown_min_fraction` | 0 N (off), 0.7 | Measured touchdown ([`Controller::touch_down`]): once the swing sole carries this force past this fraction of the path, the swing leg is released and the stack holds both soles, while the LIP reference runs its single support to the end. 100 N with the options above: the first sole lands at 1.826 s, 0.124 s before the end of its path, within 2 cm. |
+//! | `estimator_force_weighted` | off | In double support the estimator rests on both soles in proportion to their measured loads. On rapier no better: the walk falls at 3.3-3.9 s. |
 //! | `estimator_contact_n` | 0 N (off) | The estimator rests only on soles carrying this force: a sole the phase puts down but that hovers (it moves) is dropped while the other carries load. Without it, the toe-off at the start of a double support left the estimator on a landed sole still in the air, and the estimated DCM jumped by 18 cm. |
 //! | `wbc` | [`WbcGains`] with `damping` 0.01 and `joint_limit_margin_rad` 0.03 | Task gains of the stacks (see [`crate::wbc`]). Strict (1e-6, no limits): the reference model's rear knee passed 0 rad at the end of the launch and its targets diverged. |
 //!
@@ -189,6 +190,10 @@ pub struct WalkGains {
     /// (N; 0: on the soles the phase says, loaded or not), see
     /// [`WholeBodyWalk::step`].
     pub estimator_contact_n: f64,
+    /// In double support, the estimator rests on both soles in proportion
+    /// to their measured loads ([`FloatingBaseEstimator::estimate_weighted`])
+    /// instead of evenly (off by default).
+    pub estimator_force_weighted: bool,
     /// Stack-of-tasks gains.
     pub wbc: WbcGains,
 }
@@ -216,6 +221,7 @@ impl Default for WalkGains {
             touchdown_force_n: 0.0,
             touchdown_min_fraction: 0.7,
             estimator_contact_n: 0.0,
+            estimator_force_weighted: false,
             wbc: WbcGains {
                 damping: 0.01,
                 joint_limit_margin_rad: 0.03,
@@ -416,6 +422,15 @@ fn loaded_contact(planned: Contact, force_n: &[f64; 2], min_n: f64) -> Contact {
         Contact::Only(s) if !loaded(s) && loaded(other(s)) => Contact::Only(other(s)),
         c => c,
     }
+}
+
+/// The measured share of the weight on the left sole (0 to 1), if the
+/// soles carry at least [`crate::balance::MIN_COP_FORCE_N`] together.
+fn force_share(force_n: &[f64; 2]) -> Option<f64> {
+    let [l, r] = *force_n;
+    let (l, r) = (l.max(0.0), r.max(0.0));
+    let total = l + r;
+    (total >= crate::balance::MIN_COP_FORCE_N).then(|| l / total)
 }
 
 /// The share of the weight on the left sole (0 to 1) that puts the CoP at
@@ -727,19 +742,18 @@ impl WholeBodyWalk {
             return Err(WalkError::NotStarted);
         };
         let omega = self.controller.cycle().omega;
-        let e = l
-            .estimator
-            .estimate_on(
-                model,
-                m,
-                omega,
-                loaded_contact(
-                    contact_of(self.swing, self.toe_off),
-                    &m.foot_force_n,
-                    self.gains.estimator_contact_n,
-                ),
-            )
-            .map_err(WalkError::Estimator)?;
+        let contact = loaded_contact(
+            contact_of(self.swing, self.toe_off),
+            &m.foot_force_n,
+            self.gains.estimator_contact_n,
+        );
+        let e = match (contact, force_share(&m.foot_force_n)) {
+            (Contact::Both, Some(left)) if self.gains.estimator_force_weighted => {
+                l.estimator.estimate_weighted(model, m, omega, left)
+            }
+            _ => l.estimator.estimate_on(model, m, omega, contact),
+        }
+        .map_err(WalkError::Estimator)?;
         out.estimate = Some(e);
         let sensors = Sensors {
             q: m.q_rad,
