@@ -120,14 +120,6 @@ pub enum Contact {
     Only(Side),
 }
 
-/// What an estimate rests on: the soles of a contact, or both with a
-/// share on the left one.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Rest {
-    Contact(Contact),
-    Left(f64),
-}
-
 /// The anchored estimator (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FloatingBaseEstimator {
@@ -260,7 +252,12 @@ impl FloatingBaseEstimator {
         omega: f64,
         contact: Contact,
     ) -> Result<FloatingBaseEstimate, EstimatorError> {
-        self.estimate_resting(model, m, omega, Rest::Contact(contact))
+        let left_weight = match contact {
+            Contact::Both => 0.5,
+            Contact::Only(Side::Left) => 1.0,
+            Contact::Only(Side::Right) => 0.0,
+        };
+        self.estimate_resting(model, m, omega, left_weight)
     }
 
     /// [`Self::estimate`] resting on both soles with the share
@@ -285,15 +282,16 @@ impl FloatingBaseEstimator {
         } else {
             left_weight.clamp(0.0, 1.0)
         };
-        self.estimate_resting(model, m, omega, Rest::Left(w))
+        self.estimate_resting(model, m, omega, w)
     }
 
+    /// The estimate with the share `w` (0 to 1) on the left sole.
     fn estimate_resting(
         &self,
         model: &Model,
         m: &BalanceMeasurement,
         omega: f64,
-        rest: Rest,
+        w: f64,
     ) -> Result<FloatingBaseEstimate, EstimatorError> {
         if !(omega.is_finite() && omega > 0.0) {
             return Err(EstimatorError::InvalidOmega);
@@ -314,12 +312,7 @@ impl FloatingBaseEstimator {
             a - kin0.foot_pose(side).translation.vector
         };
         let (dl, dr) = (offset(Side::Left), offset(Side::Right));
-        let mean = |l: Vector3<f64>, r: Vector3<f64>| match rest {
-            Rest::Contact(Contact::Both) => 0.5 * (l + r),
-            Rest::Contact(Contact::Only(Side::Left)) => l,
-            Rest::Contact(Contact::Only(Side::Right)) => r,
-            Rest::Left(w) => l * w + r * (1.0 - w),
-        };
+        let mean = |l: Vector3<f64>, r: Vector3<f64>| l * w + r * (1.0 - w);
         let p = mean(dl, dr);
         let pelvis = Isometry3::from_parts(Translation3::from(p), r);
         let kin = model.forward(&pelvis, &m.q_rad)?;

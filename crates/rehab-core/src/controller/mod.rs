@@ -112,8 +112,9 @@ pub mod flags {
     pub const DOUBLE_SUPPORT_FALLBACK: u32 = 1 << 6;
     /// The patient's wish was not granted (`T^opt != T^t`).
     pub const TARGET_OVERRIDDEN: u32 = 1 << 7;
-    /// The last single support was ended by a measured touchdown
-    /// ([`super::Controller::touch_down`]) before the end of its path.
+    /// The swing sole landed before the end of its path
+    /// ([`super::Controller::touch_down`]): the swing leg is released for
+    /// the rest of the single support.
     pub const EARLY_TOUCHDOWN: u32 = 1 << 8;
 }
 

@@ -178,9 +178,9 @@ pub struct WalkGains {
     pub landing_load_n: f64,
     /// Deepest target of the landing search below the ground (m).
     pub landing_depth_m: f64,
-    /// Measured touchdown: the single support ends when the swing sole
-    /// carries more than this force (N; 0: off, the schedule alone ends
-    /// it) once `sigma` has passed [`Self::touchdown_min_fraction`] of the
+    /// Measured touchdown: the swing leg is released when its sole carries
+    /// more than this force (N; 0: off, the path's end alone lands it)
+    /// once `sigma` has passed [`Self::touchdown_min_fraction`] of the
     /// path (see [`Controller::touch_down`]).
     pub touchdown_force_n: f64,
     /// Fraction of the swing path before which a swing-sole force is not a
