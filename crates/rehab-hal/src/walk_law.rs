@@ -352,13 +352,6 @@ impl WalkLaw {
         self
     }
 
-    /// Holds the pelvis heading in single support (see
-    /// [`WholeBodyWalk::with_yaw_held`]).
-    pub fn with_yaw_held(mut self, hold: bool) -> Self {
-        self.walk = self.walk.with_yaw_held(hold);
-        self
-    }
-
     /// Prints a JSON line on stdout at every phase change and touchdown
     /// (`{"event":"phase",...}`, `{"event":"touchdown",...}`): the
     /// executive process's progress, for people and for the process tests.

@@ -33,7 +33,7 @@ use rehab_core::controller::flags;
 use rehab_core::gait::PhaseKind;
 use rehab_core::kinematics::Model;
 use rehab_core::reference::Strategy;
-use rehab_core::walking::{FootDampingGains, WalkGains};
+use rehab_core::walking::{FootDampingGains, WalkGains, YawHold};
 use rehab_hal::exec::ControlLaw;
 use rehab_hal::gait_gen::patient_gait;
 use rehab_hal::msg::{JointCommand, JointState};
@@ -133,6 +133,10 @@ fn run_on(
         ("WALK_RANGE", &mut gains.joint_range_margin_rad),
         ("WALK_FFDC", &mut gains.foot_force_gain_m_per_ns),
         ("WALK_FFDC_LEAK", &mut gains.foot_force_leak_s),
+        (
+            "WALK_FFDC_LAND",
+            &mut gains.foot_force_gain_landing_m_per_ns,
+        ),
         ("WALK_FFDC_LIMIT", &mut gains.foot_height_limit_m),
         ("WALK_LAND", &mut gains.landing_search_m_s),
         ("WALK_LAND_N", &mut gains.landing_load_n),
@@ -161,7 +165,12 @@ fn run_on(
         gains.wbc.swing_kp = v;
         gains.wbc.swing_kd = 2.0 * v.sqrt();
     }
-    let hold_yaw = std::env::var_os("WALK_HOLD_YAW").is_some();
+    match std::env::var("WALK_YAW").as_deref() {
+        Ok("never") => gains.yaw_hold = YawHold::Never,
+        Ok("single") => gains.yaw_hold = YawHold::SingleSupport,
+        Ok("always") => gains.yaw_hold = YawHold::Always,
+        _ => {}
+    }
     let mut law = WalkLaw::new(model, gait, plan, gains).expect("walk law");
     if let Some(k) = std::env::var("WALK_SWING_SCALE")
         .ok()
@@ -173,9 +182,6 @@ fn run_on(
             std::array::from_fn(|j| kp[j] * k),
             std::array::from_fn(|j| kd[j] * k),
         );
-    }
-    if hold_yaw {
-        law = law.with_yaw_held(true);
     }
 
     let compliance = env("WALK_SOFT").map(|scale| {

@@ -38,7 +38,7 @@
 //!    ([`Stack::SingleSupport`], support sole at its anchor, swing joints
 //!    to `P(sigma*)` at `sigma_dot* T(sigma*)`), with joint-limit rows at
 //!    level 0 and the walk's damping; then CoM, pelvis roll and pitch (and
-//!    the yaw in single support if held, see [`WholeBodyWalk::with_yaw_held`]), and
+//!    the yaw as [`WalkGains::yaw_hold`] says), and
 //!    the posture: the nominal gait's joints at the phase's nominal time
 //!    ([`PostureSchedule`]) when given, else the standing configuration.
 //!    The accelerations are integrated into `(q*, q*')`.
@@ -153,6 +153,12 @@ pub struct WalkGains {
     pub foot_force_gain_m_per_ns: f64,
     /// Time constant (s) with which that height difference returns to zero.
     pub foot_force_leak_s: f64,
+    /// Foot-force difference gain at the start of a double support after a
+    /// step (m/(N s)); it rises linearly to `foot_force_gain_m_per_ns` at
+    /// the lift-off. Gentle while the landed sole takes the weight, strong
+    /// while the rear one gives it up. Equal to `foot_force_gain_m_per_ns`
+    /// for a constant gain; the launch's double support uses the full gain.
+    pub foot_force_gain_landing_m_per_ns: f64,
     /// Bound of the height difference (m).
     pub foot_height_limit_m: f64,
     /// Toe-off: at the end of a double support followed by a step, the
@@ -194,37 +200,62 @@ pub struct WalkGains {
     /// to their measured loads ([`FloatingBaseEstimator::estimate_weighted`])
     /// instead of evenly (off by default).
     pub estimator_force_weighted: bool,
+    /// Which phases hold the pelvis heading with a yaw row at level 2 of
+    /// the stacks (Appendix A lists roll and pitch only).
+    pub yaw_hold: YawHold,
     /// Stack-of-tasks gains.
     pub wbc: WbcGains,
+}
+
+/// Which phases of the walk hold the pelvis heading ([`WalkGains::yaw_hold`]).
+///
+/// Appendix A's stacks control the pelvis roll and pitch; its yaw is left
+/// to the posture level. On the rapier plant that yaw drifts: the CoM task
+/// turns the pelvis when a joint-limit row takes a direction away, and the
+/// robot then spins about a rear sole standing on its toe edge (0.15-0.3
+/// rad by the end of a double support).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum YawHold {
+    /// Appendix A as written: no yaw row.
+    Never,
+    /// A yaw row in single support only.
+    SingleSupport,
+    /// A yaw row in every phase.
+    Always,
 }
 
 impl Default for WalkGains {
     fn default() -> Self {
         Self {
-            com_admittance_gain: 50.0,
-            com_admittance_damping: 20.0,
+            com_admittance_gain: 70.0,
+            com_admittance_damping: 10.0,
             com_admittance_limit_m_s2: f64::INFINITY,
             com_tracking_kp: 0.0,
-            desired_cop_filter_s: 0.05,
+            desired_cop_filter_s: 0.02,
             static_feedforward: 0.0,
             joint_range_margin_rad: f64::INFINITY,
-            foot_force_gain_m_per_ns: 0.0,
+            foot_force_gain_m_per_ns: 2e-4,
             foot_force_leak_s: 0.5,
+            foot_force_gain_landing_m_per_ns: 0.0,
             foot_height_limit_m: 0.03,
-            toe_off_rad: 0.1,
+            toe_off_rad: 0.05,
             toe_off_s: 0.2,
-            swing_start_blend: 0.0,
-            foot_damping: FootDampingGains::default(),
-            landing_search_m_s: 0.0,
+            swing_start_blend: 0.3,
+            foot_damping: FootDampingGains {
+                gain_rad_per_ms: 30.0,
+                ..FootDampingGains::default()
+            },
+            landing_search_m_s: 0.05,
             landing_load_n: 200.0,
             landing_depth_m: 0.03,
             touchdown_force_n: 0.0,
             touchdown_min_fraction: 0.7,
             estimator_contact_n: 0.0,
             estimator_force_weighted: false,
+            yaw_hold: YawHold::Always,
             wbc: WbcGains {
                 damping: 0.01,
-                joint_limit_margin_rad: 0.03,
+                joint_limit_margin_rad: 0.015,
                 ..WbcGains::default()
             },
         }
@@ -360,7 +391,6 @@ pub struct WholeBodyWalk {
     target_qd_rad_s: [f64; JOINT_COUNT],
     commands: Commands,
     swing: Option<Side>,
-    hold_yaw: bool,
     /// `u_d` through the filter of [`WalkGains::desired_cop_filter_s`].
     filtered_cop_m: Option<[f64; 2]>,
     /// Height of the left sole's target above the right one's in double
@@ -516,6 +546,7 @@ impl WholeBodyWalk {
             gains.static_feedforward,
             gains.foot_force_gain_m_per_ns,
             gains.foot_force_leak_s,
+            gains.foot_force_gain_landing_m_per_ns,
             gains.foot_height_limit_m,
             gains.foot_damping.gain_rad_per_ms,
             gains.foot_damping.leak_s,
@@ -547,7 +578,6 @@ impl WholeBodyWalk {
             target_qd_rad_s: [0.0; JOINT_COUNT],
             commands: Commands::default(),
             swing: None,
-            hold_yaw: false,
             filtered_cop_m: None,
             foot_dz_m: 0.0,
             posture: None,
@@ -559,14 +589,6 @@ impl WholeBodyWalk {
             landing: None,
             sensors: Sensors::default(),
         })
-    }
-
-    /// Holds the pelvis heading in single support with a yaw row at level 2
-    /// (off by default: Appendix A's roll and pitch only). See the module
-    /// docs' known limits for what each choice does on the rapier plant.
-    pub fn with_yaw_held(mut self, hold: bool) -> Self {
-        self.hold_yaw = hold;
-        self
     }
 
     /// Makes the stacks' posture level follow the nominal gait's joint
@@ -953,10 +975,11 @@ impl WholeBodyWalk {
                 com_height_velocity_m_s: 0.0,
                 pelvis_roll_pitch_rad: l.roll_pitch_rad,
                 pelvis_rate_rad_s: [0.0; 2],
-                pelvis_yaw_rad: self
-                    .hold_yaw
-                    .then_some(l.yaw_rad)
-                    .filter(|_| swing.is_some()),
+                pelvis_yaw_rad: match g.yaw_hold {
+                    YawHold::Always => Some(l.yaw_rad),
+                    YawHold::SingleSupport => swing.is_some().then_some(l.yaw_rad),
+                    YawHold::Never => None,
+                },
                 standing_configuration_rad: self.posture_target(&l, &tel),
             },
             dt_s,
@@ -1196,7 +1219,20 @@ impl WholeBodyWalk {
         } else {
             0.0
         };
-        let dz = self.foot_dz_m + dt_s * (g.foot_force_gain_m_per_ns * error - leak);
+        let tel = self.controller.telemetry();
+        let gain = if tel.phase == Some(PhaseKind::Double) {
+            let total = tel.phase_time_s + tel.duration_s;
+            let r = if total > 0.0 {
+                (tel.phase_time_s / total).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            g.foot_force_gain_landing_m_per_ns
+                + r * (g.foot_force_gain_m_per_ns - g.foot_force_gain_landing_m_per_ns)
+        } else {
+            g.foot_force_gain_m_per_ns
+        };
+        let dz = self.foot_dz_m + dt_s * (gain * error - leak);
         Ok(dz.clamp(-g.foot_height_limit_m, g.foot_height_limit_m))
     }
 
