@@ -177,7 +177,7 @@ fn small_stability_grid_writes_a_well_formed_csv() {
 }
 
 #[test]
-fn the_full_body_plant_walks_one_step_logged_and_its_map_tells_one_from_two() {
+fn the_full_body_plant_walks_one_step_logged_and_its_map_tells_nominal_from_half_speed() {
     // `rehab walk --plant rapier`: the executive's walk law on the rapier
     // plant, logged like a reduced-plant walk.
     let d = scratch("rapier");
@@ -209,33 +209,30 @@ fn the_full_body_plant_walks_one_step_logged_and_its_map_tells_one_from_two() {
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(r["max_abs_diff"], 0.0, "{r}");
     assert!(r["ticks"].as_u64().unwrap() > 3000, "{r}");
-    // The stability protocol on the full body: a one-step walk holds, a
-    // two-step walk falls (docs/controller.md): the map says so cell by cell.
-    for (steps, want) in [("1", "stable"), ("2", "fell")] {
-        let out = d.join(format!("map{steps}"));
-        let o = rehab(&[
-            "stability",
-            "--plant",
-            "rapier",
-            "--strategy",
-            "op",
-            "--levels",
-            "1.0:1.0:0.1",
-            "--lengths",
-            "0.1:0.1:0.1",
-            "--steps",
-            steps,
-            "--no-png",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let csv = std::fs::read_to_string(out.join("stability.csv")).unwrap();
-        assert_eq!(
-            csv.lines().nth(1),
-            Some(format!("op,1,0.1,{want}").as_str()),
-            "{csv}"
-        );
+    // The stability protocol on the full body: three steps at the nominal
+    // rate hold, three at half of it fall in the second (docs/results.md):
+    // the map says so cell by cell.
+    let out = d.join("map");
+    let o = rehab(&[
+        "stability",
+        "--plant",
+        "rapier",
+        "--strategy",
+        "op",
+        "--levels",
+        "0.5:1.0:0.5",
+        "--lengths",
+        "0.9:0.9:0.1",
+        "--steps",
+        "3",
+        "--no-png",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("stability.csv")).unwrap();
+    for row in ["op,0.5,0.9,fell", "op,1,0.9,stable"] {
+        assert!(csv.lines().any(|l| l == row), "{row} not in\n{csv}");
     }
 }
 

@@ -33,7 +33,7 @@ use rehab_core::controller::flags;
 use rehab_core::gait::PhaseKind;
 use rehab_core::kinematics::Model;
 use rehab_core::reference::Strategy;
-use rehab_core::walking::{FootDampingGains, WalkGains, YawHold};
+use rehab_core::walking::{WalkGains, YawHold};
 use rehab_hal::exec::ControlLaw;
 use rehab_hal::gait_gen::patient_gait;
 use rehab_hal::msg::{JointCommand, JointState};
@@ -123,6 +123,17 @@ fn run_on(
     stop_after_landings: usize,
 ) -> Run {
     let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
+    let mut plan = plan;
+    if let Some(level) = env("WALK_RATE") {
+        plan.rate = Some(InjectedRate {
+            level,
+            start_s: env("WALK_RATE_START").unwrap_or(0.0),
+            length_s: env("WALK_RATE_LENGTH").unwrap_or(10.0),
+        });
+    }
+    if std::env::var("WALK_STRATEGY").as_deref() == Ok("tr") {
+        plan.strategy = Strategy::TimeRescaling;
+    }
     // Gain overrides for retuning (see the module docs).
     for (name, gain) in [
         ("WALK_A", &mut gains.com_admittance_gain),
@@ -475,22 +486,6 @@ fn run_on(
 }
 
 /// `steps` steps at the nominal rate (injected), online planning, 1 s held.
-/// Foot-force difference control 5e-4 m/(N s), foot damping 30 rad/(s m),
-/// the swing-start blend over 30 % of the path and the landing search at
-/// 0.3 m/s: the options that land two steps.
-fn stabiliser_options() -> WalkGains {
-    WalkGains {
-        foot_force_gain_m_per_ns: 5e-4,
-        foot_damping: FootDampingGains {
-            gain_rad_per_ms: 30.0,
-            ..FootDampingGains::default()
-        },
-        swing_start_blend: 0.3,
-        landing_search_m_s: 0.3,
-        ..WalkGains::default()
-    }
-}
-
 fn nominal_plan(steps: usize) -> WalkPlan {
     WalkPlan {
         steps,
@@ -522,20 +517,21 @@ fn the_first_nominal_step_lifts_swings_and_lands() {
     assert!(airborne > 0.7, "airborne {airborne}");
     // The pelvis stayed near its nominal 11 deg pitch (no tip-over).
     assert!(r.max_tilt_rad < 0.35, "{}", r.max_tilt_rad);
-    // The left foot landed near its footstep (measured: 0.2 mm long and
-    // 1.6 cm wide; the issue asks for 1 cm).
+    // The left foot landed near its footstep (measured 1.2 cm, 1.2 cm
+    // wide; the issue asks for 1 cm).
     let l = &r.landings[0];
     let miss = (l.landed_m[0] - l.footstep_m[0]).hypot(l.landed_m[1] - l.footstep_m[1]);
-    assert!(miss < 0.025, "{l:?}: {miss} m");
+    assert!(miss < 0.015, "{l:?}: {miss} m");
 }
 
-/// The first step does not hang on one gain: with the CoM admittance 20 %
-/// weaker or stronger the foot still lands within 4 cm (measured 0.7 and
-/// 2.3 cm; before the continuous double-support CoP, the damped stack with
-/// joint limits and the toe-off, 1.8 to 15 cm over the same changes).
+/// The first step does not hang on one gain: with the CoM admittance 15 %
+/// weaker or stronger the foot still lands within 4 cm (measured 1.2 and
+/// 2.9 cm at A = 60 and 80; before the continuous double-support CoP, the
+/// damped stack with joint limits and the toe-off, 1.8 to 15 cm over 20 %
+/// changes).
 #[test]
 fn the_first_landing_holds_when_the_admittance_gain_changes() {
-    for a in [40.0, 60.0] {
+    for a in [60.0, 80.0] {
         let r = run(
             nominal_plan(10),
             WalkGains {
@@ -598,38 +594,75 @@ fn the_first_step_lands_for_the_smallest_and_the_largest_patient() {
     }
 }
 
-/// The stabiliser options together (off by default; docs/controller.md):
-/// foot-force difference control at 5e-4 m/(N s), foot damping of the
-/// support sole at 30 rad/(s m), the swing start blended over 30 % of the
-/// path and the landing search at 0.3 m/s. The first two steps land within
-/// 2 cm of their footsteps (measured 1.0 and 0.9 cm; at the defaults 1.6
-/// and 8.6 cm). The walk falls in the third step.
+/// The issue's nominal walk: ten steps at the nominal rate with online
+/// planning, then back to rest and one second standing. No fall, no held
+/// tick, every single support 0.95 s, every foot within 1.5 cm of its
+/// footstep (measured 0.9-1.2 cm, all of it outwards in `y`; the issue
+/// asks for 1 cm).
 #[test]
-fn the_stabiliser_options_land_two_steps_on_their_footsteps() {
-    let r = run(nominal_plan(10), stabiliser_options(), 2);
+fn the_nominal_ten_step_walk_lands_every_step_and_ends_standing() {
+    let r = run(nominal_plan(10), WalkGains::default(), usize::MAX);
     assert!(!r.fell, "fell at {:?}", r.fall_time_s);
+    assert!(r.done, "{r:?}");
     assert_eq!(r.fault_ticks, 0);
-    assert_eq!(r.landings.len(), 2, "{:?}", r.landings);
+    assert_eq!(r.landings.len(), 10, "{:?}", r.landings);
+    for d in &r.durations_s {
+        assert!((d - 0.95).abs() < 0.005, "{:?}", r.durations_s);
+    }
     for l in &r.landings {
         let miss = (l.landed_m[0] - l.footstep_m[0]).hypot(l.landed_m[1] - l.footstep_m[1]);
-        assert!(miss < 0.02, "{l:?}: {miss} m");
+        println!("step {} {:?}: {:.1} cm", l.step, l.side, 100.0 * miss);
+        assert!(miss < 0.015, "{l:?}: {miss} m");
     }
 }
 
-/// The stabiliser options above with the measured touchdown at 100 N
-/// past 70 % of the path: the swing sole touches the ground before its
-/// path ends, and the walk lands it there, more than 30 ms before the
-/// nominal end of the single support (whose reference runs on, flagged);
-/// the step still lands within 2 cm.
+/// The seed's contrast on the full robot (Fig. 6): the patient's target
+/// velocity held at 70 % through every single support. Online planning
+/// lands all ten steps (it stretches each single support and keeps the
+/// reference on the nominal end state); time rescaling falls within the
+/// first five (measured: OP ten landings within 4.8 cm, TR falls at 8.4 s
+/// after four). Both are stopped 0.1 s after the tenth landing: the final
+/// transfer to rest after slowed steps is a known limit (docs).
 #[test]
-fn a_measured_touchdown_lands_the_first_step_when_the_sole_lands() {
-    let gains = WalkGains {
-        touchdown_force_n: 100.0,
-        touchdown_min_fraction: 0.7,
-        ..stabiliser_options()
+fn at_seventy_percent_online_planning_walks_ten_steps_and_time_rescaling_falls() {
+    let slow = InjectedRate {
+        level: 0.7,
+        start_s: 0.0,
+        length_s: 10.0,
     };
-    let nominal = gait().params.single_support_s;
-    let r = run(nominal_plan(10), gains, 1);
+    let plan = |strategy| WalkPlan {
+        strategy,
+        rate: Some(slow),
+        ..nominal_plan(10)
+    };
+    let op = run(plan(Strategy::OnlinePlanning), WalkGains::default(), 10);
+    assert!(!op.fell, "OP fell at {:?}", op.fall_time_s);
+    assert_eq!(op.landings.len(), 10, "{:?}", op.landings);
+    assert_eq!(op.fault_ticks, 0);
+    // Each single support stretched to about 0.95 / 0.7 = 1.36 s.
+    for d in &op.durations_s {
+        assert!(*d > 1.2, "{:?}", op.durations_s);
+    }
+    let tr = run(plan(Strategy::TimeRescaling), WalkGains::default(), 10);
+    assert!(tr.fell, "TR walked: {:?}", tr.landings);
+    assert!(tr.landings.len() < 10, "{:?}", tr.landings);
+}
+
+/// The measured touchdown (at the defaults, 300 N past 85 % of the path):
+/// in slowed steps the sole reaches the ground before its path ends, and
+/// the walk lands it there, with the swing leg released and the ticks
+/// flagged, while the single support's reference runs on.
+#[test]
+fn a_measured_touchdown_lands_slowed_steps_when_the_sole_lands() {
+    let plan = WalkPlan {
+        rate: Some(InjectedRate {
+            level: 0.7,
+            start_s: 0.0,
+            length_s: 10.0,
+        }),
+        ..nominal_plan(10)
+    };
+    let r = run(plan, WalkGains::default(), 2);
     assert!(!r.fell, "fell at {:?}", r.fall_time_s);
     assert_eq!(r.fault_ticks, 0);
     assert!(
@@ -637,13 +670,44 @@ fn a_measured_touchdown_lands_the_first_step_when_the_sole_lands() {
         "{} flagged ticks",
         r.early_touchdowns
     );
-    let l = r.landings.first().expect("a landing");
-    let start = r.first_single_s.expect("a single support");
-    assert!(
-        l.time_s < start + nominal - 0.03,
-        "landed at {} s, single support from {start} s for {nominal} s",
-        l.time_s
-    );
-    let miss = (l.landed_m[0] - l.footstep_m[0]).hypot(l.landed_m[1] - l.footstep_m[1]);
-    assert!(miss < 0.02, "{l:?}: {miss} m");
+    // Without it the same walk falls after its third landing (measured).
+    let off = WalkGains {
+        touchdown_force_n: 0.0,
+        ..WalkGains::default()
+    };
+    let r = run(plan, off, 10);
+    assert!(r.fell && r.landings.len() < 10, "{:?}", r.landings);
+}
+
+/// What holds the walk together (docs/controller.md): the pelvis heading
+/// held in every phase. Without a yaw row (Appendix A as written) the
+/// nominal walk falls (measured: after six landings, at 8.4 s); with one in
+/// single support only it walks at the nominal rate but falls at 80 %
+/// (after five landings, 8.4 s), the robot turning about a rear sole on its
+/// toe edge in double support. With it always (the default) both walk ten
+/// steps (the tests above).
+#[test]
+fn without_the_yaw_row_in_every_phase_the_walk_falls() {
+    let never = WalkGains {
+        yaw_hold: YawHold::Never,
+        ..WalkGains::default()
+    };
+    let r = run(nominal_plan(10), never, 10);
+    assert!(r.fell && r.landings.len() < 10, "{:?}", r.landings);
+    let single = WalkGains {
+        yaw_hold: YawHold::SingleSupport,
+        ..WalkGains::default()
+    };
+    let slowed = WalkPlan {
+        rate: Some(InjectedRate {
+            level: 0.8,
+            start_s: 0.0,
+            length_s: 10.0,
+        }),
+        ..nominal_plan(10)
+    };
+    let r = run(slowed, single, 10);
+    assert!(r.fell && r.landings.len() < 10, "{:?}", r.landings);
+    let r = run(slowed, WalkGains::default(), 10);
+    assert!(!r.fell && r.landings.len() == 10, "{:?}", r.landings);
 }

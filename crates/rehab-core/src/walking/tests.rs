@@ -207,7 +207,10 @@ fn with_the_swing_start_blend_the_leg_leaves_from_where_it_stands() {
             .map(|(x, y)| (x - y).abs())
             .fold(0.0, f64::max)
     };
-    let (jump, from) = swing_targets_after_lift_off(WalkGains::default());
+    let (jump, from) = swing_targets_after_lift_off(WalkGains {
+        swing_start_blend: 0.0,
+        ..WalkGains::default()
+    });
     let (blend, from_b) = swing_targets_after_lift_off(WalkGains {
         swing_start_blend: 0.5,
         ..WalkGains::default()
@@ -255,11 +258,22 @@ fn landed_sole_height_after(gains: WalkGains, force_n: f64) -> f64 {
 
 #[test]
 fn the_landing_search_sinks_an_unloaded_landed_sole_only() {
-    let search = WalkGains {
-        landing_search_m_s: 0.3,
+    // Without foot-force difference control, which moves the soles too.
+    let plain_gains = WalkGains {
+        landing_search_m_s: 0.0,
+        foot_force_gain_m_per_ns: 0.0,
+        foot_force_gain_landing_m_per_ns: 0.0,
+        wbc: WbcGains {
+            joint_limit_margin_rad: 0.03,
+            ..WalkGains::default().wbc
+        },
         ..WalkGains::default()
     };
-    let plain = landed_sole_height_after(WalkGains::default(), 0.0);
+    let search = WalkGains {
+        landing_search_m_s: 0.3,
+        ..plain_gains
+    };
+    let plain = landed_sole_height_after(plain_gains, 0.0);
     // Unloaded: over the 0.2 s double support the target sinks to its 3 cm
     // depth (0.1 s at 0.3 m/s), and the stack pulls the leg down after it.
     // (The fixture's static measurement leaves the landed leg far from its
@@ -268,7 +282,7 @@ fn the_landing_search_sinks_an_unloaded_landed_sole_only() {
     assert!(plain - sunk > 0.01, "{plain} {sunk}");
     // Loaded: it stays where it landed.
     let loaded = landed_sole_height_after(search, 700.0);
-    assert!((loaded - landed_sole_height_after(WalkGains::default(), 700.0)).abs() < 1e-9);
+    assert!((loaded - landed_sole_height_after(plain_gains, 700.0)).abs() < 1e-9);
 }
 
 #[test]
@@ -314,4 +328,45 @@ fn an_estimator_threshold_that_is_not_a_force_is_refused() {
             "{bad}"
         );
     }
+}
+
+/// The height difference the foot-force control sets on the first tick of
+/// the double support after a touchdown, with the landed sole unloaded.
+fn first_landing_tick_height_difference(gains: WalkGains) -> f64 {
+    let m = model();
+    let (mut w, meas) = walk_with(&m, gains);
+    w.start(&m, &meas, 0.0).unwrap();
+    for _ in 0..4000 {
+        let out = w.step(&m, &meas, 1.0, 1e-3);
+        assert_eq!(out.fault, None);
+        if let Some((landed, _)) = out.landed {
+            let mut unloaded = meas;
+            unloaded.foot_force_n[landed.index()] = 0.0;
+            let out = w.step(&m, &unloaded, 1.0, 1e-3);
+            assert_eq!(out.fault, None);
+            assert_eq!(w.controller().telemetry().phase, Some(PhaseKind::Double));
+            return w.foot_dz_m;
+        }
+    }
+    panic!("no touchdown");
+}
+
+#[test]
+fn the_foot_force_gain_starts_each_landing_from_its_landing_value() {
+    // The fixture's static soles both carry 700 N: no measured touchdown,
+    // the single support runs to its end.
+    let gains = |landing| WalkGains {
+        foot_force_gain_m_per_ns: 2e-4,
+        foot_force_gain_landing_m_per_ns: landing,
+        touchdown_force_n: 0.0,
+        ..WalkGains::default()
+    };
+    // From 0 at the landing: one tick in, nothing has moved yet ...
+    let ramp = first_landing_tick_height_difference(gains(0.0));
+    // ... while the constant gain moves the soles at once: 1 ms at 2e-4
+    // m/(N s) on an error of the order of the weight is a few tenths of
+    // a millimetre.
+    let constant = first_landing_tick_height_difference(gains(2e-4));
+    assert!(ramp.abs() < 0.05 * constant.abs(), "{ramp} {constant}");
+    assert!(constant.abs() > 1e-4, "{constant}");
 }
