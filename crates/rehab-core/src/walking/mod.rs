@@ -77,22 +77,24 @@
 //!
 //! | gain | default | effect |
 //! |---|---|---|
-//! | `com_admittance_gain` (`A`) | 50 1/s^2 | Reference-CoM acceleration per metre of CoP error: how hard the body moves so that the measured CoP follows `u_d`. |
-//! | `com_admittance_damping` (`b`) | 20 1/s | Damping of the reference CoM velocity about `x*'`. |
+//! | `com_admittance_gain` (`A`) | 70 1/s^2 | Reference-CoM acceleration per metre of CoP error: how hard the body moves so that the measured CoP follows `u_d`. 60 walks the nominal ten steps too (and is the one that walks the 1.95 m / 110 kg patient), 80 lands them but falls at the end. |
+//! | `com_admittance_damping` (`b`) | 10 1/s | Damping of the reference CoM velocity about `x*'`. 7 and 15 land the ten steps but fall at the end. |
 //! | `com_admittance_limit_m_s2` | none | Bound of the admittance term per axis. 1-3 m/s^2 made the rapier walk fall sooner. |
 //! | `com_tracking_kp` | 0 1/s^2 | Spring of the reference CoM onto `x*`; 20 (with `A` = 10) fell in the first step. |
-//! | `desired_cop_filter_s` | 0.05 s | Filter of `u_d` in the admittance term. `u_d` jumps by up to 16 cm at a lift-off; unfiltered, `A (u_m - u_d)` asked 8.6 m/s^2 of the reference CoM and the first landing was 6 cm short, filtered 3.4 cm. 0.1 s: 1.7 cm, but the second step fell sooner. |
+//! | `desired_cop_filter_s` | 0.02 s | Filter of `u_d` in the admittance term. `u_d` jumps by up to 16 cm at a lift-off; unfiltered, `A (u_m - u_d)` asked 8.6 m/s^2 of the reference CoM. With the other defaults 0.03 s walks too, 0.04 s falls in the second step. |
 //! | `joint_range_margin_rad` | none | Clamp of the reference model's targets into the joint ranges (less the margin). Margin 0: first landing 1.8 cm short, falls at 3.7 s instead of 3.5 s; margin 0.01 rad: falls in the second step's launch. Off until the stack has joint-range tasks. |
 //! | `static_feedforward` | 0 | Scale of the static torques sent as feed-forward ([`Model::static_torques`], weight at `u_d`). They halve the PD's standing deflection, but with `u_d` saturated at a sole edge after lift-off they tip the foot: 1 fell in the first single support. Off. |
-//! | `foot_force_gain_m_per_ns`, `foot_force_leak_s`, `foot_height_limit_m` | 0 (off), 0.5 s, 0.03 m | Foot-force difference control in double support: the soles' height targets part so that the measured `f_l - f_r` follows the split that puts the CoP at `u_d`. 1e-4 unloads the lifting foot to 10 N (300-600 N without); the walk gets no further. |
-//! | `toe_off_rad`, `toe_off_s` | 0.1 rad, 0.2 s | The rear sole turns heel up about its toe before a step. Without it the reference model's rear knee sat on its limit row and the CoM task turned the pelvis instead; the first landing then ranged over 1.8-15 cm with 20 % gain changes, 0.7-3.6 cm with it. |
-//! | `swing_start_blend` | 0 (off) | Fraction of the swing path over which the swing leg's offset from `P(0)` at lift-off fades out (smoothstep in `sigma`). It removes the lift-off yank: the swing hip abduction pushed with 330 N m, and the support hip saturated at 350 N m. The walk gets no further with it alone. |
-//! | `foot_damping` | off | Foot damping control of the support sole in single support ([`FootDamping`]): the ankle targets turn so that the measured CoP follows `u_d`. At 30 rad/(s m) it follows to 1 cm, where it lagged by 3-5 cm. One forward kinematics a tick when on. |
-//! | `landing_search_m_s`, `landing_load_n`, `landing_depth_m` | 0 (off), 200 N, 0.03 m | After a touchdown, the landed sole's double-support target sinks at this rate while the sole carries less than the load, at most the depth below the ground. It lets a foot that is in the air at the controller's touchdown take its weight. |
-//! | `touchdown_force_n`, `touchdown_min_fraction` | 0 N (off), 0.7 | Measured touchdown ([`Controller::touch_down`]): once the swing sole carries this force past this fraction of the path, the swing leg is released and the stack holds both soles, while the LIP reference runs its single support to the end. 100 N with the options above: the first sole lands at 1.826 s, 0.124 s before the end of its path, within 2 cm. |
+//! | `foot_force_gain_m_per_ns`, `foot_force_leak_s`, `foot_height_limit_m` | 2e-4 m/(N s), 0.5 s, 0.03 m | Foot-force difference control in double support: the soles' height targets part so that the measured `f_l - f_r` follows the split that puts the CoP at `u_d`. It is what unloads the rear foot before a lift-off (300-600 N left on it without). 1.5e-4 and 3e-4 walk too. Above about 5e-4 the loop (the legs are of the order of 1e7 N/m stiff vertically) bounces the landed sole at 20 Hz. |
+//! | `foot_force_gain_landing_m_per_ns` | 0 | The gain at the start of a double support after a step; it rises linearly to `foot_force_gain_m_per_ns` at the lift-off. With the full gain from the touchdown the landed sole bounced (0 / 2 kN / 0); with the ramp the ten steps walk, with a constant gain they land but the walk falls at the end. |
+//! | `toe_off_rad`, `toe_off_s` | 0.05 rad, 0.2 s | The rear sole turns heel up about its toe before a step. Without it the reference model's rear knee sat on its limit row and the CoM task turned the pelvis instead. The walk is sensitive to it: 0.04 and 0.06 rad walk, 0.03 and 0.08 rad fall in the second step (0.1 rad with the other defaults: the rear sole stands on its toe edge, where it pivots in yaw). |
+//! | `swing_start_blend` | 0.3 | Fraction of the swing path over which the swing leg's offset from `P(0)` at lift-off fades out (smoothstep in `sigma`). It removes the lift-off yank: the swing hip abduction pushed with 330 N m, and the support hip saturated at 350 N m. 0.2 and 0.4 walk too. |
+//! | `foot_damping` | 30 rad/(s m) (leak 0.3 s, limit 0.05 rad) | Foot damping control of the support sole in single support ([`FootDamping`]): the ankle targets turn so that the measured CoP follows `u_d`; it follows to 1 cm, where it lagged by 3-5 cm, and the sole stays flat. 20 and 45 walk too. One forward kinematics a tick. |
+//! | `landing_search_m_s`, `landing_load_n`, `landing_depth_m` | 0.05 m/s, 200 N, 0.03 m | After a touchdown, the landed sole's double-support target sinks at this rate while the sole carries less than the load, at most the depth below the ground. It lets a foot that is in the air at the controller's touchdown take its weight. 0.3 m/s slams it (9 kN peaks); 0.03 and 0.1 m/s walk, 0.2 m/s falls. |
+//! | `touchdown_force_n`, `touchdown_min_fraction` | 300 N, 0.85 | Measured touchdown ([`Controller::touch_down`]): once the swing sole carries this force past this fraction of the path, the swing leg is released and the stack holds both soles, while the LIP reference runs its single support to the end. At the nominal rate it does not fire; in slowed steps the end of the path skims the ground for longer and the sole lands early: at 70 % the walk falls after three landings without it, walks ten with it. |
 //! | `estimator_force_weighted` | off | In double support the estimator rests on both soles in proportion to their measured loads. On rapier no better: the walk falls at 3.3-3.9 s. |
 //! | `estimator_contact_n` | 0 N (off) | The estimator rests only on soles carrying this force: a sole the phase puts down but that hovers (it moves) is dropped while the other carries load. Without it, the toe-off at the start of a double support left the estimator on a landed sole still in the air, and the estimated DCM jumped by 18 cm. |
-//! | `wbc` | [`WbcGains`] with `damping` 0.01 and `joint_limit_margin_rad` 0.03 | Task gains of the stacks (see [`crate::wbc`]). Strict (1e-6, no limits): the reference model's rear knee passed 0 rad at the end of the launch and its targets diverged. |
+//! | `yaw_hold` | [`YawHold::Always`] | A pelvis-yaw row at level 2 in every phase. Without one the nominal walk falls after six landings; in single support only, it walks at the nominal rate and falls at 80 %. |
+//! | `wbc` | [`WbcGains`] with `damping` 0.01 and `joint_limit_margin_rad` 0.015 | Task gains of the stacks (see [`crate::wbc`]). Strict (1e-6, no limits): the reference model's rear knee passed 0 rad at the end of the launch and its targets diverged. The committed gait has its rear ankle 0.023 rad from its limit in double support, so 0.03 rad rows were active there and took away the direction the pelvis roll needed (the reference pelvis left the launch rolled 0.1 rad). 0.01 walks too; 0.02 falls after eight landings. |
 //!
 //! The DCM admittance (Eq. 7), the guide's gains and the planner are the
 //! controller's ([`crate::controller::ControllerParams`]).
@@ -777,9 +779,10 @@ impl WholeBodyWalk {
         }
         .map_err(WalkError::Estimator)?;
         out.estimate = Some(e);
+        let (q, q_dot) = self.swing_leg_on_its_path(model, m);
         let sensors = Sensors {
-            q: m.q_rad,
-            q_dot: m.qd_rad_s,
+            q,
+            q_dot,
             com: [e.com_m[0], e.com_m[1]],
             com_velocity: [e.com_velocity_m_s[0], e.com_velocity_m_s[1]],
             cop: e.cop_m.unwrap_or([f64::NAN; 2]),
@@ -1037,6 +1040,68 @@ impl WholeBodyWalk {
             }
         }
         Ok(())
+    }
+
+    /// The measured joints as Eq. (5) must read them. The drives track the
+    /// stack's swing targets `(q*, q*')`, not `(P(sigma*), sigma_dot*
+    /// T(sigma*))`: the stack pulls the leg onto the path (level 0 at
+    /// `swing_kp`, `swing_kd`) and adds the fading lift-off offset of
+    /// [`WalkGains::swing_start_blend`]. The swing leg is read less that
+    /// difference (the previous tick's), so that Eq. (5) sees only what
+    /// deflects the leg from its set point. Without this it read the
+    /// offset (0.15-0.2 rad at a lift-off, through the guide's `Kp`) as the
+    /// patient's push, and the patient-driven walk fell in its first step.
+    ///
+    /// The drives also hold the leg up: their PD sags by `tau_g / Kp` under
+    /// the leg's weight (its static torques, [`Model::static_torques`]),
+    /// which Eq. (5) would read as the patient holding the leg back. The
+    /// sag is added back too.
+    fn swing_leg_on_its_path(
+        &self,
+        model: &Model,
+        m: &BalanceMeasurement,
+    ) -> ([f64; JOINT_COUNT], [f64; JOINT_COUNT]) {
+        let (mut q, mut q_dot) = (m.q_rad, m.qd_rad_s);
+        let Some(s) = self.swing else {
+            return (q, q_dot);
+        };
+        let weight = model
+            .forward(&self.reference_pelvis, &self.target_q_rad)
+            .map(|kin| model.static_torques(&kin, &[FootLoad::NONE; 2]))
+            .ok()
+            .filter(|t| t.iter().all(|x| x.is_finite()))
+            .unwrap_or([0.0; JOINT_COUNT]);
+        let kp = self.controller.params().guide.kp;
+        let t = self.controller.telemetry();
+        let path = self.controller.path();
+        let (p, v) = (path.point(t.sigma), path.tangent(t.sigma));
+        let v: [f64; LEG_JOINTS] =
+            core::array::from_fn(|j| v.get(j).copied().unwrap_or(0.0) * t.planned_velocity);
+        let (p, v) = if s == Side::Right {
+            (mirror_leg(&p), mirror_leg(&v))
+        } else {
+            (p, v)
+        };
+        let o = s.first_joint();
+        for j in 0..LEG_JOINTS {
+            let (Some(qj), Some(vj), Some(tq), Some(tv), Some(pj), Some(pv)) = (
+                q.get_mut(o + j),
+                q_dot.get_mut(o + j),
+                self.target_q_rad.get(o + j),
+                self.target_qd_rad_s.get(o + j),
+                p.get(j),
+                v.get(j),
+            ) else {
+                continue;
+            };
+            *qj -= tq - pj;
+            *vj -= tv - pv;
+            let k = kp.get(j).copied().unwrap_or(0.0);
+            if k > 0.0 {
+                *qj += weight.get(o + j).copied().unwrap_or(0.0) / k;
+            }
+        }
+        (q, q_dot)
     }
 
     /// Whether the swing sole has landed before the end of its path

@@ -370,3 +370,73 @@ fn the_foot_force_gain_starts_each_landing_from_its_landing_value() {
     assert!(ramp.abs() < 0.05 * constant.abs(), "{ramp} {constant}");
     assert!(constant.abs() > 1e-4, "{constant}");
 }
+
+/// Eq. (5) on the whole robot: a swing leg sitting on the stack's set point
+/// `(q*, q*')`, sagging under its own weight by `tau_g / Kp` as the drives'
+/// PD does, is read as on the path `(P(sigma*), sigma_dot* T(sigma*))`:
+/// the stack's offset from the path and the sag are not the patient's push.
+#[test]
+fn a_swing_leg_on_its_set_point_reads_as_on_the_path() {
+    let m = model();
+    let (mut w, meas) = walk_with(
+        &m,
+        WalkGains {
+            touchdown_force_n: 0.0,
+            ..WalkGains::default()
+        },
+    );
+    w.start(&m, &meas, 0.0).unwrap();
+    let mut ticks_in_single = 0;
+    for _ in 0..4000 {
+        let out = w.step(&m, &meas, 1.0, 1e-3);
+        assert_eq!(out.fault, None);
+        if out.swing.is_some() {
+            ticks_in_single += 1;
+        }
+        if ticks_in_single == 200 {
+            break;
+        }
+    }
+    let s = w.swing.expect("in single support");
+    let kin = m.forward(&w.reference_pelvis, &w.target_q_rad).unwrap();
+    let sag = m.static_torques(&kin, &[FootLoad::NONE; 2]);
+    let kp = w.controller().params().guide.kp;
+    let o = s.first_joint();
+    let mut on_set_point = meas;
+    for j in 0..LEG_JOINTS {
+        on_set_point.q_rad[o + j] = w.target_q_rad[o + j] - sag[o + j] / kp[j];
+        on_set_point.qd_rad_s[o + j] = w.target_qd_rad_s[o + j];
+    }
+    let (q, q_dot) = w.swing_leg_on_its_path(&m, &on_set_point);
+    let t = w.controller().telemetry();
+    let path = w.controller().path();
+    let (p, v) = (path.point(t.sigma), path.tangent(t.sigma));
+    let (p, v) = if s == Side::Right {
+        (mirror_leg(&p), mirror_leg(&v))
+    } else {
+        (p, v)
+    };
+    for j in 0..LEG_JOINTS {
+        assert!(
+            (q[o + j] - p[j]).abs() < 1e-9,
+            "joint {j}: {} {}",
+            q[o + j],
+            p[j]
+        );
+        let want = v[j] * t.planned_velocity;
+        assert!((q_dot[o + j] - want).abs() < 1e-9, "joint {j}");
+    }
+    // The set point itself is off the path here (the blend's offset and
+    // the stack's lag), and the sag is not nothing: the test means
+    // something.
+    let off: f64 = (0..LEG_JOINTS)
+        .map(|j| (on_set_point.q_rad[o + j] - p[j]).abs())
+        .fold(0.0, f64::max);
+    assert!(off > 1e-3, "{off}");
+    // The stance leg is read as measured.
+    let stance = other(s).first_joint();
+    assert_eq!(
+        q[stance..stance + LEG_JOINTS],
+        meas.q_rad[stance..stance + LEG_JOINTS]
+    );
+}
