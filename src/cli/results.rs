@@ -227,7 +227,7 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
          more than 0.5 m away). Sections 1 to 5 are the reduced plant's; section 6 runs the same \
          protocols on the full-body rapier plant (the executive's walk law: the controller inside the \
          whole-body walk of `rehab_core::walking`; fall = pelvis tilt above 45 deg or pelvis below \
-         0.5 m), which today holds one step.\n",
+         0.5 m), which walks the nominal ten steps.\n",
         a.out.display(),
         dir.display(),
         env!("CARGO_PKG_VERSION"),
@@ -695,9 +695,14 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
     let _ = writeln!(
         md,
         "The same protocols on the full-body plant (`--plant rapier`), 10 steps each, from the nominal gait's \
-         staggered stance. The walk holds one step today and falls in the second or third single support; \
-         `docs/controller.md` (\"Whole-body walk\") lists the measured causes. These rows are what the plant \
-         shows, not a tuning of it.\n"
+         staggered stance. The walk lands the nominal ten steps and stands again. With the target \
+         velocity held at 70-90 % through every single support, online planning lands all ten steps and \
+         time rescaling falls before its tenth (`crates/rehab-sim/tests/full_body_walk.rs`); but after \
+         slowed steps the final transfer to rest falls, and a map cell counts the whole walk, final \
+         transfer included, so slowed cells read `F` for both strategies. The patient-driven walk falls \
+         in its second or third step: Eq. (5) reads the shaking of a whole robot's swing leg as the \
+         patient. `docs/controller.md` (\"Whole-body walk\") has the measurements and the known \
+         limits. These rows are what the plant shows, not a tuning of it.\n"
     );
     md.push_str("| walk | steps completed | fall | max reference CoP excess | max end-state error | single-support durations (s) |\n|---|---|---|---|---|---|\n");
     md.push_str(&walk_row("OP, nominal", &nominal));

@@ -226,10 +226,18 @@ fn with_the_swing_start_blend_the_leg_leaves_from_where_it_stands() {
     );
 }
 
-/// The landed sole's height relative to the other sole in the targets at
-/// the end of the double support after a touchdown on which the landed
-/// foot reports `force_n`.
-fn landed_sole_height_after(gains: WalkGains, force_n: f64) -> f64 {
+/// The fixture's walk with `gains` run to its first touchdown: the model,
+/// the walk, its static measurement, the landed side and that tick's
+/// targets.
+fn walk_to_touchdown(
+    gains: WalkGains,
+) -> (
+    Model,
+    WholeBodyWalk,
+    BalanceMeasurement,
+    Side,
+    [f64; JOINT_COUNT],
+) {
     let m = model();
     let (mut w, meas) = walk_with(&m, gains);
     w.start(&m, &meas, 0.0).unwrap();
@@ -237,23 +245,30 @@ fn landed_sole_height_after(gains: WalkGains, force_n: f64) -> f64 {
         let out = w.step(&m, &meas, 1.0, 1e-3);
         assert_eq!(out.fault, None);
         if let Some((landed, _)) = out.landed {
-            let mut unloaded = meas;
-            unloaded.foot_force_n[landed.index()] = force_n;
-            let mut q = out.joint_position_target_rad;
-            for _ in 0..1000 {
-                let out = w.step(&m, &unloaded, 1.0, 1e-3);
-                assert_eq!(out.fault, None);
-                if out.swing.is_some() {
-                    break;
-                }
-                q = out.joint_position_target_rad;
-            }
-            let kin = m.forward(&Isometry3::identity(), &q).unwrap();
-            let support = other(landed);
-            return kin.foot_pose(landed).translation.z - kin.foot_pose(support).translation.z;
+            return (m, w, meas, landed, out.joint_position_target_rad);
         }
     }
     panic!("no touchdown");
+}
+
+/// The landed sole's height relative to the other sole in the targets at
+/// the end of the double support after a touchdown on which the landed
+/// foot reports `force_n`.
+fn landed_sole_height_after(gains: WalkGains, force_n: f64) -> f64 {
+    let (m, mut w, meas, landed, mut q) = walk_to_touchdown(gains);
+    let mut unloaded = meas;
+    unloaded.foot_force_n[landed.index()] = force_n;
+    for _ in 0..1000 {
+        let out = w.step(&m, &unloaded, 1.0, 1e-3);
+        assert_eq!(out.fault, None);
+        if out.swing.is_some() {
+            break;
+        }
+        q = out.joint_position_target_rad;
+    }
+    let kin = m.forward(&Isometry3::identity(), &q).unwrap();
+    let support = other(landed);
+    kin.foot_pose(landed).translation.z - kin.foot_pose(support).translation.z
 }
 
 #[test]
@@ -333,22 +348,13 @@ fn an_estimator_threshold_that_is_not_a_force_is_refused() {
 /// The height difference the foot-force control sets on the first tick of
 /// the double support after a touchdown, with the landed sole unloaded.
 fn first_landing_tick_height_difference(gains: WalkGains) -> f64 {
-    let m = model();
-    let (mut w, meas) = walk_with(&m, gains);
-    w.start(&m, &meas, 0.0).unwrap();
-    for _ in 0..4000 {
-        let out = w.step(&m, &meas, 1.0, 1e-3);
-        assert_eq!(out.fault, None);
-        if let Some((landed, _)) = out.landed {
-            let mut unloaded = meas;
-            unloaded.foot_force_n[landed.index()] = 0.0;
-            let out = w.step(&m, &unloaded, 1.0, 1e-3);
-            assert_eq!(out.fault, None);
-            assert_eq!(w.controller().telemetry().phase, Some(PhaseKind::Double));
-            return w.foot_dz_m;
-        }
-    }
-    panic!("no touchdown");
+    let (m, mut w, meas, landed, _) = walk_to_touchdown(gains);
+    let mut unloaded = meas;
+    unloaded.foot_force_n[landed.index()] = 0.0;
+    let out = w.step(&m, &unloaded, 1.0, 1e-3);
+    assert_eq!(out.fault, None);
+    assert_eq!(w.controller().telemetry().phase, Some(PhaseKind::Double));
+    w.foot_dz_m
 }
 
 #[test]
