@@ -40,16 +40,10 @@ KNOBS = {
     "WALK_B": [10, 20, 30],
     "WALK_UDF": [0.02, 0.05, 0.1],
     "WALK_TOE": [0, 0.05, 0.1, 0.15],
-    "WALK_SOLE_FIX": [0, 0.1, 0.3],
-    "WALK_LIFT": [0, 0.01, 0.02],
-    "WALK_ANKLE_KP": [1, 1, 2, 4],
-    "WALK_ANKLE_KD": [1, 1.5, 2],
-    "WALK_ANKLE_TORQUE": [1, 0.5, 0.2, 0.1, 0.05],
     "WALK_LIMIT": [0.03, 0.015, 0.01],
-    "WALK_FFDC_LAND": [float("nan"), 0, 1e-4],
+    "WALK_FFDC_LAND": [0, 5e-5, 1e-4],
+    "WALK_YAW": ["never", "single", "always"],
 }
-# Flags, each set in half of the trials.
-FLAGS = ["WALK_SOLE_MEASURED", "WALK_TO_FOOTSTEP"]
 # Landing compliance, drawn together, in 60 % of the trials.
 SOFT = {
     "WALK_SOFT": [0.1, 0.2, 0.4, 0.7],
@@ -66,19 +60,6 @@ def draw(rng):
     knobs = {k: rng.choice(v) for k, v in KNOBS.items()}
     if rng.random() < 0.6:
         knobs.update({k: rng.choice(v) for k, v in SOFT.items()})
-        if rng.random() < 0.5:
-            knobs["WALK_SOFT_FF"] = "1"
-        if rng.random() < 0.5:
-            knobs["WALK_SOFT_SHARE"] = rng.choice([0.3, 0.5])
-        if rng.random() < 0.3:
-            knobs["WALK_SOFT_LIFT"] = rng.choice([0.1, 0.2])
-    for f in FLAGS:
-        if rng.random() < 0.5:
-            knobs[f] = "1"
-    if rng.random() < 0.3:
-        knobs["WALK_HOLD_YAW"] = "1"
-        if rng.random() < 0.5:
-            knobs["WALK_HOLD_YAW_DS"] = "1"
     return knobs
 
 

@@ -1,13 +1,12 @@
 //! The whole-body walk ([`WalkLaw`]: the seed's controller with SoT1/SoT2
 //! and the device PD) on the rapier plant, in lockstep in-process (issue 7).
 //!
-//! What holds today at the default gains is the first step: the weight
-//! transfer from the staggered stance, the toe-off and lift-off, one
-//! single support of the nominal duration and the touchdown; and a
-//! one-step walk back to standing. With the stabiliser options on, two
-//! steps land on their footsteps. The walk falls in its second or third
-//! single support (see docs/controller.md, "Whole-body walk"), so the
-//! tests stop at the touchdowns that hold.
+//! At the default gains the exoskeleton walks the nominal ten steps and
+//! stands again, every foot within 1.5 cm of its footstep; with the target
+//! velocity held at 70 % online planning lands all ten steps and time
+//! rescaling falls (the seed's contrast). After slowed steps the final
+//! transfer to rest still falls, so those tests stop 0.1 s after the tenth
+//! landing (see docs/controller.md, "Whole-body walk").
 //!
 //! For retuning: `WALK_LANDINGS=n` runs on to `n` touchdowns,
 //! `WALK_COMPACT=k` prints one line every `k` ticks (forces, CoP, DCM and
@@ -16,11 +15,15 @@
 //! `WALK_UDF`, `WALK_FFDC`, `WALK_FFDC_LEAK`, `WALK_FFDC_LIMIT`, `WALK_TOE`, `WALK_TOE_S`, `WALK_SWING_BLEND`,
 //! `WALK_FDC` (foot damping gain), `WALK_FDC_LEAK`, `WALK_FDC_MARGIN`,
 //! `WALK_LAND`, `WALK_LAND_N`, `WALK_LAND_DEPTH` (landing search), `WALK_TD`,
-//! `WALK_TD_FRACTION` (measured touchdown), `WALK_SOFT=scale`,
+//! `WALK_TD_FRACTION` (measured touchdown), `WALK_FFDC_LAND` (the foot-force
+//! gain at a landing), `WALK_YAW=never|single|always`, `WALK_SOFT=scale`,
 //! `WALK_SOFT_FROM`, `WALK_SOFT_RECOVER` (landing compliance), `WALK_DAMP`,
 //! `WALK_LIMIT`, `WALK_SWING_KP`, ... override the gains of the same
 //! names in [`WalkGains`] (see `run`); `WALK_SWING_SCALE=k` tracks the
-//! swing leg with `k` times the device gains. For diagnosis:
+//! swing leg with `k` times the device gains; `WALK_RATE=level` (with
+//! `WALK_RATE_START`, `WALK_RATE_LENGTH`) injects a slower target rate in
+//! every single support and `WALK_STRATEGY=tr` walks time rescaling. For
+//! diagnosis:
 //! `WALK_GAIT=file.csv` walks another gait (`rehab gait --out`),
 //! `WALK_PATIENT=height,mass,step` another patient on its own gait, and
 //! `WALK_FOOT_HALF_WIDTH=m` widens the plant's foot boxes only (the
