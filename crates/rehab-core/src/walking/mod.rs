@@ -479,6 +479,17 @@ fn left_share(left: &nalgebra::Point3<f64>, right: &nalgebra::Point3<f64>, cop: 
     }
 }
 
+/// How far the phase of `tel` has run, 0 to 1 (its elapsed time over its
+/// elapsed plus remaining time; 1 for a phase of no length).
+fn phase_fraction(tel: &Telemetry) -> f64 {
+    let total = tel.phase_time_s + tel.duration_s;
+    if total > 0.0 {
+        (tel.phase_time_s / total).clamp(0.0, 1.0)
+    } else {
+        1.0
+    }
+}
+
 /// The smoothstep `3 r^2 - 2 r^3` of `r` clipped to `[0, 1]`, and its
 /// derivative in `r` (0 outside).
 pub(crate) fn smoothstep(r: f64) -> [f64; 2] {
@@ -779,7 +790,12 @@ impl WholeBodyWalk {
         }
         .map_err(WalkError::Estimator)?;
         out.estimate = Some(e);
-        let (q, q_dot) = self.swing_leg_on_its_path(model, m);
+        // Eq. (5) reads the swing leg only when the rate is not injected.
+        let (q, q_dot) = if injected_rate.is_finite() {
+            (m.q_rad, m.qd_rad_s)
+        } else {
+            self.swing_leg_on_its_path(model, m)
+        };
         let sensors = Sensors {
             q,
             q_dot,
@@ -1208,24 +1224,12 @@ impl WholeBodyWalk {
             return l.posture_rad;
         };
         let ss = self.controller.cycle().params.single_support_s;
-        let fraction = |elapsed: f64, left: f64| {
-            let total = elapsed + left;
-            if total > 0.0 {
-                elapsed / total
-            } else {
-                1.0
-            }
-        };
         match tel.phase {
             Some(PhaseKind::Single) if ss > 0.0 => p.single(tel.support, tel.tau_s / ss),
-            Some(PhaseKind::Double) => {
-                p.double(tel.support, fraction(tel.phase_time_s, tel.duration_s))
+            Some(PhaseKind::Double) => p.double(tel.support, phase_fraction(tel)),
+            Some(PhaseKind::InitialDouble) => {
+                p.launch(&l.posture_rad, tel.support, phase_fraction(tel))
             }
-            Some(PhaseKind::InitialDouble) => p.launch(
-                &l.posture_rad,
-                tel.support,
-                fraction(tel.phase_time_s, tel.duration_s),
-            ),
             // The final transfer and standing: the standing stance, legs
             // swapped after an odd number of steps (the rear foot is then
             // the other one).
@@ -1286,12 +1290,7 @@ impl WholeBodyWalk {
         };
         let tel = self.controller.telemetry();
         let gain = if tel.phase == Some(PhaseKind::Double) {
-            let total = tel.phase_time_s + tel.duration_s;
-            let r = if total > 0.0 {
-                (tel.phase_time_s / total).clamp(0.0, 1.0)
-            } else {
-                1.0
-            };
+            let r = phase_fraction(tel);
             g.foot_force_gain_landing_m_per_ns
                 + r * (g.foot_force_gain_m_per_ns - g.foot_force_gain_landing_m_per_ns)
         } else {
