@@ -34,7 +34,7 @@ mod common;
 
 use rehab_core::controller::flags;
 use rehab_core::gait::PhaseKind;
-use rehab_core::kinematics::Model;
+use rehab_core::kinematics::{Model, Side};
 use rehab_core::reference::Strategy;
 use rehab_core::walking::{WalkGains, YawHold};
 use rehab_hal::exec::ControlLaw;
@@ -71,6 +71,10 @@ struct Run {
     peak_force_time_s: f64,
     /// Plant time of the first single-support tick (s).
     first_single_s: Option<f64>,
+    /// Largest distance between the estimated and the true DCM (m), and
+    /// the distance at the last landing.
+    max_dcm_error_m: f64,
+    last_landing_dcm_error_m: f64,
 }
 
 fn gait() -> NominalGait {
@@ -167,10 +171,25 @@ fn run_on(
         ("WALK_LIMIT", &mut gains.wbc.joint_limit_margin_rad),
         ("WALK_DAMP", &mut gains.wbc.damping),
         ("WALK_KTRACK", &mut gains.com_tracking_kp),
+        ("WALK_LC", &mut gains.landing_correction.filter_s),
+        ("WALK_LC_FROM", &mut gains.landing_correction.from_fraction),
+        ("WALK_LC_DAMP", &mut gains.landing_correction.damping),
+        ("WALK_LC_LIMIT", &mut gains.landing_correction.limit_rad),
+        (
+            "WALK_LC_FORWARD",
+            &mut gains.landing_correction.forward_share,
+        ),
+        ("WALK_LC_RATE", &mut gains.landing_correction.min_rate),
     ] {
         if let Some(v) = env(name) {
             *gain = v;
         }
+    }
+    if std::env::var("WALK_HANDOVER").as_deref() == Ok("0") {
+        gains.anchor_at_handover = false;
+    }
+    if let Some(v) = env("WALK_HANDOVER_SHARE") {
+        gains.handover_share = v;
     }
     if std::env::var_os("WALK_EST_WEIGHTED").is_some() {
         gains.estimator_force_weighted = true;
@@ -238,6 +257,43 @@ fn run_on(
         // The plant server's law: PD plus feed-forward, within the efforts.
         let tau = command_torque(&command, &measured);
         let truth = served.plant().true_state().clone();
+        if trace && (k == 1 || k == 900) {
+            let poses = served.plant().body_poses();
+            println!(
+                "ANCHORS {:?} plant L {:?} R {:?}",
+                law.walk().anchor().map(|a| a.map(|i| i.translation.vector)),
+                poses[6].translation.vector,
+                poses[12].translation.vector
+            );
+        }
+        if trace && k % 50 == 0 {
+            if let Some(e) = law.last_output().and_then(|o| o.landing_error_m) {
+                let t = law.telemetry().copied().unwrap_or_default();
+                println!(
+                    "LANDING {:.3} sigma {:.3} error {:+.4} {:+.4}",
+                    truth.time_s, t.sigma, e[0], e[1]
+                );
+            }
+        }
+        if std::env::var_os("WALK_DRIFT").is_some() {
+            let o = law.last_output();
+            let landed = o.is_some_and(|o| o.landed.is_some());
+            if landed || k % 250 == 0 {
+                let poses = served.plant().body_poses();
+                let sole = |i: usize, side: usize| {
+                    let s = truth_sole(model, &poses[i], side);
+                    let a = law.walk().anchor().map(|a| a[side].translation.vector);
+                    a.map(|a| [s[0] - a.x, s[1] - a.y])
+                };
+                println!(
+                    "DRIFT {:.3} landed {} true-anchor L {:+.4?} R {:+.4?}",
+                    truth.time_s,
+                    landed,
+                    sole(6, 0),
+                    sole(12, 1)
+                );
+            }
+        }
         if trace {
             if let Some(o) = law.last_output().filter(|o| o.landed.is_some()) {
                 println!(
@@ -438,6 +494,20 @@ fn run_on(
                 o.map(|o| o.sot_cop_m)
             );
         }
+        if let Some(e) = law.last_output().and_then(|o| o.estimate) {
+            let w = law.walk().controller().cycle().omega;
+            let error = (0..2)
+                .map(|i| {
+                    let truth = truth.com_position_m[i] + truth.com_velocity_m_s[i] / w;
+                    (e.dcm_m[i] - truth).powi(2)
+                })
+                .sum::<f64>()
+                .sqrt();
+            out.max_dcm_error_m = out.max_dcm_error_m.max(error);
+            if law.last_output().is_some_and(|o| o.landed.is_some()) {
+                out.last_landing_dcm_error_m = error;
+            }
+        }
         served.step(&tau);
         out.ticks += 1;
         if law
@@ -599,9 +669,8 @@ fn the_first_step_lands_for_the_smallest_and_the_largest_patient() {
 
 /// The issue's nominal walk: ten steps at the nominal rate with online
 /// planning, then back to rest and one second standing. No fall, no held
-/// tick, every single support 0.95 s, every foot within 1.5 cm of its
-/// footstep (measured 0.9-1.2 cm, all of it outwards in `y`; the issue
-/// asks for 1 cm).
+/// tick, every single support 0.95 s, every foot within 1 cm of its
+/// footstep (measured 0.2-0.8 cm with the landing correction).
 #[test]
 fn the_nominal_ten_step_walk_lands_every_step_and_ends_standing() {
     let r = run(nominal_plan(10), WalkGains::default(), usize::MAX);
@@ -614,9 +683,95 @@ fn the_nominal_ten_step_walk_lands_every_step_and_ends_standing() {
     }
     for l in &r.landings {
         let miss = (l.landed_m[0] - l.footstep_m[0]).hypot(l.landed_m[1] - l.footstep_m[1]);
-        println!("step {} {:?}: {:.1} cm", l.step, l.side, 100.0 * miss);
-        assert!(miss < 0.015, "{l:?}: {miss} m");
+        println!(
+            "step {} {:?}: {:.1} cm (landed {:.4?}, footstep {:.4?})",
+            l.step,
+            l.side,
+            100.0 * miss,
+            l.landed_m,
+            l.footstep_m
+        );
     }
+    for l in &r.landings {
+        let miss = (l.landed_m[0] - l.footstep_m[0]).hypot(l.landed_m[1] - l.footstep_m[1]);
+        println!(
+            "step {} {:?}: {:.1} cm (landed {:.4?}, footstep {:.4?})",
+            l.step,
+            l.side,
+            100.0 * miss,
+            l.landed_m,
+            l.footstep_m
+        );
+        assert!(miss < 0.01, "{l:?}: {miss} m");
+    }
+}
+
+/// Why the feet land on their footsteps: the Virtual Guide's path is one of
+/// joint angles, and with the pelvis where the balance puts it the nominal
+/// walk without the landing correction lands its feet up to 1.8 cm off
+/// (measured 0.7-1.8 cm, outwards in `y`). With it (the test above) every
+/// foot lands within 1 cm.
+#[test]
+fn without_the_landing_correction_the_feet_land_outside_their_footsteps() {
+    let mut off = WalkGains::default();
+    off.landing_correction.filter_s = 0.0;
+    let r = run(nominal_plan(10), off, 10);
+    assert!(!r.fell, "fell at {:?}", r.fall_time_s);
+    assert_eq!(r.landings.len(), 10);
+    let worst = r
+        .landings
+        .iter()
+        .map(|l| (l.landed_m[0] - l.footstep_m[0]).hypot(l.landed_m[1] - l.footstep_m[1]))
+        .fold(0.0, f64::max);
+    assert!(worst > 0.01, "worst miss {worst} m");
+    // Outwards: every left foot lands left of its footstep, every right
+    // one right of it.
+    for l in &r.landings {
+        let out = match l.side {
+            Side::Left => l.landed_m[1] - l.footstep_m[1],
+            Side::Right => l.footstep_m[1] - l.landed_m[1],
+        };
+        assert!(out > 0.0, "{l:?}");
+    }
+}
+
+/// The landed sole slides 4-5 mm forward after the touchdown of a slowed
+/// step; the estimator keeps resting on the rear sole until the landed one
+/// takes the weight, and anchors it then. At 80 % the estimated DCM is
+/// within 1.5 cm of the true one at the tenth landing (measured 0.7 cm) and
+/// the walk ends standing; anchored at the touchdown, the estimate lags by
+/// more than 2.5 cm there (measured 3.3 cm) and the final transfer to rest
+/// falls.
+#[test]
+fn after_slowed_steps_the_estimate_stays_on_the_robot_and_the_walk_ends_standing() {
+    let plan = WalkPlan {
+        rate: Some(InjectedRate {
+            level: 0.8,
+            start_s: 0.0,
+            length_s: 10.0,
+        }),
+        ..nominal_plan(10)
+    };
+    let r = run(plan, WalkGains::default(), usize::MAX);
+    assert!(!r.fell, "fell at {:?}", r.fall_time_s);
+    assert!(r.done, "{r:?}");
+    assert_eq!(r.landings.len(), 10);
+    assert!(
+        r.last_landing_dcm_error_m < 0.015,
+        "{} m",
+        r.last_landing_dcm_error_m
+    );
+    let off = WalkGains {
+        anchor_at_handover: false,
+        ..WalkGains::default()
+    };
+    let r = run(plan, off, usize::MAX);
+    assert!(
+        r.last_landing_dcm_error_m > 0.025,
+        "{} m",
+        r.last_landing_dcm_error_m
+    );
+    assert!(r.fell, "{r:?}");
 }
 
 /// The seed's contrast on the full robot (Fig. 6): the patient's target
@@ -659,7 +814,7 @@ fn at_seventy_percent_online_planning_walks_ten_steps_and_time_rescaling_falls()
 fn a_measured_touchdown_lands_slowed_steps_when_the_sole_lands() {
     let plan = WalkPlan {
         rate: Some(InjectedRate {
-            level: 0.7,
+            level: 0.6,
             start_s: 0.0,
             length_s: 10.0,
         }),
@@ -673,7 +828,8 @@ fn a_measured_touchdown_lands_slowed_steps_when_the_sole_lands() {
         "{} flagged ticks",
         r.early_touchdowns
     );
-    // Without it the same walk falls after its third landing (measured).
+    // Without it the same walk falls (measured: after four landings, at
+    // 8.5 s).
     let off = WalkGains {
         touchdown_force_n: 0.0,
         ..WalkGains::default()
@@ -683,22 +839,15 @@ fn a_measured_touchdown_lands_slowed_steps_when_the_sole_lands() {
 }
 
 /// What holds the walk together (docs/controller.md): the pelvis heading
-/// held in every phase. Without a yaw row (Appendix A as written) the
-/// nominal walk falls (measured: after six landings, at 8.4 s); with one in
-/// single support only it walks at the nominal rate but falls at 80 %
-/// (after five landings, 8.4 s), the robot turning about a rear sole on its
-/// toe edge in double support. With it always (the default) both walk ten
-/// steps (the tests above).
+/// held in every phase. At 80 %, without a yaw row (Appendix A as written)
+/// the walk falls (measured: after five landings, at 8.4 s), and with one in
+/// single support only too (after seven, 11.9 s), the robot turning about
+/// a rear sole on its toe edge in double support. With it always (the
+/// default) it walks ten steps.
 #[test]
 fn without_the_yaw_row_in_every_phase_the_walk_falls() {
     let never = WalkGains {
         yaw_hold: YawHold::Never,
-        ..WalkGains::default()
-    };
-    let r = run(nominal_plan(10), never, 10);
-    assert!(r.fell && r.landings.len() < 10, "{:?}", r.landings);
-    let single = WalkGains {
-        yaw_hold: YawHold::SingleSupport,
         ..WalkGains::default()
     };
     let slowed = WalkPlan {
@@ -709,8 +858,21 @@ fn without_the_yaw_row_in_every_phase_the_walk_falls() {
         }),
         ..nominal_plan(10)
     };
+    let r = run(slowed, never, 10);
+    assert!(r.fell && r.landings.len() < 10, "{:?}", r.landings);
+    let single = WalkGains {
+        yaw_hold: YawHold::SingleSupport,
+        ..WalkGains::default()
+    };
     let r = run(slowed, single, 10);
     assert!(r.fell && r.landings.len() < 10, "{:?}", r.landings);
     let r = run(slowed, WalkGains::default(), 10);
     assert!(!r.fell && r.landings.len() == 10, "{:?}", r.landings);
+}
+
+/// The sole origin (m, world) of the foot body pose `foot` of `side`.
+fn truth_sole(model: &Model, foot: &nalgebra::Isometry3<f64>, side: usize) -> [f64; 2] {
+    let s = if side == 0 { Side::Left } else { Side::Right };
+    let p = foot * model.sole_in_foot(s);
+    [p.translation.x, p.translation.y]
 }

@@ -100,11 +100,13 @@
 //! controller's ([`crate::controller::ControllerParams`]).
 
 mod damping;
+mod landing;
 mod posture;
 #[cfg(test)]
 mod tests;
 
 pub use damping::{FootDamping, FootDampingGains};
+pub use landing::{LandingCorrection, LandingCorrectionGains};
 pub use posture::{PostureError, PostureSchedule, MAX_POSTURE_SAMPLES};
 
 use core::fmt;
@@ -205,6 +207,22 @@ pub struct WalkGains {
     /// Which phases hold the pelvis heading with a yaw row at level 2 of
     /// the stacks (Appendix A lists roll and pitch only).
     pub yaw_hold: YawHold,
+    /// After a touchdown the estimator rests on the sole that carried the
+    /// step (turned about its toe as it rises on it) until the landed sole
+    /// carries [`Self::handover_share`] of the weight or the rear one lifts
+    /// off; the landed sole is then anchored again where the kinematics
+    /// put it, and carries the estimate. On rapier a landed sole slides 4-5
+    /// mm forward in the 0.25 s after the touchdown of a slowed step;
+    /// anchored at the touchdown, the estimate drifted that much back each
+    /// step. Off: the estimate rests on the landed sole from the
+    /// touchdown.
+    pub anchor_at_handover: bool,
+    /// Share of the measured weight (0.5 to 1) on the landed sole at which
+    /// it takes the estimate over from the rear one.
+    pub handover_share: f64,
+    /// Landing correction of the swing leg onto the footstep
+    /// ([`LandingCorrection`]).
+    pub landing_correction: LandingCorrectionGains,
     /// Stack-of-tasks gains.
     pub wbc: WbcGains,
 }
@@ -255,6 +273,9 @@ impl Default for WalkGains {
             estimator_contact_n: 0.0,
             estimator_force_weighted: false,
             yaw_hold: YawHold::Always,
+            anchor_at_handover: true,
+            handover_share: 0.6,
+            landing_correction: LandingCorrectionGains::default(),
             wbc: WbcGains {
                 damping: 0.01,
                 joint_limit_margin_rad: 0.015,
@@ -364,6 +385,10 @@ pub struct WalkOutput {
     /// it is laid flat (m, world): how far the reference foot was from the
     /// ground and from the measured one.
     pub landed_reference_m: Option<[f64; 3]>,
+    /// In single support, the predicted landing error of the swing sole
+    /// (m, world `x`, `y`: footstep minus prediction, see
+    /// [`LandingCorrection`]).
+    pub landing_error_m: Option<[f64; 2]>,
     /// Why the tick held its targets, if it did.
     pub fault: Option<WalkError>,
 }
@@ -415,6 +440,11 @@ pub struct WholeBodyWalk {
     /// The sole searching for the ground after its touchdown, and how far
     /// its target has sunk (m).
     landing: Option<(Side, f64)>,
+    /// The swing leg's landing correction.
+    landing_correction: LandingCorrection,
+    /// In a double support after a touchdown, the sole the estimate rests
+    /// on ([`WalkGains::anchor_at_handover`]).
+    carrier: Option<Side>,
     /// The controller's inputs of the last tick.
     sensors: Sensors,
 }
@@ -522,6 +552,39 @@ fn on_toes(flat: &Isometry3<f64>, toe_x_m: f64, pitch: f64, rate: f64) -> FootRe
     }
 }
 
+/// The pose of the sole of `side` anchored flat at `anchor` (world) but
+/// turned heel up about its toe edge `x = toe_x_m` (sole frame) by the
+/// pitch the IMU and the joints measure: the toe stays where the anchor
+/// put it. `None` if the IMU quaternion or the kinematics are not
+/// usable.
+fn pivoted_on_toe(
+    model: &Model,
+    m: &BalanceMeasurement,
+    anchor: &Isometry3<f64>,
+    side: Side,
+    toe_x_m: f64,
+) -> Option<Isometry3<f64>> {
+    let [w, x, y, z] = m.imu_quaternion_wxyz;
+    let q = nalgebra::Quaternion::new(w, x, y, z);
+    if !(q.norm() > 1e-6 && q.coords.iter().all(|c| c.is_finite())) {
+        return None;
+    }
+    let pelvis =
+        Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_quaternion(q));
+    let kin = model.forward(&pelvis, &m.q_rad).ok()?;
+    // Only the heel-up pitch relative to the anchor: the toe edge stays on
+    // the ground along the anchor's `y`.
+    let (_, pitch, _) = (anchor.rotation.inverse() * kin.foot_pose(side).rotation).euler_angles();
+    let turn = anchor.rotation * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), pitch);
+    let toe = Vector3::new(toe_x_m, 0.0, 0.0);
+    let toe_world = anchor * nalgebra::Point3::from(toe);
+    let origin = toe_world.coords - turn * toe;
+    origin
+        .iter()
+        .all(|v| v.is_finite())
+        .then(|| Isometry3::from_parts(Translation3::from(origin), turn))
+}
+
 /// `sole` laid flat on the ground `z = ground_z_m`, its heading kept.
 fn flat(sole: &Isometry3<f64>, ground_z_m: f64) -> Isometry3<f64> {
     let x = sole.rotation * Vector3::x();
@@ -600,6 +663,8 @@ impl WholeBodyWalk {
             swing_offset_rad: [0.0; LEG_JOINTS],
             foot_damping: FootDamping::default(),
             landing: None,
+            landing_correction: LandingCorrection::default(),
+            carrier: None,
             sensors: Sensors::default(),
         })
     }
@@ -726,6 +791,7 @@ impl WholeBodyWalk {
         self.filtered_cop_m = None;
         self.foot_dz_m = 0.0;
         self.toe_off = None;
+        self.carrier = None;
         self.swing_offset_rad = [0.0; LEG_JOINTS];
         self.foot_damping = FootDamping::default();
         self.landing = None;
@@ -752,6 +818,7 @@ impl WholeBodyWalk {
             sot_cop_m: [0.0; 2],
             landed: None,
             landed_reference_m: None,
+            landing_error_m: None,
             fault: None,
         };
         if let Err(e) = self.try_step(model, m, injected_rate, dt_s, &mut out) {
@@ -777,19 +844,47 @@ impl WholeBodyWalk {
             return Err(WalkError::NotStarted);
         };
         let omega = self.controller.cycle().omega;
-        let contact = loaded_contact(
-            contact_of(self.swing, self.toe_off),
-            &m.foot_force_n,
-            self.gains.estimator_contact_n,
-        );
+        let planned = match self.carrier {
+            Some(c) if self.swing.is_none() => Contact::Only(c),
+            _ => contact_of(self.swing, self.toe_off),
+        };
+        let contact = loaded_contact(planned, &m.foot_force_n, self.gains.estimator_contact_n);
+        // The rear sole carries the estimate while it rises on its toe.
+        let mut estimator = l.estimator;
+        if let (Some(rear), Contact::Only(s)) = (self.carrier, contact) {
+            if s == rear && self.swing.is_none() && self.toe_off == Some(rear) {
+                let toe_x = self.controller.cycle().params.foot.max[0];
+                if let Some(anchor) = l.estimator.anchor().get(rear.index()) {
+                    if let Some(pivoted) = pivoted_on_toe(model, m, anchor, rear, toe_x) {
+                        estimator
+                            .set_anchor(rear, pivoted)
+                            .map_err(WalkError::Estimator)?;
+                    }
+                }
+            }
+        }
         let e = match (contact, force_share(&m.foot_force_n)) {
             (Contact::Both, Some(left)) if self.gains.estimator_force_weighted => {
-                l.estimator.estimate_weighted(model, m, omega, left)
+                estimator.estimate_weighted(model, m, omega, left)
             }
-            _ => l.estimator.estimate_on(model, m, omega, contact),
+            _ => estimator.estimate_on(model, m, omega, contact),
         }
         .map_err(WalkError::Estimator)?;
         out.estimate = Some(e);
+        // Handover: the landed sole, settled and loaded, carries the
+        // estimate from here, anchored where the kinematics put it.
+        if let (Some(c), None) = (self.carrier, self.swing) {
+            let landed = other(c);
+            let share = force_share(&m.foot_force_n).map(|left| match landed {
+                Side::Left => left,
+                Side::Right => 1.0 - left,
+            });
+            if share.is_some_and(|s| s >= self.gains.handover_share) {
+                self.reanchor(model, m, &e, &mut l, landed)?;
+                self.latched = Some(l);
+                self.carrier = None;
+            }
+        }
         // Eq. (5) reads the swing leg only when the rate is not injected.
         let (q, q_dot) = if injected_rate.is_finite() {
             (m.q_rad, m.qd_rad_s)
@@ -833,12 +928,21 @@ impl WholeBodyWalk {
                 *a = flat(reference.foot_pose(landed), l.ground_z_m);
             }
             out.landed = Some((landed, [sole.translation.x, sole.translation.y]));
+            self.carrier = self.gains.anchor_at_handover.then_some(other(landed));
             self.landing = (self.gains.landing_search_m_s > 0.0).then_some((landed, 0.0));
         }
         // The phase and the anchors are the plant's facts: kept even if the
         // stack fails below (a landing is counted once).
         self.latched = Some(l);
         let lifted_off = swing.is_some() && self.swing != swing;
+        if let Some(lifting) = swing.filter(|_| lifted_off) {
+            // Lifting off before the handover: the landed sole takes the
+            // estimate now.
+            if self.carrier.take() == Some(lifting) {
+                self.reanchor(model, m, &e, &mut l, other(lifting))?;
+                self.latched = Some(l);
+            }
+        }
         self.swing = swing;
 
         let toe = self.toe_off_of(&tel);
@@ -898,6 +1002,43 @@ impl WholeBodyWalk {
             self.swing_offset_rad = core::array::from_fn(|j| {
                 leg.get(j).copied().unwrap_or(0.0) - p0.get(j).copied().unwrap_or(0.0)
             });
+            self.landing_correction.reset();
+        }
+        if tel.planned_rate < g.landing_correction.min_rate {
+            self.landing_correction.reset();
+        } else if let Some(s) = swing {
+            let footstep = self.controller.schedule().footsteps().get(tel.step + 1);
+            let support = other(s);
+            let weight = if tel.path_length > 0.0 {
+                g.landing_correction.weight(tel.sigma / tel.path_length)[0]
+            } else {
+                1.0
+            };
+            let sole = l.estimator.anchor().get(support.index());
+            if let (Some(footstep), Some(posture), Some(sole)) =
+                (footstep, self.posture.as_ref(), sole)
+            {
+                let fraction = if tel.path_length > 0.0 {
+                    tel.sigma / tel.path_length
+                } else {
+                    1.0
+                };
+                self.landing_correction
+                    .update(
+                        model,
+                        &g.landing_correction,
+                        &m.q_rad,
+                        &posture.single(support, fraction),
+                        &posture.single(support, 1.0),
+                        s,
+                        weight,
+                        sole,
+                        *footstep,
+                        dt_s,
+                    )
+                    .map_err(|k| WalkError::Estimator(EstimatorError::Kinematics(k)))?;
+                out.landing_error_m = Some(self.landing_correction.error_m());
+            }
         }
         let (swing_q, swing_qd) = match swing {
             Some(s) => {
@@ -918,11 +1059,23 @@ impl WholeBodyWalk {
                     t.get(j).copied().unwrap_or(0.0) * tel.planned_velocity
                         + fade_rate * self.swing_offset_rad.get(j).copied().unwrap_or(0.0)
                 });
-                if s == Side::Right {
+                let (mut p, mut v) = if s == Side::Right {
                     (mirror_leg(&p), mirror_leg(&v))
                 } else {
                     (p, v)
+                };
+                // The landing correction, faded in along the path.
+                let length = tel.path_length;
+                if length > 0.0 {
+                    let [w, dw] = g.landing_correction.weight(tel.sigma / length);
+                    let rate = dw * tel.planned_velocity / length;
+                    let dq = self.landing_correction.delta_rad();
+                    for ((pj, vj), d) in p.iter_mut().zip(v.iter_mut()).zip(dq.iter()) {
+                        *pj += w * d;
+                        *vj += rate * d;
+                    }
                 }
+                (p, v)
             }
             None => ([0.0; LEG_JOINTS], [0.0; LEG_JOINTS]),
         };
@@ -1056,6 +1209,25 @@ impl WholeBodyWalk {
             }
         }
         Ok(())
+    }
+
+    /// Anchors the estimator's `side` sole flat where the estimate `e` and
+    /// the joints put it ([`WalkGains::anchor_at_handover`]).
+    fn reanchor(
+        &self,
+        model: &Model,
+        m: &BalanceMeasurement,
+        e: &FloatingBaseEstimate,
+        l: &mut Latched,
+        side: Side,
+    ) -> Result<(), WalkError> {
+        let measured = model
+            .forward(&e.pelvis, &m.q_rad)
+            .map_err(|k| WalkError::Estimator(EstimatorError::Kinematics(k)))?;
+        let sole = flat(measured.foot_pose(side), l.ground_z_m);
+        l.estimator
+            .set_anchor(side, sole)
+            .map_err(WalkError::Estimator)
     }
 
     /// The measured joints as Eq. (5) must read them. The drives track the
