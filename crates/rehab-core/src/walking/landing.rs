@@ -1,34 +1,44 @@
-//! Landing correction of the swing leg: the Virtual Guide's path `P(sigma)`
-//! (Eqs. 3-5) is a path of joint angles, so where it puts the foot depends
-//! on where the pelvis is. The stacks of tasks move the pelvis to balance
-//! (Eq. 7, Appendix A), and on the rapier plant the nominal path then
-//! landed every foot 1.4 cm outside its gait's sole (the footsteps of the
-//! schedule lie 3 mm outside those).
+//! Landing correction of the swing leg (m, rad). The Virtual Guide's path
+//! `P(sigma)` (Eqs. 3-5) is a path of joint angles, so where it puts the
+//! foot depends on where the support leg holds the pelvis, and the stacks
+//! of tasks move the pelvis to balance (Eq. 7, Appendix A). On the rapier
+//! plant the nominal path landed every foot 0.7-1.8 cm outside its
+//! footstep.
 //!
-//! Each single-support tick the correction predicts the landing: the
-//! forward kinematics of the measured support leg and estimated pelvis
-//! with the swing leg at the end of its path `P(L)` plus the correction
-//! `dq` (rad). The error `e` (m, world `x`, `y`) to the schedule's
-//! footstep is mapped onto the swing leg's six joints by damped least
-//! squares on the sole Jacobian `J` (6 x 6: the sole's position with its
-//! height and orientation held), and `dq` follows it through a first-order
-//! filter of time constant `filter_s`:
+//! Each single-support tick the correction predicts the landing, in the
+//! support sole's frame `S` (anchored flat at `s`, world):
+//!
+//! ```text
+//! p = s * ( r(q_measured) + r(q_nominal(1)) - r(q_nominal(sigma / L)) ) + (1 - w) J dq
+//! ```
+//!
+//! with `r(q)` the swing sole's position relative to the support sole for
+//! the joints `q` (forward kinematics), `q_nominal(f)` the nominal gait's
+//! joints at the fraction `f` of its single support ([`super::PostureSchedule`]):
+//! where the measured legs put the swing sole now, plus what the nominal
+//! legs still do until the touchdown. `J` is the swing sole's Jacobian in
+//! the swing leg's joints (world), `dq` the correction (rad), `w` its
+//! fade-in. The lateral part of the error `e = footstep - p` (the forward
+//! part times `forward_share`) is mapped onto the six swing joints by damped
+//! least squares, the sole's height and orientation held, and `dq`
+//! follows through a first-order filter of time constant `filter_s`:
 //!
 //! ```text
 //! dq <- dq + dt / (filter_s + dt) * J^T (J J^T + lambda^2 I)^-1 [e_x, e_y, 0, 0, 0, 0]
 //! ```
 //!
 //! clamped to `limit_rad` per joint. The swing targets get `w(sigma) dq`,
-//! with `w` a smoothstep from 0 at `from_fraction` of the path to 1 at its
-//! end: the lift-off is the nominal one (a correction from the lift-off
-//! tipped the robot), the touchdown lands on the footstep.
+//! `w` a smoothstep from 0 at `from_fraction` of the path to 1 at its end:
+//! the lift-off stays the nominal one.
 //!
 //! | gain | default | effect |
 //! |---|---|---|
-//! | `filter_s` | 0.05 s | How fast `dq` follows the predicted error; 0 turns the correction off. |
-//! | `from_fraction` | 0.3 | Where along the path the correction starts to fade in. |
+//! | `filter_s` | 0.1 s | How fast `dq` follows the predicted error; 0 turns the correction off. 0.05-0.2 s land the nominal walk within 0.8 cm. |
+//! | `from_fraction` | 0.5 | Where along the path the correction fades in; 0.4-0.6 land within 0.8 cm, 0.3 fell in the final transfer. |
+//! | `forward_share` | 0 | Share of the forward error corrected. The forward prediction swings by +-10 cm through the swing (the swing leg lags the nominal timing) and, corrected, the walk fell in its second step; the feet land within 0.5 cm forward without it. |
 //! | `damping` | 0.02 | `lambda` of the least squares (the leg is nearly straight at touchdown). |
 //! | `limit_rad` | 0.1 rad | Bound of `dq` per joint. |
+//! | `min_rate` | 0.95 | The correction runs only in steps planned at least at this rate; slower, the nominal remaining motion is not the one the pelvis makes (the prediction missed by 1.5 cm at 60 %) and, corrected, the slowed walks fell. |
 
 use nalgebra::{Isometry3, SMatrix, SVector};
 
@@ -186,11 +196,187 @@ impl LandingCorrection {
         if !(step.iter().all(|s| s.is_finite()) && error.iter().all(|e| e.is_finite())) {
             return Ok(());
         }
-        let alpha = (dt_s / (gains.filter_s + dt_s)).clamp(0.0, 1.0);
+        let alpha = dt_s / (gains.filter_s + dt_s);
+        if !(alpha.is_finite() && alpha > 0.0) {
+            return Ok(());
+        }
+        let alpha = alpha.min(1.0);
         for (d, s) in self.delta_rad.iter_mut().zip(step.iter()) {
             *d = (*d + alpha * s).clamp(-gains.limit_rad, gains.limit_rad);
         }
         self.error_m = error;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+mod tests {
+    use super::*;
+    use crate::kinematics::fixture::model;
+
+    /// The swing sole of `q` in the world, the support sole laid at
+    /// `sole`.
+    fn swing_sole(m: &Model, q: &[f64; JOINT_COUNT], sole: &Isometry3<f64>) -> [f64; 2] {
+        let kin = m.forward(&Isometry3::identity(), q).unwrap();
+        let rel = kin.foot_pose(Side::Right).inverse() * kin.foot_pose(Side::Left);
+        let p = sole * nalgebra::Point3::from(rel.translation.vector);
+        [p.x, p.y]
+    }
+
+    fn with_delta(q: &[f64; JOINT_COUNT], c: &LandingCorrection) -> [f64; JOINT_COUNT] {
+        let mut q = *q;
+        for (j, d) in c.delta_rad().iter().enumerate() {
+            q[Side::Left.first_joint() + j] += d;
+        }
+        q
+    }
+
+    #[test]
+    fn the_correction_moves_the_swing_sole_sideways_onto_its_footstep() {
+        let m = model();
+        let q = m.standing_posture(0.01, 0.04).unwrap();
+        let sole = Isometry3::translation(0.1, -0.09, 0.0);
+        let start = swing_sole(&m, &q, &sole);
+        // The footstep 1 cm further out and 1 cm further forward.
+        let footstep = [start[0] + 0.01, start[1] + 0.01];
+        let gains = LandingCorrectionGains::default();
+        let mut c = LandingCorrection::default();
+        for _ in 0..2000 {
+            // The measured leg follows the correction at once (w = 1).
+            let measured = with_delta(&q, &c);
+            c.update(
+                &m,
+                &gains,
+                &measured,
+                &q,
+                &q,
+                Side::Left,
+                1.0,
+                &sole,
+                footstep,
+                1e-3,
+            )
+            .unwrap();
+        }
+        let end = swing_sole(&m, &with_delta(&q, &c), &sole);
+        assert!((end[1] - footstep[1]).abs() < 5e-4, "{end:?} {footstep:?}");
+        // Forward share 0: the sole does not chase the forward error.
+        assert!((end[0] - start[0]).abs() < 2e-3, "{end:?} {start:?}");
+        assert!(c.error_m()[1].abs() < 5e-4);
+        assert!(c.delta_rad().iter().all(|d| d.abs() <= gains.limit_rad));
+    }
+
+    #[test]
+    fn the_part_of_the_correction_not_yet_applied_counts_in_the_prediction() {
+        let m = model();
+        let q = m.standing_posture(0.01, 0.04).unwrap();
+        let sole = Isometry3::translation(0.1, -0.09, 0.0);
+        let start = swing_sole(&m, &q, &sole);
+        let footstep = [start[0], start[1] + 0.01];
+        let gains = LandingCorrectionGains::default();
+        let mut c = LandingCorrection::default();
+        // w = 0: the measured leg never moves, the correction settles on
+        // what the full weight will need instead of winding up.
+        for _ in 0..2000 {
+            c.update(
+                &m,
+                &gains,
+                &q,
+                &q,
+                &q,
+                Side::Left,
+                0.0,
+                &sole,
+                footstep,
+                1e-3,
+            )
+            .unwrap();
+        }
+        let end = swing_sole(&m, &with_delta(&q, &c), &sole);
+        assert!((end[1] - footstep[1]).abs() < 5e-4, "{end:?} {footstep:?}");
+    }
+
+    #[test]
+    fn off_or_fed_nonsense_the_correction_stays_finite_and_does_not_panic() {
+        let m = model();
+        let q = m.standing_posture(0.01, 0.04).unwrap();
+        let sole = Isometry3::translation(0.1, -0.09, 0.0);
+        let off = LandingCorrectionGains {
+            filter_s: 0.0,
+            ..LandingCorrectionGains::default()
+        };
+        let mut c = LandingCorrection::default();
+        c.update(
+            &m,
+            &off,
+            &q,
+            &q,
+            &q,
+            Side::Left,
+            1.0,
+            &sole,
+            [1.0, 1.0],
+            1e-3,
+        )
+        .unwrap();
+        assert_eq!(c.delta_rad(), &[0.0; LEG_JOINTS]);
+        let gains = LandingCorrectionGains::default();
+        let mut bad = q;
+        bad[3] = f64::NAN;
+        let _ = c.update(
+            &m,
+            &gains,
+            &bad,
+            &q,
+            &q,
+            Side::Left,
+            1.0,
+            &sole,
+            [0.3, 0.1],
+            1e-3,
+        );
+        let _ = c.update(
+            &m,
+            &gains,
+            &q,
+            &q,
+            &q,
+            Side::Left,
+            1.0,
+            &sole,
+            [f64::NAN, 0.1],
+            1e-3,
+        );
+        let _ = c.update(
+            &m,
+            &gains,
+            &q,
+            &q,
+            &q,
+            Side::Left,
+            1.0,
+            &sole,
+            [1e9, -1e9],
+            f64::INFINITY,
+        );
+        assert!(c
+            .delta_rad()
+            .iter()
+            .all(|d| d.is_finite() && d.abs() <= gains.limit_rad));
+    }
+
+    #[test]
+    fn the_fade_in_runs_from_its_start_fraction_to_the_end_of_the_path() {
+        let g = LandingCorrectionGains::default();
+        assert_eq!(g.weight(0.0), [0.0, 0.0]);
+        assert_eq!(g.weight(g.from_fraction), [0.0, 0.0]);
+        assert_eq!(g.weight(1.0)[0], 1.0);
+        let mut last = 0.0;
+        for k in 0..=100 {
+            let [w, dw] = g.weight(k as f64 / 100.0);
+            assert!(w >= last && dw >= 0.0);
+            last = w;
+        }
     }
 }

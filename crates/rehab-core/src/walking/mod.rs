@@ -635,10 +635,17 @@ impl WholeBodyWalk {
             gains.touchdown_force_n,
             gains.touchdown_min_fraction,
             gains.estimator_contact_n,
+            gains.landing_correction.filter_s,
+            gains.landing_correction.from_fraction,
+            gains.landing_correction.damping,
+            gains.landing_correction.limit_rad,
+            gains.landing_correction.forward_share,
+            gains.landing_correction.min_rate,
         ]
         .iter()
         .all(|g| g.is_finite() && *g >= 0.0)
-            && gains.com_admittance_limit_m_s2 >= 0.0;
+            && gains.com_admittance_limit_m_s2 >= 0.0
+            && (0.5..=1.0).contains(&gains.handover_share);
         if !ok {
             return Err(WalkError::InvalidGains);
         }

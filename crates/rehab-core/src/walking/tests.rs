@@ -446,3 +446,68 @@ fn a_swing_leg_on_its_set_point_reads_as_on_the_path() {
         meas.q_rad[stance..stance + LEG_JOINTS]
     );
 }
+
+#[test]
+fn landing_correction_and_handover_gains_that_are_not_gains_are_refused() {
+    let cycle = periodic_cycle(&GaitParams::default()).unwrap();
+    let samples = swing();
+    let dt = cycle.params.single_support_s / 95.0;
+    let bad_gains = [
+        WalkGains {
+            handover_share: 0.4,
+            ..WalkGains::default()
+        },
+        WalkGains {
+            handover_share: f64::NAN,
+            ..WalkGains::default()
+        },
+        WalkGains {
+            landing_correction: LandingCorrectionGains {
+                filter_s: f64::NAN,
+                ..LandingCorrectionGains::default()
+            },
+            ..WalkGains::default()
+        },
+        WalkGains {
+            landing_correction: LandingCorrectionGains {
+                limit_rad: -0.1,
+                ..LandingCorrectionGains::default()
+            },
+            ..WalkGains::default()
+        },
+    ];
+    for gains in bad_gains {
+        let controller =
+            Controller::new(&cycle, 2, &samples, dt, ControllerParams::default()).unwrap();
+        assert_eq!(
+            WholeBodyWalk::new(gains, controller, [0.0; JOINT_COUNT]).err(),
+            Some(WalkError::InvalidGains),
+            "{gains:?}"
+        );
+    }
+}
+
+#[test]
+fn a_rear_sole_rising_on_its_toe_keeps_its_toe_on_the_anchor() {
+    let m = model();
+    let (_, mut meas) = walk(&m);
+    let toe_x = 0.2275;
+    let anchor = Isometry3::from_parts(
+        Translation3::new(0.3, 0.08, 0.0),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.1),
+    );
+    for pitch in [0.0, 0.05, 0.1] {
+        // The pelvis pitched back by `pitch`: the soles turn heel up.
+        let imu = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), pitch);
+        meas.imu_quaternion_wxyz = [imu.w, imu.i, imu.j, imu.k];
+        let p = pivoted_on_toe(&m, &meas, &anchor, Side::Left, toe_x).unwrap();
+        let toe = nalgebra::Point3::new(toe_x, 0.0, 0.0);
+        assert!(((p * toe) - (anchor * toe)).norm() < 1e-12, "{pitch}");
+        // Turned about the anchor's own y axis only: its heading is kept.
+        let x = p.rotation * Vector3::x();
+        let heading = anchor.rotation * Vector3::x();
+        assert!((x.y.atan2(x.x) - heading.y.atan2(heading.x)).abs() < 1e-9);
+    }
+    meas.imu_quaternion_wxyz = [0.0; 4];
+    assert!(pivoted_on_toe(&m, &meas, &anchor, Side::Left, toe_x).is_none());
+}
