@@ -624,7 +624,11 @@ fn claim_cells(c: &Claims<'_>) -> [String; 5] {
             level_text(boundary(c.map, StrategyArg::Op, 0.3))
         ),
         format!(
-            "{} ({})",
+            "{} after the first step, {} at most ({})",
+            c.tr60
+                .steps
+                .first()
+                .map_or("no step".to_string(), |s| cm(s.end_state_error)),
             cm(c.tr60
                 .steps
                 .iter()
@@ -695,14 +699,23 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
     let _ = writeln!(
         md,
         "The same protocols on the full-body plant (`--plant rapier`), 10 steps each, from the nominal gait's \
-         staggered stance. The walk lands the nominal ten steps and stands again. With the target \
-         velocity held at 70-90 % through every single support, online planning lands all ten steps and \
-         time rescaling falls before its tenth (`crates/rehab-sim/tests/full_body_walk.rs`); but after \
-         slowed steps the final transfer to rest falls, and a map cell counts the whole walk, final \
-         transfer included, so slowed cells read `F` for both strategies. The patient-driven walk falls \
-         in its second or third step: Eq. (5) reads the shaking of a whole robot's swing leg as the \
-         patient. `docs/controller.md` (\"Whole-body walk\") has the measurements and the known \
-         limits. These rows are what the plant shows, not a tuning of it.\n"
+         staggered stance. The walk lands the nominal ten steps within 1 cm of their footsteps and stands \
+         again. With the target velocity held through every whole single support, online planning walks \
+         the ten steps and stands again at 90, 80 and 60 % (at 70 % it lands ten and falls in the final \
+         transfer to rest), and time rescaling falls at 70 % and below \
+         (`crates/rehab-sim/tests/full_body_walk.rs`). The map's drops are partial: the rate is `level` \
+         for the first `length` seconds of each single support and nominal after. There time rescaling \
+         is the sturdier one on this plant, the reverse of the seed: after a drop, online planning \
+         re-plans the rest of the step at the nominal rate, a shorter remaining time from a CoM that the \
+         drop held back, and this robot does not walk steps faster than its nominal gait (a target rate \
+         of 120 % held over every step falls after four landings, 110 % after nine); time rescaling \
+         only stretches its \
+         reference. The patient-driven walk falls in its second step: with the patient model's gain of \
+         1000 N m s/rad against the guide's damping along the path (`T^T Kd T`, 80-210 N m s/rad), \
+         each tick's Eq. (5) reading over-corrects the last and the target rate swings between its \
+         bounds (0.3 and 2) at about 20 Hz; gains of 100-300 read smoothly but the walk still falls in \
+         its second to fourth step. `docs/controller.md` (\"Whole-body walk\") has the measurements \
+         and the known limits. These rows are what the plant shows, not a tuning of it.\n"
     );
     md.push_str("| walk | steps completed | fall | max reference CoP excess | max end-state error | single-support durations (s) |\n|---|---|---|---|---|---|\n");
     md.push_str(&walk_row("OP, nominal", &nominal));

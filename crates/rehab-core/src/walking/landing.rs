@@ -37,7 +37,7 @@
 //! | `from_fraction` | 0.5 | Where along the path the correction fades in; 0.4-0.6 land within 0.8 cm, 0.3 fell in the final transfer. |
 //! | `forward_share` | 0 | Share of the forward error corrected. The forward prediction swings by +-10 cm through the swing (the swing leg lags the nominal timing) and, corrected, the walk fell in its second step; the feet land within 0.5 cm forward without it. |
 //! | `damping` | 0.02 | `lambda` of the least squares (the leg is nearly straight at touchdown). |
-//! | `limit_rad` | 0.1 rad | Bound of `dq` per joint. |
+//! | `limit_rad` | 0.03 rad | Bound of `dq` per joint. The committed patient needs about 0.016 rad of hip abduction; with 0.1 rad the 1.55 m / 50 kg patient's poorer prediction (+-3 cm through the swing) threw its second foot 3 cm out and it fell in its fourth step; with 0.03 rad it lands ten steps. 0.02 rad: the nominal walk falls in the final transfer. |
 //! | `min_rate` | 0.95 | The correction runs only in steps planned at least at this rate; slower, the nominal remaining motion is not the one the pelvis makes (the prediction missed by 1.5 cm at 60 %) and, corrected, the slowed walks fell. |
 
 use nalgebra::{Isometry3, SMatrix, SVector};
@@ -71,7 +71,7 @@ impl Default for LandingCorrectionGains {
             filter_s: 0.1,
             from_fraction: 0.5,
             damping: 0.02,
-            limit_rad: 0.1,
+            limit_rad: 0.03,
             forward_share: 0.0,
             min_rate: 0.95,
         }
