@@ -10,8 +10,10 @@
 //! 1. Estimate ([`FloatingBaseEstimator`]) on the soles in contact: both
 //!    in double support, the support sole in single support
 //!    ([`Contact::Only`]), with [`WalkGains::estimator_contact_n`] only
-//!    those that carry load; CoM `c` (m), `c'` (m/s), DCM, measured CoP
-//!    (m).
+//!    those that carry load; after a touchdown the rear sole, turned about
+//!    its toe, until the landed one takes the weight
+//!    ([`WalkGains::anchor_at_handover`]); CoM `c` (m), `c'` (m/s), DCM,
+//!    measured CoP (m).
 //! 2. [`Controller::tick`] with these sensors: phase, `sigma*`,
 //!    `sigma_dot*`, reference LIP state `x*` and CoP `u*`, `u_d` (world).
 //! 3. Touchdown (the swing leg of the last tick is no longer swinging: its
@@ -36,7 +38,8 @@
 //!    the last [`WalkGains::toe_off_s`] before a step the rear sole's
 //!    target turns heel up about its toe) or SoT2
 //!    ([`Stack::SingleSupport`], support sole at its anchor, swing joints
-//!    to `P(sigma*)` at `sigma_dot* T(sigma*)`), with joint-limit rows at
+//!    to `P(sigma*)` at `sigma_dot* T(sigma*)`, plus the landing correction
+//!    of [`LandingCorrection`]), with joint-limit rows at
 //!    level 0 and the walk's damping; then CoM, pelvis roll and pitch (and
 //!    the yaw as [`WalkGains::yaw_hold`] says), and
 //!    the posture: the nominal gait's joints at the phase's nominal time
@@ -90,10 +93,12 @@
 //! | `swing_start_blend` | 0.3 | Fraction of the swing path over which the swing leg's offset from `P(0)` at lift-off fades out (smoothstep in `sigma`). It removes the lift-off yank: the swing hip abduction pushed with 330 N m, and the support hip saturated at 350 N m. 0.2 and 0.4 walk too. |
 //! | `foot_damping` | 30 rad/(s m) (leak 0.3 s, limit 0.05 rad) | Foot damping control of the support sole in single support ([`FootDamping`]): the ankle targets turn so that the measured CoP follows `u_d`; it follows to 1 cm, where it lagged by 3-5 cm, and the sole stays flat. 20 and 45 walk too. One forward kinematics a tick. |
 //! | `landing_search_m_s`, `landing_load_n`, `landing_depth_m` | 0.05 m/s, 200 N, 0.03 m | After a touchdown, the landed sole's double-support target sinks at this rate while the sole carries less than the load, at most the depth below the ground. It lets a foot that is in the air at the controller's touchdown take its weight. 0.3 m/s slams it (9 kN peaks); 0.03 and 0.1 m/s walk, 0.2 m/s falls. |
-//! | `touchdown_force_n`, `touchdown_min_fraction` | 300 N, 0.85 | Measured touchdown ([`Controller::touch_down`]): once the swing sole carries this force past this fraction of the path, the swing leg is released and the stack holds both soles, while the LIP reference runs its single support to the end. At the nominal rate it does not fire; in slowed steps the end of the path skims the ground for longer and the sole lands early: at 70 % the walk falls after three landings without it, walks ten with it. |
+//! | `touchdown_force_n`, `touchdown_min_fraction` | 300 N, 0.85 | Measured touchdown ([`Controller::touch_down`]): once the swing sole carries this force past this fraction of the path, the swing leg is released and the stack holds both soles, while the LIP reference runs its single support to the end. At the nominal rate it does not fire; in slowed steps the end of the path skims the ground for longer and the sole lands early: at 60 % the walk falls after four landings without it, walks ten with it. |
 //! | `estimator_force_weighted` | off | In double support the estimator rests on both soles in proportion to their measured loads. On rapier no better: the walk falls at 3.3-3.9 s. |
 //! | `estimator_contact_n` | 0 N (off) | The estimator rests only on soles carrying this force: a sole the phase puts down but that hovers (it moves) is dropped while the other carries load. Without it, the toe-off at the start of a double support left the estimator on a landed sole still in the air, and the estimated DCM jumped by 18 cm. |
-//! | `yaw_hold` | [`YawHold::Always`] | A pelvis-yaw row at level 2 in every phase. Without one the nominal walk falls after six landings; in single support only, it walks at the nominal rate and falls at 80 %. |
+//! | `yaw_hold` | [`YawHold::Always`] | A pelvis-yaw row at level 2 in every phase. At 80 %, without one the walk falls after five landings, with one in single support only after seven. |
+//! | `anchor_at_handover`, `handover_share` | on, 0.6 | After a touchdown the estimator rests on the rear sole until the landed one carries this share of the weight, then anchors the landed one where it is. A landed sole slides 4-5 mm after a slowed step's touchdown: off, the estimate lags 3.3 cm after ten steps at 80 % and the final transfer falls. |
+//! | `landing_correction` | [`LandingCorrectionGains`] | The swing leg's targets corrected onto the footstep ([`LandingCorrection`]): the nominal walk lands within 0.2-0.8 cm, 0.7-1.8 cm without. |
 //! | `wbc` | [`WbcGains`] with `damping` 0.01 and `joint_limit_margin_rad` 0.015 | Task gains of the stacks (see [`crate::wbc`]). Strict (1e-6, no limits): the reference model's rear knee passed 0 rad at the end of the launch and its targets diverged. The committed gait has its rear ankle 0.023 rad from its limit in double support, so 0.03 rad rows were active there and took away the direction the pelvis roll needed (the reference pelvis left the launch rolled 0.1 rad). 0.01 walks too; 0.02 falls after eight landings. |
 //!
 //! The DCM admittance (Eq. 7), the guide's gains and the planner are the
