@@ -4,8 +4,10 @@
 # controller holds a whole walk today), logged to out/walk.mcap, with the
 # seed's figures; then the full-body rapier plant and the executive as two
 # processes over iceoryx2: the balance law under a push, and the walking
-# controller for one step; then the 10-step walk on the full body (it falls
-# in the second or third step, docs/controller.md) with its figures.
+# controller for one step; then the nominal 10-step walk on the full body
+# (every foot within 1 cm of its footstep, back to rest) and its
+# patient-driven walk (it follows the patient for five steps and falls in the
+# sixth, docs/controller.md), with their figures.
 # Installs what it needs: a release build, and a .venv with the Python side.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -57,12 +59,17 @@ plant=$!
 ./target/release/rehab-exec --namespace "$ns" --law walk --steps 1 --realtime-priority 50 \
   --log out/processes/walk_exec.mcap | tee out/processes/walk_exec.jsonl
 kill -INT "$plant"; wait "$plant" || true
-# The 10-step walk on the full body, logged: it falls in the second or third
-# step (docs/controller.md, "Whole-body walk"); the figures show where.
+# The nominal 10-step walk on the full body, logged; then the patient-driven
+# one (slow and nominal steps, the full body's patient of docs/results.md):
+# it falls in its sixth step (docs/controller.md, "Whole-body walk"); the
+# figures show where.
 mkdir -p out/rapier
 $bin walk --plant rapier --strategy op --steps 10 --log out/rapier/op_nominal.mcap --json \
   > out/rapier/op_nominal.json
-echo "summary: out/rapier/op_nominal.json"
+$bin walk --plant rapier --strategy op --steps 10 \
+  --profile torque:rates=1.0,0.6,1.0,0.7,1.0,0.6,0.9,0.7,1.0,1.0,gain=300 \
+  --log out/rapier/op_patient.mcap --json > out/rapier/op_patient.json
+echo "summaries: out/rapier/op_nominal.json, out/rapier/op_patient.json"
 
 echo
 echo "== 6. Figures"

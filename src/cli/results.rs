@@ -28,6 +28,10 @@ use super::walk::{walk, PlantKind, StrategyArg, WalkSpec};
 pub const SIXTY: &str = "square:level=0.6,start=0,length=10";
 /// The intended rates of the patient walk (the last repeats).
 pub const PATIENT: &str = "torque:rates=1.0,0.6,1.5,0.8,1.4,0.6,1.2,0.7,1.5,1.0,gain=1000";
+/// The patient of the full-body walk: no step faster than nominal (the
+/// whole robot falls in those) and a gain under twice the guide's damping
+/// along the path, for which Eq. (5)'s reading is stable.
+pub const RAPIER_PATIENT: &str = "torque:rates=1.0,0.6,1.0,0.7,1.0,0.6,0.9,0.7,1.0,1.0,gain=300";
 
 #[derive(Args, Clone, Debug)]
 pub struct ResultsArgs {
@@ -64,6 +68,9 @@ pub struct ResultsArgs {
     /// Lengths of the full-body map (s).
     #[arg(long, default_value = "0.1:0.9:0.2")]
     pub rapier_lengths: String,
+    /// Torque-patient profile of the full-body 10-step walk.
+    #[arg(long, default_value = RAPIER_PATIENT)]
+    pub rapier_patient: String,
     /// Skip the full-body plant.
     #[arg(long)]
     pub no_rapier: bool,
@@ -676,7 +683,7 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
     let nominal = on(StrategyArg::Op, "nominal", "op_nominal")?;
     let tr60 = on(StrategyArg::Tr, SIXTY, "tr_60")?;
     let op60 = on(StrategyArg::Op, SIXTY, "op_60")?;
-    let pat = on(StrategyArg::Op, &a.patient, "op_patient")?;
+    let pat = on(StrategyArg::Op, &a.rapier_patient, "op_patient")?;
     eprintln!("== full body: stability map");
     let levels = stability::parse_range(&a.rapier_levels, "rapier-levels")?;
     let lengths = stability::parse_range(&a.rapier_lengths, "rapier-lengths")?;
@@ -710,12 +717,14 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
          drop held back, and this robot does not walk steps faster than its nominal gait (a target rate \
          of 120 % held over every step falls after four landings, 110 % after nine); time rescaling \
          only stretches its \
-         reference. The patient-driven walk falls in its second step: with the patient model's gain of \
-         1000 N m s/rad against the guide's damping along the path (`T^T Kd T`, 80-210 N m s/rad), \
-         each tick's Eq. (5) reading over-corrects the last and the target rate swings between its \
-         bounds (0.3 and 2) at about 20 Hz; gains of 100-300 read smoothly but the walk still falls in \
-         its second to fourth step. `docs/controller.md` (\"Whole-body walk\") has the measurements \
-         and the known limits. These rows are what the plant shows, not a tuning of it.\n"
+         reference. The patient-driven walk is not the reduced plant's patient: with its gain of 1000 \
+         N m s/rad against the guide's damping along the path (`T^T Kd T`, 80-210 N m s/rad) each \
+         tick's Eq. (5) reading over-corrects the last (it falls in its second step), and its 150 % \
+         steps are faster than this robot walks. The full-body patient is `{}`: it sets the step \
+         durations (slow steps slow, nominal ones nominal) for five steps and falls in the sixth. \
+         `docs/controller.md` (\"Whole-body walk\") has the measurements and the known limits. These \
+         rows are what the plant shows, not a tuning of it.\n",
+        a.rapier_patient
     );
     md.push_str("| walk | steps completed | fall | max reference CoP excess | max end-state error | single-support durations (s) |\n|---|---|---|---|---|---|\n");
     md.push_str(&walk_row("OP, nominal", &nominal));

@@ -225,6 +225,17 @@ pub struct WalkGains {
     /// Share of the measured weight (0.5 to 1) on the landed sole at which
     /// it takes the estimate over from the rear one.
     pub handover_share: f64,
+    /// When Eq. (5) is read (the rate is not injected), the swing leg's
+    /// drive targets are Eq. (3)'s own `(P(sigma*), sigma_dot* T(sigma*))`
+    /// (with the lift-off blend and the landing correction) instead of the
+    /// stack's second-order tracking of them: the drive then pushes along
+    /// the path only as Eq. (4) allows, and the leg is free along it.
+    pub drive_swing_on_path: bool,
+    /// Fraction of the swing path before which Eq. (5) is not read: the
+    /// rate planned at the lift-off is held. Over the first 10 % of the
+    /// path the swing sole leaves the ground and the lift-off blend fades,
+    /// and the reading sat on its bounds (0.3 or 2).
+    pub read_from_fraction: f64,
     /// Landing correction of the swing leg onto the footstep
     /// ([`LandingCorrection`]).
     pub landing_correction: LandingCorrectionGains,
@@ -279,6 +290,8 @@ impl Default for WalkGains {
             estimator_force_weighted: false,
             yaw_hold: YawHold::Always,
             anchor_at_handover: true,
+            drive_swing_on_path: true,
+            read_from_fraction: 0.15,
             handover_share: 0.6,
             landing_correction: LandingCorrectionGains::default(),
             wbc: WbcGains {
@@ -452,6 +465,10 @@ pub struct WholeBodyWalk {
     carrier: Option<Side>,
     /// The controller's inputs of the last tick.
     sensors: Sensors,
+    /// The joint targets of the last output (rad, rad/s): what the drives
+    /// track.
+    drive_q_rad: [f64; JOINT_COUNT],
+    drive_qd_rad_s: [f64; JOINT_COUNT],
 }
 
 fn other(side: Side) -> Side {
@@ -646,6 +663,7 @@ impl WholeBodyWalk {
             gains.landing_correction.limit_rad,
             gains.landing_correction.forward_share,
             gains.landing_correction.min_rate,
+            gains.read_from_fraction,
         ]
         .iter()
         .all(|g| g.is_finite() && *g >= 0.0)
@@ -677,6 +695,8 @@ impl WholeBodyWalk {
             landing: None,
             landing_correction: LandingCorrection::default(),
             carrier: None,
+            drive_q_rad: initial_targets_rad,
+            drive_qd_rad_s: [0.0; JOINT_COUNT],
             sensors: Sensors::default(),
         })
     }
@@ -804,6 +824,8 @@ impl WholeBodyWalk {
         self.foot_dz_m = 0.0;
         self.toe_off = None;
         self.carrier = None;
+        self.drive_q_rad = self.target_q_rad;
+        self.drive_qd_rad_s = [0.0; JOINT_COUNT];
         self.swing_offset_rad = [0.0; LEG_JOINTS];
         self.foot_damping = FootDamping::default();
         self.landing = None;
@@ -838,6 +860,8 @@ impl WholeBodyWalk {
             out.joint_velocity_target_rad_s = [0.0; JOINT_COUNT];
             out.fault = Some(e);
         }
+        self.drive_q_rad = out.joint_position_target_rad;
+        self.drive_qd_rad_s = out.joint_velocity_target_rad_s;
         out
     }
 
@@ -897,7 +921,17 @@ impl WholeBodyWalk {
                 self.carrier = None;
             }
         }
-        // Eq. (5) reads the swing leg only when the rate is not injected.
+        // Eq. (5) reads the swing leg only when the rate is not injected,
+        // and only past the lift-off: before, the rate planned last is held.
+        let last = self.controller.telemetry();
+        let lifting = self.swing.is_some()
+            && last.path_length > 0.0
+            && last.sigma < self.gains.read_from_fraction * last.path_length;
+        let injected_rate = if !injected_rate.is_finite() && lifting && last.planned_rate > 0.0 {
+            last.planned_rate
+        } else {
+            injected_rate
+        };
         let (q, q_dot) = if injected_rate.is_finite() {
             (m.q_rad, m.qd_rad_s)
         } else {
@@ -1213,6 +1247,21 @@ impl WholeBodyWalk {
         }
         out.joint_position_target_rad = self.target_q_rad;
         out.joint_velocity_target_rad_s = self.target_qd_rad_s;
+        if let Some(s) = swing.filter(|_| g.drive_swing_on_path && !injected_rate.is_finite()) {
+            // Eq. (3) itself on the swing leg.
+            let o = s.first_joint();
+            for j in 0..LEG_JOINTS {
+                if let (Some(q), Some(qd), Some(p), Some(v)) = (
+                    out.joint_position_target_rad.get_mut(o + j),
+                    out.joint_velocity_target_rad_s.get_mut(o + j),
+                    swing_q.get(j),
+                    swing_qd.get(j),
+                ) {
+                    *q = *p;
+                    *qd = *v;
+                }
+            }
+        }
         self.damp_support_sole(model, m, &e, &l, swing, tel.desired_cop, dt_s, out)?;
         if g.static_feedforward > 0.0 {
             out.feedforward_nm = self.feedforward(model, &l, &r, swing, tel.desired_cop)?;
@@ -1287,8 +1336,8 @@ impl WholeBodyWalk {
             let (Some(qj), Some(vj), Some(tq), Some(tv), Some(pj), Some(pv)) = (
                 q.get_mut(o + j),
                 q_dot.get_mut(o + j),
-                self.target_q_rad.get(o + j),
-                self.target_qd_rad_s.get(o + j),
+                self.drive_q_rad.get(o + j),
+                self.drive_qd_rad_s.get(o + j),
                 p.get(j),
                 v.get(j),
             ) else {

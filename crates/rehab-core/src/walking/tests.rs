@@ -511,3 +511,57 @@ fn a_rear_sole_rising_on_its_toe_keeps_its_toe_on_the_anchor() {
     meas.imu_quaternion_wxyz = [0.0; 4];
     assert!(pivoted_on_toe(&m, &meas, &anchor, Side::Left, toe_x).is_none());
 }
+
+/// One patient-driven tick (the rate read by Eq. (5)) in the middle of a
+/// single support, past the lift-off blend and before the landing
+/// correction fades in: the swing leg's output targets and the path point
+/// of the tick.
+fn patient_tick_mid_swing(gains: WalkGains) -> (WalkOutput, [f64; LEG_JOINTS], [f64; LEG_JOINTS]) {
+    let m = model();
+    let (mut w, meas) = walk_with(&m, gains);
+    w.start(&m, &meas, 0.0).unwrap();
+    for _ in 0..4000 {
+        w.step(&m, &meas, 1.0, 1e-3);
+        let t = w.controller().telemetry();
+        if w.swing.is_some() && t.sigma > 0.4 * t.path_length {
+            break;
+        }
+    }
+    let out = w.step(&m, &meas, f64::NAN, 1e-3);
+    assert_eq!(out.fault, None);
+    let t = out.telemetry;
+    let s = out.swing.expect("in single support");
+    let path = w.controller().path();
+    let (p, v) = (path.point(t.sigma), path.tangent(t.sigma));
+    let v = core::array::from_fn(|j| v[j] * t.planned_velocity);
+    if s == Side::Right {
+        (out, mirror_leg(&p), mirror_leg(&v))
+    } else {
+        (out, p, v)
+    }
+}
+
+#[test]
+fn read_by_eq5_the_swing_leg_is_driven_by_eq3_itself() {
+    let (out, p, v) = patient_tick_mid_swing(WalkGains::default());
+    let o = out.swing.unwrap().first_joint();
+    for j in 0..LEG_JOINTS {
+        assert!(
+            (out.joint_position_target_rad[o + j] - p[j]).abs() < 1e-12,
+            "joint {j}"
+        );
+        assert!(
+            (out.joint_velocity_target_rad_s[o + j] - v[j]).abs() < 1e-12,
+            "joint {j}"
+        );
+    }
+    // Through the stack's tracking the targets lag the path point.
+    let (out, p, _) = patient_tick_mid_swing(WalkGains {
+        drive_swing_on_path: false,
+        ..WalkGains::default()
+    });
+    let lag = (0..LEG_JOINTS)
+        .map(|j| (out.joint_position_target_rad[o + j] - p[j]).abs())
+        .fold(0.0, f64::max);
+    assert!(lag > 1e-6, "{lag}");
+}

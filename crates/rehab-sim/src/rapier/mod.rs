@@ -33,4 +33,6 @@ pub use plant::FullBodyPlant;
 pub use posture::{standing_posture, STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M};
 pub use served::{device_server_config, stance_config, standing_plant, ScheduledPush, ServedPlant};
 pub use state::{is_fallen, Imu, PlantState, FALL_PELVIS_HEIGHT_M, FALL_TILT_RAD};
-pub use walk::{command_torque, run_full_body_walk, run_full_body_walk_with};
+pub use walk::{
+    command_torque, run_full_body_walk, run_full_body_walk_with, run_full_body_walk_with_gains,
+};

@@ -115,11 +115,24 @@ pub fn run_full_body_walk_with(
     gait: &NominalGait,
     on_tick: &mut dyn FnMut(&TickData<'_>),
 ) -> Result<WalkReport, String> {
+    run_full_body_walk_with_gains(cfg, model, gait, WalkGains::default(), on_tick)
+}
+
+/// [`run_full_body_walk_with`] with the whole-body walk's `gains`.
+///
+/// # Errors
+/// As [`run_full_body_walk_with`], and refused gains.
+pub fn run_full_body_walk_with_gains(
+    cfg: &WalkConfig,
+    model: &Model,
+    gait: &NominalGait,
+    gains: WalkGains,
+    on_tick: &mut dyn FnMut(&TickData<'_>),
+) -> Result<WalkReport, String> {
     if cfg.reachable_loss_m != 0.0 {
         return Err("the full-body plant takes no reachable-CoP loss".into());
     }
-    let mut law =
-        WalkLaw::new(model, gait, plan_of(cfg), WalkGains::default()).map_err(|e| e.to_string())?;
+    let mut law = WalkLaw::new(model, gait, plan_of(cfg), gains).map_err(|e| e.to_string())?;
     let plant =
         FullBodyPlant::new(model, &stance_config(law.stance())).map_err(|e| e.to_string())?;
     let dt = plant.config().dt_s;
