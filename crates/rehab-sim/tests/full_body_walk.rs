@@ -2,16 +2,22 @@
 //! and the device PD) on the rapier plant, in lockstep in-process (issue 7).
 //!
 //! At the default gains the exoskeleton walks the nominal ten steps and
-//! stands again, every foot within 1.5 cm of its footstep; with the target
+//! stands again, every foot within 1 cm of its footstep; with the target
 //! velocity held at 70 % online planning lands all ten steps and time
-//! rescaling falls (the seed's contrast). After slowed steps the final
-//! transfer to rest still falls, so those tests stop 0.1 s after the tenth
-//! landing (see docs/controller.md, "Whole-body walk").
+//! rescaling falls (the seed's contrast), and at 80 % it stands again after
+//! them. At 70 % the final transfer to rest still falls, so that test stops
+//! 0.1 s after the tenth landing (see docs/controller.md, "Whole-body
+//! walk").
 //!
 //! For retuning: `WALK_LANDINGS=n` runs on to `n` touchdowns,
 //! `WALK_COMPACT=k` prints one line every `k` ticks (forces, CoP, DCM and
 //! its reference, yaw, soles' attitude, joint errors and torques),
-//! `WALK_TRACE=1` a longer trace every 50 ms; `WALK_A`, `WALK_B`,
+//! `WALK_TRACE=1` a longer trace every 50 ms (and the landing
+//! correction's predicted error, `LANDING` lines), `WALK_DRIFT=1` each
+//! sole's true position less the estimator's anchor (every 0.25 s and at
+//! each touchdown); `WALK_LC`, `WALK_LC_FROM`, `WALK_LC_DAMP`,
+//! `WALK_LC_LIMIT`, `WALK_LC_FORWARD`, `WALK_LC_RATE` (landing correction),
+//! `WALK_HANDOVER=0`, `WALK_HANDOVER_SHARE` (estimator handover); `WALK_A`, `WALK_B`,
 //! `WALK_UDF`, `WALK_FFDC`, `WALK_FFDC_LEAK`, `WALK_FFDC_LIMIT`, `WALK_TOE`, `WALK_TOE_S`, `WALK_SWING_BLEND`,
 //! `WALK_FDC` (foot damping gain), `WALK_FDC_LEAK`, `WALK_FDC_MARGIN`,
 //! `WALK_LAND`, `WALK_LAND_N`, `WALK_LAND_DEPTH` (landing search), `WALK_TD`,
@@ -257,15 +263,6 @@ fn run_on(
         // The plant server's law: PD plus feed-forward, within the efforts.
         let tau = command_torque(&command, &measured);
         let truth = served.plant().true_state().clone();
-        if trace && (k == 1 || k == 900) {
-            let poses = served.plant().body_poses();
-            println!(
-                "ANCHORS {:?} plant L {:?} R {:?}",
-                law.walk().anchor().map(|a| a.map(|i| i.translation.vector)),
-                poses[6].translation.vector,
-                poses[12].translation.vector
-            );
-        }
         if trace && k % 50 == 0 {
             if let Some(e) = law.last_output().and_then(|o| o.landing_error_m) {
                 let t = law.telemetry().copied().unwrap_or_default();
@@ -681,8 +678,13 @@ fn the_nominal_ten_step_walk_lands_every_step_and_ends_standing() {
     for d in &r.durations_s {
         assert!((d - 0.95).abs() < 0.005, "{:?}", r.durations_s);
     }
-    for l in &r.landings {
-        let miss = (l.landed_m[0] - l.footstep_m[0]).hypot(l.landed_m[1] - l.footstep_m[1]);
+    // All of them printed before the first miss is asserted.
+    let misses: Vec<f64> = r
+        .landings
+        .iter()
+        .map(|l| (l.landed_m[0] - l.footstep_m[0]).hypot(l.landed_m[1] - l.footstep_m[1]))
+        .collect();
+    for (l, miss) in r.landings.iter().zip(&misses) {
         println!(
             "step {} {:?}: {:.1} cm (landed {:.4?}, footstep {:.4?})",
             l.step,
@@ -692,17 +694,8 @@ fn the_nominal_ten_step_walk_lands_every_step_and_ends_standing() {
             l.footstep_m
         );
     }
-    for l in &r.landings {
-        let miss = (l.landed_m[0] - l.footstep_m[0]).hypot(l.landed_m[1] - l.footstep_m[1]);
-        println!(
-            "step {} {:?}: {:.1} cm (landed {:.4?}, footstep {:.4?})",
-            l.step,
-            l.side,
-            100.0 * miss,
-            l.landed_m,
-            l.footstep_m
-        );
-        assert!(miss < 0.01, "{l:?}: {miss} m");
+    for (l, miss) in r.landings.iter().zip(&misses) {
+        assert!(*miss < 0.01, "{l:?}: {miss} m");
     }
 }
 
