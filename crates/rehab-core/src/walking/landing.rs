@@ -324,42 +324,25 @@ mod tests {
         let gains = LandingCorrectionGains::default();
         let mut bad = q;
         bad[3] = f64::NAN;
-        let _ = c.update(
-            &m,
-            &gains,
-            &bad,
-            &q,
-            &q,
-            Side::Left,
-            1.0,
-            &sole,
-            [0.3, 0.1],
-            1e-3,
-        );
-        let _ = c.update(
-            &m,
-            &gains,
-            &q,
-            &q,
-            &q,
-            Side::Left,
-            1.0,
-            &sole,
-            [f64::NAN, 0.1],
-            1e-3,
-        );
-        let _ = c.update(
-            &m,
-            &gains,
-            &q,
-            &q,
-            &q,
-            Side::Left,
-            1.0,
-            &sole,
-            [1e9, -1e9],
-            f64::INFINITY,
-        );
+        let cases = [
+            (bad, [0.3, 0.1], 1e-3),
+            (q, [f64::NAN, 0.1], 1e-3),
+            (q, [1e9, -1e9], f64::INFINITY),
+        ];
+        for (measured, footstep, dt) in cases {
+            let _ = c.update(
+                &m,
+                &gains,
+                &measured,
+                &q,
+                &q,
+                Side::Left,
+                1.0,
+                &sole,
+                footstep,
+                dt,
+            );
+        }
         assert!(c
             .delta_rad()
             .iter()

@@ -957,13 +957,7 @@ impl WholeBodyWalk {
 
         // Touchdown: the foot that swung lands where it is.
         if let Some(landed) = self.swing.filter(|s| swing != Some(*s)) {
-            let measured = model
-                .forward(&e.pelvis, &m.q_rad)
-                .map_err(|k| WalkError::Estimator(EstimatorError::Kinematics(k)))?;
-            let sole = flat(measured.foot_pose(landed), l.ground_z_m);
-            l.estimator
-                .set_anchor(landed, sole)
-                .map_err(WalkError::Estimator)?;
+            let sole = self.reanchor(model, m, &e, &mut l, landed)?;
             let r = self.reference(model, &l, contact_of(self.swing, None))?;
             let reference = model
                 .forward(&r.pelvis, &self.target_q_rad)
@@ -1273,7 +1267,8 @@ impl WholeBodyWalk {
     }
 
     /// Anchors the estimator's `side` sole flat where the estimate `e` and
-    /// the joints put it ([`WalkGains::anchor_at_handover`]).
+    /// the joints put it (at a touchdown, and at the handover of
+    /// [`WalkGains::anchor_at_handover`]), and returns that anchor.
     fn reanchor(
         &self,
         model: &Model,
@@ -1281,14 +1276,15 @@ impl WholeBodyWalk {
         e: &FloatingBaseEstimate,
         l: &mut Latched,
         side: Side,
-    ) -> Result<(), WalkError> {
+    ) -> Result<Isometry3<f64>, WalkError> {
         let measured = model
             .forward(&e.pelvis, &m.q_rad)
             .map_err(|k| WalkError::Estimator(EstimatorError::Kinematics(k)))?;
         let sole = flat(measured.foot_pose(side), l.ground_z_m);
         l.estimator
             .set_anchor(side, sole)
-            .map_err(WalkError::Estimator)
+            .map_err(WalkError::Estimator)?;
+        Ok(sole)
     }
 
     /// The measured joints as Eq. (5) must read them. The drives track the
