@@ -232,6 +232,40 @@ mod tests {
         q
     }
 
+    /// Two seconds of the correction at 1 kHz with the default gains, the
+    /// nominal legs at `q` and the measured swing leg carrying the part
+    /// `weight` of the correction.
+    fn settle(
+        m: &Model,
+        q: &[f64; JOINT_COUNT],
+        sole: &Isometry3<f64>,
+        footstep: [f64; 2],
+        weight: f64,
+    ) -> LandingCorrection {
+        let gains = LandingCorrectionGains::default();
+        let mut c = LandingCorrection::default();
+        for _ in 0..2000 {
+            let mut measured = *q;
+            for (j, d) in c.delta_rad().iter().enumerate() {
+                measured[Side::Left.first_joint() + j] += weight * d;
+            }
+            c.update(
+                m,
+                &gains,
+                &measured,
+                q,
+                q,
+                Side::Left,
+                weight,
+                sole,
+                footstep,
+                1e-3,
+            )
+            .unwrap();
+        }
+        c
+    }
+
     #[test]
     fn the_correction_moves_the_swing_sole_sideways_onto_its_footstep() {
         let m = model();
@@ -241,24 +275,8 @@ mod tests {
         // The footstep 1 cm further out and 1 cm further forward.
         let footstep = [start[0] + 0.01, start[1] + 0.01];
         let gains = LandingCorrectionGains::default();
-        let mut c = LandingCorrection::default();
-        for _ in 0..2000 {
-            // The measured leg follows the correction at once (w = 1).
-            let measured = with_delta(&q, &c);
-            c.update(
-                &m,
-                &gains,
-                &measured,
-                &q,
-                &q,
-                Side::Left,
-                1.0,
-                &sole,
-                footstep,
-                1e-3,
-            )
-            .unwrap();
-        }
+        // The measured leg follows the correction at once (w = 1).
+        let c = settle(&m, &q, &sole, footstep, 1.0);
         let end = swing_sole(&m, &with_delta(&q, &c), &sole);
         assert!((end[1] - footstep[1]).abs() < 5e-4, "{end:?} {footstep:?}");
         // Forward share 0: the sole does not chase the forward error.
@@ -274,25 +292,9 @@ mod tests {
         let sole = Isometry3::translation(0.1, -0.09, 0.0);
         let start = swing_sole(&m, &q, &sole);
         let footstep = [start[0], start[1] + 0.01];
-        let gains = LandingCorrectionGains::default();
-        let mut c = LandingCorrection::default();
         // w = 0: the measured leg never moves, the correction settles on
         // what the full weight will need instead of winding up.
-        for _ in 0..2000 {
-            c.update(
-                &m,
-                &gains,
-                &q,
-                &q,
-                &q,
-                Side::Left,
-                0.0,
-                &sole,
-                footstep,
-                1e-3,
-            )
-            .unwrap();
-        }
+        let c = settle(&m, &q, &sole, footstep, 0.0);
         let end = swing_sole(&m, &with_delta(&q, &c), &sole);
         assert!((end[1] - footstep[1]).abs() < 5e-4, "{end:?} {footstep:?}");
     }
