@@ -32,6 +32,9 @@ pub const PATIENT: &str = "torque:rates=1.0,0.6,1.5,0.8,1.4,0.6,1.2,0.7,1.5,1.0,
 /// whole robot falls in those) and a gain under twice the guide's damping
 /// along the path, for which Eq. (5)'s reading is stable.
 pub const RAPIER_PATIENT: &str = "torque:rates=1.0,0.6,1.0,0.7,1.0,0.6,0.9,0.7,1.0,1.0,gain=300";
+/// A full-body patient who slows down once: nominal, then 60 % for the
+/// other nine steps.
+pub const RAPIER_PATIENT_ONCE: &str = "torque:rates=1.0,0.6,gain=300";
 
 #[derive(Args, Clone, Debug)]
 pub struct ResultsArgs {
@@ -684,6 +687,7 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
     let tr60 = on(StrategyArg::Tr, SIXTY, "tr_60")?;
     let op60 = on(StrategyArg::Op, SIXTY, "op_60")?;
     let pat = on(StrategyArg::Op, &a.rapier_patient, "op_patient")?;
+    let pat_once = on(StrategyArg::Op, RAPIER_PATIENT_ONCE, "op_patient_once")?;
     eprintln!("== full body: stability map");
     let levels = stability::parse_range(&a.rapier_levels, "rapier-levels")?;
     let lengths = stability::parse_range(&a.rapier_lengths, "rapier-lengths")?;
@@ -721,16 +725,19 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
          N m s/rad against the guide's damping along the path (`T^T Kd T`, 80-210 N m s/rad) each \
          tick's Eq. (5) reading over-corrects the last (it falls in its second step), and its 150 % \
          steps are faster than this robot walks. The full-body patient is `{}`: it sets the step \
-         durations (slow steps slow, nominal ones nominal) for five steps and falls in the sixth. \
+         durations (slow steps slow, nominal ones nominal) for five steps and falls in the sixth; \
+         `{}`, who slows down once, walks the ten steps. \
          `docs/controller.md` (\"Whole-body walk\") has the measurements and the known limits. These \
          rows are what the plant shows, not a tuning of it.\n",
-        a.rapier_patient
+        a.rapier_patient,
+        RAPIER_PATIENT_ONCE
     );
     md.push_str("| walk | steps completed | fall | max reference CoP excess | max end-state error | single-support durations (s) |\n|---|---|---|---|---|---|\n");
     md.push_str(&walk_row("OP, nominal", &nominal));
     md.push_str(&walk_row("TR, 60 %", &tr60));
     md.push_str(&walk_row("OP, 60 %", &op60));
     md.push_str(&walk_row("OP, patient torque", &pat));
+    md.push_str(&walk_row("OP, patient torque, slowing once", &pat_once));
     let _ = writeln!(
         md,
         "\nStability map, {} x {} cells per strategy, {} threads, {:.1} s wall. `S` stable, `F` fell \

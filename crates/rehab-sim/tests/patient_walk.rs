@@ -21,6 +21,10 @@ fn patient() -> Patient {
 }
 
 fn walk(gains: WalkGains) -> WalkReport {
+    walk_of(patient(), gains)
+}
+
+fn walk_of(patient: Patient, gains: WalkGains) -> WalkReport {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets");
     let model = rehab_hal::load_model_file(format!("{dir}/atalante.urdf")).expect("model");
     let gait = NominalGait::read_csv(std::path::Path::new(&format!("{dir}/gait/nominal.csv")))
@@ -28,7 +32,7 @@ fn walk(gains: WalkGains) -> WalkReport {
     let cfg = WalkConfig {
         steps: 10,
         strategy: Strategy::OnlinePlanning,
-        patient: patient(),
+        patient,
         ..WalkConfig::default()
     };
     run_full_body_walk_with_gains(&cfg, &model, &gait, gains, &mut |_| {}).expect("walk")
@@ -67,4 +71,27 @@ fn the_patient_sets_the_step_durations_until_the_walk_falls() {
         stacked.steps
     );
     assert!(stacked.fall.is_some());
+}
+
+/// A patient who walks the first step at the nominal rate and then wants
+/// 60 %: the ten steps walk with no fall, the single supports going from
+/// 0.87 s to 1.64-1.65 s (the rate from 1.09 to 0.58 of the nominal).
+/// Fragile (measured, docs/controller.md): at gain 300, nominal then 70 %
+/// walks the ten steps too, nominal then 80 % falls after its tenth, 90 %
+/// then 60 % after two, and a constant wish of 1.0 or 0.7 after three;
+/// nominal then 70 % at gains 200 and 400 falls within three steps.
+#[test]
+fn a_patient_who_slows_down_once_walks_ten_steps() {
+    let once = Patient::Torque {
+        rates: vec![1.0, 0.6],
+        gain: 300.0,
+    };
+    let r = walk_of(once, WalkGains::default());
+    let durations: Vec<f64> = r.steps.iter().map(|s| s.duration_s).collect();
+    assert!(r.fall.is_none(), "{durations:?}");
+    assert_eq!(r.steps_completed, 10, "{durations:?}");
+    assert!(durations[0] < 0.95, "{durations:?}");
+    for d in &durations[1..] {
+        assert!(*d > 1.5, "{durations:?}");
+    }
 }
