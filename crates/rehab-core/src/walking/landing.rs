@@ -40,7 +40,7 @@
 //! | `limit_rad` | 0.03 rad | Bound of `dq` per joint. The committed patient needs about 0.016 rad of hip abduction; with 0.1 rad the 1.55 m / 50 kg patient's poorer prediction (+-3 cm through the swing) threw its second foot 3 cm out and it fell in its fourth step; with 0.03 rad it lands ten steps. 0.02 rad: the nominal walk falls in the final transfer. |
 //! | `min_rate` | 0.95 | The correction runs only in steps planned at least at this rate; slower, the nominal remaining motion is not the one the pelvis makes (the prediction missed by 1.5 cm at 60 %) and, corrected, the slowed walks fell. |
 
-use nalgebra::{Isometry3, SMatrix, SVector};
+use nalgebra::{Isometry3, Point3, SMatrix, SVector, Vector3};
 
 use crate::kinematics::{KinematicsError, Model, Side, JOINT_COUNT, LEG_JOINTS};
 
@@ -101,6 +101,10 @@ pub struct LandingCorrection {
     delta_rad: [f64; LEG_JOINTS],
     /// The last predicted landing error (m, world `x`, `y`).
     error_m: [f64; 2],
+    /// The swing sole relative to the support sole at the nominal
+    /// touchdown (m): the same through a step, computed once after a
+    /// [`Self::reset`].
+    nominal_end_m: Option<Vector3<f64>>,
 }
 
 impl LandingCorrection {
@@ -124,7 +128,8 @@ impl LandingCorrection {
     /// `support_sole` (world) is predicted from the measured joints
     /// `q_rad`: where they put the swing sole relative to the support sole,
     /// plus what the nominal gait's legs still do from now
-    /// (`q_nominal_rad`) to the touchdown (`q_nominal_end_rad`), plus the
+    /// (`q_nominal_rad`) to the touchdown (`q_nominal_end_rad`, read on the
+    /// first update after a [`Self::reset`]: the same through a step), plus the
     /// part `1 - weight` of `dq` the swing targets do not carry yet. `dq`
     /// moves towards the least-squares correction of the error to
     /// `footstep_m` (m, world). A non-finite result leaves `dq` as it was.
@@ -150,10 +155,7 @@ impl LandingCorrection {
             return Ok(());
         }
         let o = swing.first_joint();
-        let support = match swing {
-            Side::Left => Side::Right,
-            Side::Right => Side::Left,
-        };
+        let support = super::other(swing);
         // The swing sole in the support sole's frame.
         let relative = |q: &[f64; JOINT_COUNT]| {
             model.forward(&Isometry3::identity(), q).map(|kin| {
@@ -163,31 +165,33 @@ impl LandingCorrection {
         };
         let (measured, kin) = relative(q_rad)?;
         let (now, _) = relative(q_nominal_rad)?;
-        let (end, _) = relative(q_nominal_end_rad)?;
+        let end = match self.nominal_end_m {
+            Some(end) => end,
+            None => relative(q_nominal_end_rad)?.0,
+        };
+        self.nominal_end_m = Some(end);
         // d(swing sole)/d(swing joints) in the support sole's frame, then
-        // in the world.
+        // in the world: both halves of the sole Jacobian turned.
         let turn = support_sole.rotation * kin.foot_pose(support).rotation.inverse();
         let full = model.foot_jacobian(&kin, swing);
         let mut jac: SMatrix<f64, 6, LEG_JOINTS> =
             full.fixed_view::<6, LEG_JOINTS>(0, 6 + o).into();
         for mut column in jac.column_iter_mut() {
-            let v = turn * nalgebra::Vector3::new(column[0], column[1], column[2]);
-            let w = turn * nalgebra::Vector3::new(column[3], column[4], column[5]);
-            for (k, x) in v.iter().chain(w.iter()).enumerate() {
-                column[k] = *x;
+            for row in [0, 3] {
+                let turned = turn * Vector3::from(column.fixed_rows::<3>(row));
+                column.fixed_rows_mut::<3>(row).copy_from(&turned);
             }
         }
         let pending = jac.fixed_rows::<3>(0) * SVector::<f64, LEG_JOINTS>::from(self.delta_rad);
-        let predicted = support_sole * nalgebra::Point3::from(measured + end - now)
+        let predicted = support_sole * Point3::from(measured + end - now)
             + pending * (1.0 - weight.clamp(0.0, 1.0));
         let error = [footstep_m[0] - predicted.x, footstep_m[1] - predicted.y];
         let l2 = gains.damping * gains.damping;
         let jjt = jac * jac.transpose() + SMatrix::<f64, 6, 6>::identity() * l2;
         // The error in the support sole's frame, its forward part scaled.
-        let local =
-            support_sole.rotation.inverse() * nalgebra::Vector3::new(error[0], error[1], 0.0);
+        let local = support_sole.rotation.inverse() * Vector3::new(error[0], error[1], 0.0);
         let wanted = support_sole.rotation
-            * nalgebra::Vector3::new(gains.forward_share.clamp(0.0, 1.0) * local.x, local.y, 0.0);
+            * Vector3::new(gains.forward_share.clamp(0.0, 1.0) * local.x, local.y, 0.0);
         let rhs = SVector::<f64, 6>::new(wanted.x, wanted.y, 0.0, 0.0, 0.0, 0.0);
         let Some(y) = jjt.cholesky().map(|c| c.solve(&rhs)) else {
             return Ok(());

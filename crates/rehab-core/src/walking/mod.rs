@@ -887,17 +887,17 @@ impl WholeBodyWalk {
         let contact = loaded_contact(planned, &m.foot_force_n, self.gains.estimator_contact_n);
         // The rear sole carries the estimate while it rises on its toe.
         let mut estimator = l.estimator;
-        if let (Some(rear), Contact::Only(s)) = (self.carrier, contact) {
-            if s == rear && self.swing.is_none() && self.toe_off == Some(rear) {
-                let toe_x = self.controller.cycle().params.foot.max[0];
-                if let Some(anchor) = l.estimator.anchor().get(rear.index()) {
-                    if let Some(pivoted) = pivoted_on_toe(model, m, anchor, rear, toe_x) {
-                        estimator
-                            .set_anchor(rear, pivoted)
-                            .map_err(WalkError::Estimator)?;
-                    }
-                }
-            }
+        let rising = self
+            .carrier
+            .filter(|rear| contact == Contact::Only(*rear) && self.toe_off == Some(*rear));
+        let toe_x = self.controller.cycle().params.foot.max[0];
+        if let Some((rear, pivoted)) = rising.and_then(|rear| {
+            let anchor = l.estimator.anchor().get(rear.index())?;
+            Some((rear, pivoted_on_toe(model, m, anchor, rear, toe_x)?))
+        }) {
+            estimator
+                .set_anchor(rear, pivoted)
+                .map_err(WalkError::Estimator)?;
         }
         let e = match (contact, force_share(&m.foot_force_n)) {
             (Contact::Both, Some(left)) if self.gains.estimator_force_weighted => {
@@ -1044,25 +1044,23 @@ impl WholeBodyWalk {
             });
             self.landing_correction.reset();
         }
+        // How far along its path the swing leg is, and the landing
+        // correction's fade-in there with its rate in `sigma / L`.
+        let fraction = if tel.path_length > 0.0 {
+            tel.sigma / tel.path_length
+        } else {
+            1.0
+        };
+        let [weight, weight_rate] = g.landing_correction.weight(fraction);
         if tel.planned_rate < g.landing_correction.min_rate {
             self.landing_correction.reset();
         } else if let Some(s) = swing {
             let footstep = self.controller.schedule().footsteps().get(tel.step + 1);
             let support = other(s);
-            let weight = if tel.path_length > 0.0 {
-                g.landing_correction.weight(tel.sigma / tel.path_length)[0]
-            } else {
-                1.0
-            };
             let sole = l.estimator.anchor().get(support.index());
             if let (Some(footstep), Some(posture), Some(sole)) =
                 (footstep, self.posture.as_ref(), sole)
             {
-                let fraction = if tel.path_length > 0.0 {
-                    tel.sigma / tel.path_length
-                } else {
-                    1.0
-                };
                 self.landing_correction
                     .update(
                         model,
@@ -1105,13 +1103,11 @@ impl WholeBodyWalk {
                     (p, v)
                 };
                 // The landing correction, faded in along the path.
-                let length = tel.path_length;
-                if length > 0.0 {
-                    let [w, dw] = g.landing_correction.weight(tel.sigma / length);
-                    let rate = dw * tel.planned_velocity / length;
+                if tel.path_length > 0.0 {
+                    let rate = weight_rate * tel.planned_velocity / tel.path_length;
                     let dq = self.landing_correction.delta_rad();
                     for ((pj, vj), d) in p.iter_mut().zip(v.iter_mut()).zip(dq.iter()) {
-                        *pj += w * d;
+                        *pj += weight * d;
                         *vj += rate * d;
                     }
                 }
