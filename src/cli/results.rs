@@ -35,6 +35,8 @@ pub const RAPIER_PATIENT: &str = "torque:rates=1.0,0.6,1.0,0.7,1.0,0.6,0.9,0.7,1
 /// A full-body patient who slows down once: nominal, then 60 % for the
 /// other nine steps.
 pub const RAPIER_PATIENT_ONCE: &str = "torque:rates=1.0,0.6,gain=300";
+/// A full-body patient who wants 70 % of the nominal rate throughout.
+pub const RAPIER_PATIENT_STEADY: &str = "torque:rates=0.7,gain=300";
 
 #[derive(Args, Clone, Debug)]
 pub struct ResultsArgs {
@@ -688,6 +690,7 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
     let op60 = on(StrategyArg::Op, SIXTY, "op_60")?;
     let pat = on(StrategyArg::Op, &a.rapier_patient, "op_patient")?;
     let pat_once = on(StrategyArg::Op, RAPIER_PATIENT_ONCE, "op_patient_once")?;
+    let pat_steady = on(StrategyArg::Op, RAPIER_PATIENT_STEADY, "op_patient_steady")?;
     eprintln!("== full body: stability map");
     let levels = stability::parse_range(&a.rapier_levels, "rapier-levels")?;
     let lengths = stability::parse_range(&a.rapier_lengths, "rapier-lengths")?;
@@ -724,12 +727,16 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
          reference. The patient-driven walk is not the reduced plant's patient: with its gain of 1000 \
          N m s/rad against the guide's damping along the path (`T^T Kd T`, 80-210 N m s/rad) each \
          tick's Eq. (5) reading over-corrects the last (it falls in its second step), and its 150 % \
-         steps are faster than this robot walks. The full-body patient is `{}`: it sets the step \
-         durations (slow steps slow, nominal ones nominal) for five steps and falls in the sixth; \
-         `{}`, who slows down once, walks the ten steps. \
+         steps are faster than this robot walks. The full-body patient is `{}`: Eq. (5) read on the \
+         whole robot sets the step durations (slow steps slow, nominal ones nominal) through ten single \
+         supports, and the walk falls in the tenth; `{}`, who wants 70 % throughout, walks the ten steps \
+         and stands again; `{}`, who slows down once, falls after seven. The falls share one mechanism: \
+         the DCM overshoots sideways in the double support before a step, and the measured CoP does not \
+         reach the last 2 cm of the sole's outer edge to bring it back. \
          `docs/controller.md` (\"Whole-body walk\") has the measurements and the known limits. These \
          rows are what the plant shows, not a tuning of it.\n",
         a.rapier_patient,
+        RAPIER_PATIENT_STEADY,
         RAPIER_PATIENT_ONCE
     );
     md.push_str("| walk | steps completed | fall | max reference CoP excess | max end-state error | single-support durations (s) |\n|---|---|---|---|---|---|\n");
@@ -737,6 +744,10 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
     md.push_str(&walk_row("TR, 60 %", &tr60));
     md.push_str(&walk_row("OP, 60 %", &op60));
     md.push_str(&walk_row("OP, patient torque", &pat));
+    md.push_str(&walk_row(
+        "OP, patient torque, 70 % throughout",
+        &pat_steady,
+    ));
     md.push_str(&walk_row("OP, patient torque, slowing once", &pat_once));
     let _ = writeln!(
         md,

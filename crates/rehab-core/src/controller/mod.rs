@@ -21,7 +21,7 @@
 //! |---|---|
 //! | a sensor is NaN or infinite | `Mode::Hold`: the patient's input is ignored (the previous rate is kept), the reference goes on, `u^d = u*` clamped to the polygon, swing torque 0 (the drives hold) |
 //! | Eq. (5) fails (guide error) | the previous rate is kept as the target |
-//! | Problem 1 has no feasible duration | the last feasible plan is followed (shifted in time); when it is used up, the time-rescaled nominal with its CoP clamped to the polygon |
+//! | Problem 1 has no feasible duration, or its solver misses the initial state by more than `MAX_PLAN_RESIDUAL_M` | the last feasible plan is followed (shifted in time); when it is used up, the time-rescaled nominal with its CoP clamped to the polygon |
 //! | the double-support plan is infeasible | the nominal double support is followed from its nominal start |
 //! | the admittance cannot be applied | its own fallback: `u*` clamped to the polygon |
 
@@ -30,7 +30,7 @@ mod params;
 mod tick;
 
 pub use params::{ControllerError, ControllerParams, DoubleSupportCop};
-pub use tick::Controller;
+pub use tick::{Controller, MAX_PLAN_RESIDUAL_M};
 
 use crate::gait::PhaseKind;
 use crate::kinematics::{Side, JOINT_COUNT};
@@ -96,7 +96,9 @@ pub struct Commands {
 
 /// Bits of [`Telemetry::flags`].
 pub mod flags {
-    /// Problem 1 was infeasible: the fallback reference was used.
+    /// Problem 1 was infeasible (or its plan missed its initial state by
+    /// more than [`super::MAX_PLAN_RESIDUAL_M`]): the fallback reference
+    /// was used.
     pub const PLANNER_FALLBACK: u32 = 1 << 0;
     /// A sensor was not finite: `Mode::Hold`.
     pub const SENSOR_FAULT: u32 = 1 << 1;

@@ -19,6 +19,12 @@ use crate::reference::{self, Reference, Strategy};
 /// plenty, and keep the controller small enough for a thread's stack.
 pub const MAX_SWING_SAMPLES: usize = 512;
 
+/// Largest residual of a single-support plan (m) that is followed: the
+/// planner's best effort (its solver out of budget, `Method::BestEffort`)
+/// can miss its own initial state by centimetres, and following it would
+/// make the reference jump. Such a plan is handled as an infeasible one.
+pub const MAX_PLAN_RESIDUAL_M: f64 = 1e-4;
+
 /// The controller: built once, then `tick` at `dt_s`.
 #[derive(Clone, Debug)]
 pub struct Controller {
@@ -386,8 +392,15 @@ impl Controller {
             target.min(planner::LIMIT),
             [0.0, f64::INFINITY],
         );
-        match self.planner.plan(&problem, dt) {
-            Ok(plan) => {
+        // A plan that misses its own initial state (the solver's best effort)
+        // would make the reference jump: it is a failure like any other.
+        let plan = self
+            .planner
+            .plan(&problem, dt)
+            .ok()
+            .filter(|p| p.residual() <= MAX_PLAN_RESIDUAL_M);
+        match plan {
+            Some(plan) => {
                 let duration = plan.duration();
                 let (vlo, vhi) = plan.velocity_bounds(remaining);
                 t.rate_bounds = [vlo, vhi];
@@ -400,7 +413,7 @@ impl Controller {
                 self.phase_plan = Some((plan, dt));
                 (reference::planned(&plan), rate, duration <= 0.5 * dt)
             }
-            Err(_) => {
+            None => {
                 t.flags |= flags::PLANNER_FALLBACK;
                 match self.phase_plan {
                     Some((plan, elapsed)) if elapsed < plan.duration() => {

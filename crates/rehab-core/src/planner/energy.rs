@@ -160,6 +160,12 @@ impl AxisCop {
         self.residual
     }
 
+    /// `|residual[0]| + |residual[1]|` (m): how far the CoP misses the
+    /// boundary conditions.
+    pub fn residual_norm(&self) -> f64 {
+        self.residual[0].abs() + self.residual[1].abs()
+    }
+
     fn free_value(&self, t: f64) -> f64 {
         let w = self.omega;
         self.mu[0] * libm::exp(-w * t) + self.mu[1] * libm::exp(-w * (self.duration - t))

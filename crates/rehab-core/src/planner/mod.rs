@@ -372,7 +372,16 @@ fn solve(problem: &StepProblem, warm: Option<(&StepPlan, f64)>) -> Result<StepPl
             umin,
             umax,
         };
-        ap.solve(duration, warm.and_then(|m| m.get(i).copied()))
+        let warmed = ap.solve(duration, warm.and_then(|m| m.get(i).copied()));
+        if warmed.method() == Method::BestEffort && warm.is_some() {
+            // A warm start far from the new duration's multipliers can leave
+            // the damped Newton method short of its budget: start cold.
+            let cold = ap.solve(duration, None);
+            if cold.residual_norm() < warmed.residual_norm() {
+                return cold;
+            }
+        }
+        warmed
     };
     Ok(StepPlan {
         duration,

@@ -353,3 +353,35 @@ fn warm_start_agrees_with_cold_over_a_step() {
         "{warm_evals} evaluations over {n} ticks"
     );
 }
+
+/// A patient's target can jump between ticks (Eq. 5 read on a real leg went
+/// from 1.15 to 0.30 of the nominal rate in one millisecond on the rapier
+/// plant). The previous plan's multipliers, shifted to a duration seconds
+/// away, are a poor start: the warm-started plan must still meet its
+/// boundary conditions, as a cold one does.
+#[test]
+fn a_target_that_jumps_still_plans_exactly() {
+    let dt = 0.001;
+    let mut worst: f64 = 0.0;
+    let mut cases = 0usize;
+    for first in [0.5, 0.7, 0.8, 1.0] {
+        for second in [0.2, 0.4, 0.9, 1.5, 2.0, 2.6, 3.5, 5.0] {
+            let mut planner = Planner::new();
+            let mut problem = tv3(first);
+            let Ok(p) = planner.plan(&problem, dt) else {
+                continue;
+            };
+            problem.initial = p.state(dt);
+            problem.target_duration = second;
+            let Ok(warm) = planner.plan(&problem, dt) else {
+                continue;
+            };
+            let cold = plan(&problem).unwrap();
+            assert!(close(warm.duration(), cold.duration(), 1e-12));
+            worst = worst.max(warm.residual());
+            cases += 1;
+        }
+    }
+    assert!(cases > 20, "{cases}");
+    assert!(worst < 1e-9, "worst residual {worst} m");
+}

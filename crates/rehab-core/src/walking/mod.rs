@@ -232,9 +232,10 @@ pub struct WalkGains {
     /// the path only as Eq. (4) allows, and the leg is free along it.
     pub drive_swing_on_path: bool,
     /// Fraction of the swing path before which Eq. (5) is not read: the
-    /// rate planned at the lift-off is held. Over the first 10 % of the
-    /// path the swing sole leaves the ground and the lift-off blend fades,
-    /// and the reading sat on its bounds (0.3 or 2).
+    /// rate planned at the end of the previous single support (the
+    /// patient's last pace; nominal before the first step) is held. Over
+    /// the first 10 % of the path the swing sole leaves the ground and the
+    /// lift-off blend fades, and the reading sat on its bounds (0.3 or 2).
     pub read_from_fraction: f64,
     /// Landing correction of the swing leg onto the footstep
     /// ([`LandingCorrection`]).
@@ -469,6 +470,9 @@ pub struct WholeBodyWalk {
     /// track.
     drive_q_rad: [f64; JOINT_COUNT],
     drive_qd_rad_s: [f64; JOINT_COUNT],
+    /// The rate planned at the last single-support tick (1 = nominal):
+    /// what the next lift-off holds until Eq. (5) is read.
+    pace_rate: f64,
 }
 
 fn other(side: Side) -> Side {
@@ -697,6 +701,7 @@ impl WholeBodyWalk {
             carrier: None,
             drive_q_rad: initial_targets_rad,
             drive_qd_rad_s: [0.0; JOINT_COUNT],
+            pace_rate: 1.0,
             sensors: Sensors::default(),
         })
     }
@@ -826,6 +831,7 @@ impl WholeBodyWalk {
         self.carrier = None;
         self.drive_q_rad = self.target_q_rad;
         self.drive_qd_rad_s = [0.0; JOINT_COUNT];
+        self.pace_rate = 1.0;
         self.swing_offset_rad = [0.0; LEG_JOINTS];
         self.foot_damping = FootDamping::default();
         self.landing = None;
@@ -922,13 +928,19 @@ impl WholeBodyWalk {
             }
         }
         // Eq. (5) reads the swing leg only when the rate is not injected,
-        // and only past the lift-off: before, the rate planned last is held.
+        // and only past the lift-off: before, the pace of the previous single
+        // support is held. In double support the next tick may be the
+        // lift-off, so the pace is passed too (the controller reads a rate
+        // in single support only).
         let last = self.controller.telemetry();
-        let lifting = self.swing.is_some()
-            && last.path_length > 0.0
-            && last.sigma < self.gains.read_from_fraction * last.path_length;
-        let injected_rate = if !injected_rate.is_finite() && lifting && last.planned_rate > 0.0 {
-            last.planned_rate
+        if self.swing.is_some() && last.planned_rate > 0.0 {
+            self.pace_rate = last.planned_rate;
+        }
+        let lifting = self.swing.is_none()
+            || (last.path_length > 0.0
+                && last.sigma < self.gains.read_from_fraction * last.path_length);
+        let injected_rate = if !injected_rate.is_finite() && lifting {
+            self.pace_rate
         } else {
             injected_rate
         };

@@ -565,3 +565,34 @@ fn read_by_eq5_the_swing_leg_is_driven_by_eq3_itself() {
         .fold(0.0, f64::max);
     assert!(lag > 1e-6, "{lag}");
 }
+
+/// Read by Eq. (5), a step holds the pace of the previous single support
+/// (the nominal rate before the first step) from its very first tick over
+/// the first `read_from_fraction` of the path, and only then reads the leg.
+/// The first tick of a single support used to read Eq. (5) on a leg still
+/// leaving the ground (0.3, the lower bound) and hold that for the whole
+/// lift-off: slowed lift-offs the patient pushed against, then jumps to 2.
+#[test]
+fn a_patient_driven_lift_off_holds_the_pace_until_the_leg_is_read() {
+    let m = model();
+    let (mut w, meas) = walk(&m);
+    w.start(&m, &meas, 0.0).unwrap();
+    let (mut held, mut first_read) = (0usize, None);
+    for _ in 0..4000 {
+        let out = w.step(&m, &meas, f64::NAN, 1e-3);
+        let t = out.telemetry;
+        if t.phase != Some(PhaseKind::Single) {
+            continue;
+        }
+        if t.sigma < w.gains.read_from_fraction * t.path_length {
+            assert_eq!(out.fault, None);
+            assert_eq!(t.target_rate, 1.0, "sigma {}", t.sigma);
+            held += 1;
+        } else {
+            first_read = Some(t.target_rate);
+            break;
+        }
+    }
+    assert!(held > 50, "{held} ticks held");
+    assert!(first_read.is_some_and(f64::is_finite), "{first_read:?}");
+}
