@@ -6,8 +6,10 @@
 # processes over iceoryx2: the balance law under a push, and the walking
 # controller for one step; then the nominal 10-step walk on the full body
 # (every foot within 1 cm of its footstep, back to rest) and its
-# patient-driven walk (it follows the patient for five steps and falls in the
-# sixth, docs/controller.md), with their figures.
+# patient-driven walks (a patient who wants 70 % throughout walks the ten
+# steps; one who alternates slow and nominal steps is followed through ten
+# single supports and falls in the tenth, docs/controller.md), with their
+# figures.
 # Installs what it needs: a release build, and a .venv with the Python side.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -59,17 +61,21 @@ plant=$!
 ./target/release/rehab-exec --namespace "$ns" --law walk --steps 1 --realtime-priority 50 \
   --log out/processes/walk_exec.mcap | tee out/processes/walk_exec.jsonl
 kill -INT "$plant"; wait "$plant" || true
-# The nominal 10-step walk on the full body, logged; then the patient-driven
-# one (slow and nominal steps, the full body's patient of docs/results.md):
-# it falls in its sixth step (docs/controller.md, "Whole-body walk"); the
-# figures show where.
+# The nominal 10-step walk on the full body, logged; then two patient-driven
+# ones (Eq. (5) read on the whole robot): a patient who wants 70 % in every
+# step, who walks the ten steps, and the full body's patient of
+# docs/results.md (slow and nominal steps), who falls in the tenth single
+# support (docs/controller.md, "Whole-body walk"); the figures show where.
 mkdir -p out/rapier
 $bin walk --plant rapier --strategy op --steps 10 --log out/rapier/op_nominal.mcap --json \
   > out/rapier/op_nominal.json
 $bin walk --plant rapier --strategy op --steps 10 \
   --profile torque:rates=1.0,0.6,1.0,0.7,1.0,0.6,0.9,0.7,1.0,1.0,gain=300 \
   --log out/rapier/op_patient.mcap --json > out/rapier/op_patient.json
-echo "summaries: out/rapier/op_nominal.json, out/rapier/op_patient.json"
+$bin walk --plant rapier --strategy op --steps 10 \
+  --profile torque:rates=0.7,gain=300 \
+  --log out/rapier/op_patient_steady.mcap --json > out/rapier/op_patient_steady.json
+echo "summaries: out/rapier/op_nominal.json, out/rapier/op_patient.json, out/rapier/op_patient_steady.json"
 
 echo
 echo "== 6. Figures"
