@@ -228,6 +228,15 @@ mod tests {
         [p.x, p.y]
     }
 
+    /// The tests' standing posture, its support sole, and where the swing
+    /// sole stands in the world (m).
+    fn standing_swing(m: &Model) -> ([f64; JOINT_COUNT], Isometry3<f64>, [f64; 2]) {
+        let q = m.standing_posture(0.01, 0.04).unwrap();
+        let sole = Isometry3::translation(0.1, -0.09, 0.0);
+        let start = swing_sole(m, &q, &sole);
+        (q, sole, start)
+    }
+
     fn with_delta(q: &[f64; JOINT_COUNT], c: &LandingCorrection) -> [f64; JOINT_COUNT] {
         let mut q = *q;
         for (j, d) in c.delta_rad().iter().enumerate() {
@@ -273,9 +282,7 @@ mod tests {
     #[test]
     fn the_correction_moves_the_swing_sole_sideways_onto_its_footstep() {
         let m = model();
-        let q = m.standing_posture(0.01, 0.04).unwrap();
-        let sole = Isometry3::translation(0.1, -0.09, 0.0);
-        let start = swing_sole(&m, &q, &sole);
+        let (q, sole, start) = standing_swing(&m);
         // The footstep 1 cm further out and 1 cm further forward.
         let footstep = [start[0] + 0.01, start[1] + 0.01];
         let gains = LandingCorrectionGains::default();
@@ -292,9 +299,7 @@ mod tests {
     #[test]
     fn the_part_of_the_correction_not_yet_applied_counts_in_the_prediction() {
         let m = model();
-        let q = m.standing_posture(0.01, 0.04).unwrap();
-        let sole = Isometry3::translation(0.1, -0.09, 0.0);
-        let start = swing_sole(&m, &q, &sole);
+        let (q, sole, start) = standing_swing(&m);
         let footstep = [start[0], start[1] + 0.01];
         // w = 0: the measured leg never moves, the correction settles on
         // what the full weight will need instead of winding up.
@@ -306,8 +311,7 @@ mod tests {
     #[test]
     fn off_or_fed_nonsense_the_correction_stays_finite_and_does_not_panic() {
         let m = model();
-        let q = m.standing_posture(0.01, 0.04).unwrap();
-        let sole = Isometry3::translation(0.1, -0.09, 0.0);
+        let (q, sole, _) = standing_swing(&m);
         let off = LandingCorrectionGains {
             filter_s: 0.0,
             ..LandingCorrectionGains::default()
