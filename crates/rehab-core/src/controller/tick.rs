@@ -238,14 +238,22 @@ impl Controller {
         out.swing = None;
         out.mode = if sensors_ok { Mode::Run } else { Mode::Hold };
         let Some(phase) = self.current_phase().copied() else {
-            // The walk is over: stand over the last stance.
-            let last = self.schedule.phases().last().copied();
-            let centre = last.map_or([0.0; 2], |p| p.origin);
+            // The walk is over: stand at rest over the last stance, with the
+            // DCM admittance (Eq. 7) still closing the loop about the rest
+            // state. A fixed `u_d` at the centre leaves the CoM unobserved:
+            // on the rapier robot the nominal walk then fell forwards 1.1 s
+            // after its final transfer ended.
             out.mode = Mode::Stand;
-            out.desired_cop = centre;
-            t.desired_cop = centre;
-            t.reference_cop = centre;
-            t.reference_state = [centre[0], centre[1], 0.0, 0.0];
+            if let Some(last) = self.schedule.phases().last().copied() {
+                let rest = Reference {
+                    state: last.terminal,
+                    cop: last.terminal.com(),
+                };
+                self.support_leg(&last, &rest, sensors, sensors_ok, out, &mut t);
+            } else {
+                out.desired_cop = [0.0; 2];
+                t.desired_cop = [0.0; 2];
+            }
             self.telemetry = t;
             self.time += dt;
             return;
@@ -815,6 +823,50 @@ mod tests {
         assert!(d < 0.01, "CoM {c:?}, rest point {goal:?}: {d} m");
         let v = x.com_velocity();
         assert!(libm::hypot(v[0], v[1]) < 0.02, "{v:?}");
+    }
+
+    /// After the walk the controller stands, and its DCM admittance (Eq. 7)
+    /// keeps closing the loop about the rest point: a CoM pushed forwards
+    /// moves `u_d` forwards of the rest point, under the DCM; at rest it
+    /// stays on the rest point. Before, `u_d` sat on the rest point
+    /// whatever the CoM did, and the rapier robot fell forwards 1.1 s after
+    /// its walk ended.
+    #[test]
+    fn after_the_walk_the_admittance_catches_a_pushed_com() {
+        let (mut ctrl, _) = walk(Stance::Staggered, 2);
+        let last = *ctrl.schedule().phases().last().unwrap();
+        let rest = last.to_world(last.terminal.com());
+        let mut cmd = Commands::default();
+        let at = |com: [f64; 2], com_velocity: [f64; 2]| Sensors {
+            com,
+            com_velocity,
+            cop: com,
+            injected_rate: 1.0,
+            ..Sensors::default()
+        };
+        ctrl.tick(&at(rest, [0.0; 2]), &mut cmd);
+        assert_eq!(cmd.mode, Mode::Stand);
+        assert!(ctrl.telemetry().phase.is_none());
+        for (u, r) in cmd.desired_cop.iter().zip(rest.iter()) {
+            assert!((u - r).abs() < 1e-9, "{:?} vs {rest:?}", cmd.desired_cop);
+        }
+        // Pushed: 2 cm ahead of the rest point, moving forwards at 0.1 m/s.
+        let pushed = [rest[0] + 0.02, rest[1]];
+        ctrl.tick(&at(pushed, [0.1, 0.0]), &mut cmd);
+        let w = ctrl.cycle().omega;
+        let dcm = pushed[0] + 0.1 / w;
+        assert_eq!(cmd.mode, Mode::Stand);
+        assert!(
+            cmd.desired_cop[0] > dcm,
+            "u_d {:?}, DCM {dcm}",
+            cmd.desired_cop
+        );
+        assert!((cmd.desired_cop[1] - rest[1]).abs() < 1e-6);
+        assert!((ctrl.telemetry().dcm[0] - dcm).abs() < 1e-9);
+        // The CoP stays inside the last stance's support polygon.
+        let p = last.polygon;
+        let local = last.to_local(cmd.desired_cop);
+        assert!(p.excess(local) <= ctrl.cycle().params.cop_margin_m + 1e-12);
     }
 
     /// A measured touchdown at 87 % of every single support (the committed
