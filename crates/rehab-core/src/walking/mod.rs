@@ -68,6 +68,13 @@
 //! that their mean lies on the mean of the standing footsteps (the
 //! heading is the measured one: walk straight from where you stand).
 //!
+//! # After the walk
+//!
+//! The controller stands ([`crate::controller::Mode::Stand`]): its DCM
+//! admittance keeps running about the rest point of the final stance, and
+//! the stacks run SoT1 on the standing posture with the reference CoM
+//! [`WalkGains::final_com_drop_m`] lower than at the start.
+//!
 //! # Failure
 //!
 //! A failed tick (bad time step, refused measurement, a stack-of-tasks
@@ -89,6 +96,7 @@
 //! | `static_feedforward` | 0 | Scale of the static torques sent as feed-forward ([`Model::static_torques`], weight at `u_d`). They halve the PD's standing deflection, but with `u_d` saturated at a sole edge after lift-off they tip the foot: 1 fell in the first single support. Off. |
 //! | `foot_force_gain_m_per_ns`, `foot_force_leak_s`, `foot_height_limit_m` | 2e-4 m/(N s), 0.5 s, 0.03 m | Foot-force difference control in double support: the soles' height targets part so that the measured `f_l - f_r` follows the split that puts the CoP at `u_d`. It is what unloads the rear foot before a lift-off (300-600 N left on it without). 1.5e-4 and 3e-4 walk too. Above about 5e-4 the loop (the legs are of the order of 1e7 N/m stiff vertically) bounces the landed sole at 20 Hz. |
 //! | `foot_force_gain_landing_m_per_ns` | 0 | The gain at the start of a double support after a step; it rises linearly to `foot_force_gain_m_per_ns` at the lift-off. With the full gain from the touchdown the landed sole bounced (0 / 2 kN / 0); with the ramp the ten steps walk, with a constant gain they land but the walk falls at the end. |
+//! | `final_com_drop_m` | 0.02 m | The reference CoM height lowered over the final transfer to rest (linearly) and kept lowered while standing after the walk. The transfer carries the CoM over the front sole and back: without it both knees met their limit rows, which left the pelvis orientation (level 2) no direction, the pelvis turned in yaw while standing, and the nominal walk fell 3.1 s after its end. 0.015 and 0.025 m stand too (nine walks: 60-90 %, TR at 80-90 %, the 1.55 m patient), 0.03 m stands with the ankles on their rows. |
 //! | `toe_off_rad`, `toe_off_s` | 0.05 rad, 0.2 s | The rear sole turns heel up about its toe before a step. Without it the reference model's rear knee sat on its limit row and the CoM task turned the pelvis instead. The walk is sensitive to it: 0.04 and 0.06 rad walk, 0.03 and 0.08 rad fall in the second step (0.1 rad with the other defaults: the rear sole stands on its toe edge, where it pivots in yaw). |
 //! | `swing_start_blend` | 0.3 | Fraction of the swing path over which the swing leg's offset from `P(0)` at lift-off fades out (smoothstep in `sigma`). It removes the lift-off yank: the swing hip abduction pushed with 330 N m, and the support hip saturated at 350 N m. 0.2 and 0.4 walk too. |
 //! | `foot_damping` | 30 rad/(s m) (leak 0.3 s, limit 0.05 rad) | Foot damping control of the support sole in single support ([`FootDamping`]): the ankle targets turn so that the measured CoP follows `u_d`; it follows to 1 cm, where it lagged by 3-5 cm, and the sole stays flat. 20 and 45 walk too. One forward kinematics a tick. |
@@ -171,6 +179,10 @@ pub struct WalkGains {
     pub foot_force_gain_landing_m_per_ns: f64,
     /// Bound of the height difference (m).
     pub foot_height_limit_m: f64,
+    /// How far (m) the reference CoM height is lowered over the final
+    /// transfer to rest (linearly in its phase fraction), and kept lowered
+    /// while standing after the walk (0: off).
+    pub final_com_drop_m: f64,
     /// Toe-off: at the end of a double support followed by a step, the
     /// rear sole's target turns about its toe edge, heel up, to this pitch
     /// (rad; 0: off). The rear leg of the committed gait is straight to
@@ -276,6 +288,7 @@ impl Default for WalkGains {
             foot_force_leak_s: 0.5,
             foot_force_gain_landing_m_per_ns: 0.0,
             foot_height_limit_m: 0.03,
+            final_com_drop_m: 0.02,
             toe_off_rad: 0.05,
             toe_off_s: 0.2,
             swing_start_blend: 0.3,
@@ -651,6 +664,7 @@ impl WholeBodyWalk {
             gains.foot_force_leak_s,
             gains.foot_force_gain_landing_m_per_ns,
             gains.foot_height_limit_m,
+            gains.final_com_drop_m,
             gains.foot_damping.gain_rad_per_ms,
             gains.foot_damping.leak_s,
             gains.foot_damping.limit_rad,
@@ -759,7 +773,13 @@ impl WholeBodyWalk {
         &self.reference_pelvis
     }
 
-    /// The last stack-of-tasks output.
+    /// The soles' height difference of the foot-force difference control
+    /// (left minus right, m; 0 in single support).
+    pub fn foot_height_difference_m(&self) -> f64 {
+        self.foot_dz_m
+    }
+
+    /// The stack's last output.
     pub fn wbc_output(&self) -> &WbcOutput {
         &self.wbc_out
     }
@@ -1192,7 +1212,7 @@ impl WholeBodyWalk {
             balance: BalanceReference {
                 desired_cop: sot_cop,
                 omega,
-                com_height_m: l.com_height_m,
+                com_height_m: l.com_height_m - self.final_com_drop(&tel),
                 com_height_velocity_m_s: 0.0,
                 pelvis_roll_pitch_rad: l.roll_pitch_rad,
                 pelvis_rate_rad_s: [0.0; 2],
@@ -1484,6 +1504,16 @@ impl WholeBodyWalk {
                     l.posture_rad
                 }
             }
+        }
+    }
+
+    /// The lowering of the reference CoM height at the end of the walk
+    /// (m, see [`WalkGains::final_com_drop_m`]).
+    fn final_com_drop(&self, tel: &Telemetry) -> f64 {
+        match tel.phase {
+            None => self.gains.final_com_drop_m,
+            Some(PhaseKind::FinalDouble) => self.gains.final_com_drop_m * phase_fraction(tel),
+            _ => 0.0,
         }
     }
 

@@ -448,7 +448,7 @@ fn a_swing_leg_on_its_set_point_reads_as_on_the_path() {
 }
 
 #[test]
-fn landing_correction_and_handover_gains_that_are_not_gains_are_refused() {
+fn landing_correction_handover_and_final_drop_gains_that_are_not_gains_are_refused() {
     let cycle = periodic_cycle(&GaitParams::default()).unwrap();
     let samples = swing();
     let dt = cycle.params.single_support_s / 95.0;
@@ -466,6 +466,14 @@ fn landing_correction_and_handover_gains_that_are_not_gains_are_refused() {
                 filter_s: f64::NAN,
                 ..LandingCorrectionGains::default()
             },
+            ..WalkGains::default()
+        },
+        WalkGains {
+            final_com_drop_m: -0.02,
+            ..WalkGains::default()
+        },
+        WalkGains {
+            final_com_drop_m: f64::INFINITY,
             ..WalkGains::default()
         },
         WalkGains {
@@ -595,4 +603,33 @@ fn a_patient_driven_lift_off_holds_the_pace_until_the_leg_is_read() {
     }
     assert!(held > 50, "{held} ticks held");
     assert!(first_read.is_some_and(f64::is_finite), "{first_read:?}");
+}
+
+/// The reference CoM height is lowered over the final transfer only,
+/// linearly in the phase's fraction, and stays lowered once the walk is
+/// over: untouched while walking.
+#[test]
+fn the_final_com_drop_ramps_over_the_final_transfer_and_holds() {
+    let m = model();
+    let (w, _) = walk(&m);
+    let drop = w.gains().final_com_drop_m;
+    assert!(drop > 0.0);
+    let at = |phase: Option<PhaseKind>, phase_time_s: f64, duration_s: f64| Telemetry {
+        phase,
+        phase_time_s,
+        duration_s,
+        ..Telemetry::default()
+    };
+    for kind in [
+        PhaseKind::InitialDouble,
+        PhaseKind::Single,
+        PhaseKind::Double,
+    ] {
+        assert_eq!(w.final_com_drop(&at(Some(kind), 0.5, 0.5)), 0.0);
+    }
+    let final_double = Some(PhaseKind::FinalDouble);
+    assert_eq!(w.final_com_drop(&at(final_double, 0.0, 1.0)), 0.0);
+    assert!((w.final_com_drop(&at(final_double, 0.25, 0.75)) - 0.25 * drop).abs() < 1e-15);
+    assert_eq!(w.final_com_drop(&at(final_double, 1.0, 0.0)), drop);
+    assert_eq!(w.final_com_drop(&at(None, 0.0, 0.0)), drop);
 }
