@@ -4,12 +4,12 @@
 //! At the default gains the exoskeleton walks the nominal ten steps and
 //! stands again, every foot within 1 cm of its footstep; with the target
 //! velocity held at 70 % online planning lands all ten steps and time
-//! rescaling falls (the seed's contrast), and at 80 % it stands again after
-//! them. At 70 % the final transfer to rest still falls, so that test stops
-//! 0.1 s after the tenth landing (see docs/controller.md, "Whole-body
-//! walk").
+//! rescaling falls (the seed's contrast); at 80 % and 70 % it stands again
+//! after them, and so does the 1.55 m / 50 kg patient. Every walk that ends
+//! stands five seconds more ([`STAND_S`]).
 //!
-//! For retuning: `WALK_LANDINGS=n` runs on to `n` touchdowns,
+//! For retuning: `WALK_LANDINGS=n` runs on to `n` touchdowns, `WALK_HOLD=s`
+//! stands `s` seconds after the walk,
 //! `WALK_COMPACT=k` prints one line every `k` ticks (forces, CoP, DCM and
 //! its reference, yaw, soles' attitude, joint errors and torques),
 //! `WALK_TRACE=1` a longer trace every 50 ms (and the landing
@@ -18,7 +18,8 @@
 //! each touchdown); `WALK_LC`, `WALK_LC_FROM`, `WALK_LC_DAMP`,
 //! `WALK_LC_LIMIT`, `WALK_LC_FORWARD`, `WALK_LC_RATE` (landing correction),
 //! `WALK_HANDOVER=0`, `WALK_HANDOVER_SHARE` (estimator handover); `WALK_A`, `WALK_B`,
-//! `WALK_UDF`, `WALK_FFDC`, `WALK_FFDC_LEAK`, `WALK_FFDC_LIMIT`, `WALK_TOE`, `WALK_TOE_S`, `WALK_SWING_BLEND`,
+//! `WALK_UDF`, `WALK_FFDC`, `WALK_FFDC_LEAK`, `WALK_FFDC_LIMIT`, `WALK_DROP`
+//! (final CoM drop), `WALK_TOE`, `WALK_TOE_S`, `WALK_SWING_BLEND`,
 //! `WALK_FDC` (foot damping gain), `WALK_FDC_LEAK`, `WALK_FDC_MARGIN`,
 //! `WALK_LAND`, `WALK_LAND_N`, `WALK_LAND_DEPTH` (landing search), `WALK_TD`,
 //! `WALK_TD_FRACTION` (measured touchdown), `WALK_FFDC_LAND` (the foot-force
@@ -162,6 +163,7 @@ fn run_on(
             &mut gains.foot_force_gain_landing_m_per_ns,
         ),
         ("WALK_FFDC_LIMIT", &mut gains.foot_height_limit_m),
+        ("WALK_DROP", &mut gains.final_com_drop_m),
         ("WALK_LAND", &mut gains.landing_search_m_s),
         ("WALK_LAND_N", &mut gains.landing_load_n),
         ("WALK_LAND_DEPTH", &mut gains.landing_depth_m),
@@ -355,6 +357,27 @@ fn run_on(
                 truth.com_position_m[0] + truth.com_velocity_m_s[0] / w,
                 truth.com_position_m[1] + truth.com_velocity_m_s[1] / w,
             ];
+            {
+                let (lo, hi) = model.limits_rad();
+                let near: Vec<String> = (0..12)
+                    .map(|j| {
+                        format!(
+                            "j{j} {:+.3} [{:+.2},{:+.2}]",
+                            command.position_rad[j], lo[j], hi[j]
+                        )
+                    })
+                    .collect();
+                println!("      q* {}", near.join(" "));
+            }
+            println!(
+                "      dz {:+.4} ranks {:?} res {:?}",
+                law.walk().foot_height_difference_m(),
+                law.walk().wbc_output().ranks,
+                law.walk()
+                    .wbc_output()
+                    .residuals
+                    .map(|r| (r * 1e3).round() / 1e3)
+            );
             println!("      true cop {:.3} {:.3} | true dcm {:.3} {:.3} | true com vel {:.3} {:.3} est vel {:.3} {:.3}", tc[0], tc[1], tdcm[0], tdcm[1], truth.com_velocity_m_s[0], truth.com_velocity_m_s[1],
                 o.and_then(|o| o.estimate).map_or(f64::NAN, |e| e.com_velocity_m_s[0]), o.and_then(|o| o.estimate).map_or(f64::NAN, |e| e.com_velocity_m_s[1]));
             println!(
@@ -555,13 +578,20 @@ fn run_on(
     out
 }
 
-/// `steps` steps at the nominal rate (injected), online planning, 1 s held.
+/// How long the walks stand after their end (s): long enough to fall if
+/// the standing does not balance (without the final CoM drop the nominal
+/// walk fell 3.1 s after its end, without the standing admittance 1.1 s).
+const STAND_S: f64 = 5.0;
+
+/// `steps` steps at the nominal rate (injected), online planning, then
+/// [`STAND_S`] standing (`WALK_HOLD=s` for another time).
 fn nominal_plan(steps: usize) -> WalkPlan {
+    let env = std::env::var("WALK_HOLD").ok();
     WalkPlan {
         steps,
         strategy: Strategy::OnlinePlanning,
         rate: Some(InjectedRate::NOMINAL),
-        hold_s: 1.0,
+        hold_s: env.and_then(|v| v.parse().ok()).unwrap_or(STAND_S),
     }
 }
 
@@ -665,7 +695,7 @@ fn the_first_step_lands_for_the_smallest_and_the_largest_patient() {
 }
 
 /// The issue's nominal walk: ten steps at the nominal rate with online
-/// planning, then back to rest and one second standing. No fall, no held
+/// planning, then back to rest and five seconds standing. No fall, no held
 /// tick, every single support 0.95 s, every foot within 1 cm of its
 /// footstep (measured 0.2-0.8 cm with the landing correction).
 #[test]
@@ -769,11 +799,10 @@ fn after_slowed_steps_the_estimate_stays_on_the_robot_and_the_walk_ends_standing
 
 /// The seed's contrast on the full robot (Fig. 6): the patient's target
 /// velocity held at 70 % through every single support. Online planning
-/// lands all ten steps (it stretches each single support and keeps the
-/// reference on the nominal end state); time rescaling falls within the
-/// first five (measured: OP ten landings within 4.8 cm, TR falls at 8.4 s
-/// after four). Both are stopped 0.1 s after the tenth landing: the final
-/// transfer to rest after slowed steps is a known limit (docs).
+/// walks all ten steps (it stretches each single support and keeps the
+/// reference on the nominal end state), goes back to rest and stands; time
+/// rescaling falls within the first five (measured: TR falls at 8.4 s
+/// after four landings). TR is stopped 0.1 s after a tenth landing.
 #[test]
 fn at_seventy_percent_online_planning_walks_ten_steps_and_time_rescaling_falls() {
     let slow = InjectedRate {
@@ -786,8 +815,13 @@ fn at_seventy_percent_online_planning_walks_ten_steps_and_time_rescaling_falls()
         rate: Some(slow),
         ..nominal_plan(10)
     };
-    let op = run(plan(Strategy::OnlinePlanning), WalkGains::default(), 10);
+    let op = run(
+        plan(Strategy::OnlinePlanning),
+        WalkGains::default(),
+        usize::MAX,
+    );
     assert!(!op.fell, "OP fell at {:?}", op.fall_time_s);
+    assert!(op.done, "{op:?}");
     assert_eq!(op.landings.len(), 10, "{:?}", op.landings);
     assert_eq!(op.fault_ticks, 0);
     // Each single support stretched to about 0.95 / 0.7 = 1.36 s.
@@ -797,6 +831,57 @@ fn at_seventy_percent_online_planning_walks_ten_steps_and_time_rescaling_falls()
     let tr = run(plan(Strategy::TimeRescaling), WalkGains::default(), 10);
     assert!(tr.fell, "TR walked: {:?}", tr.landings);
     assert!(tr.landings.len() < 10, "{:?}", tr.landings);
+}
+
+/// Why the reference CoM is lowered at the end ([`WalkGains::final_com_drop_m`]):
+/// the final transfer to rest carries the CoM over the front foot and
+/// back, the rear knee meets its limit, then the front one; the limit rows
+/// at level 0 take the stack's directions from the pelvis orientation
+/// (level 2 is left with none), and the pelvis turns in yaw while the robot
+/// stands. Without the drop the nominal walk lands its ten steps and falls
+/// standing (measured 3.1 s after its end); with it (the test above) it
+/// stands.
+#[test]
+fn without_the_final_com_drop_the_robot_falls_after_the_walk() {
+    let off = WalkGains {
+        final_com_drop_m: 0.0,
+        ..WalkGains::default()
+    };
+    let plan = WalkPlan {
+        hold_s: 5.0,
+        ..nominal_plan(10)
+    };
+    let r = run(plan, off, usize::MAX);
+    assert_eq!(r.landings.len(), 10, "{:?}", r.landings);
+    assert!(r.fell, "{r:?}");
+    let last = r.landings.last().map_or(0.0, |l| l.time_s);
+    let fall = r.fall_time_s.unwrap_or(0.0);
+    assert!(
+        fall > last + 2.0,
+        "fell at {fall} s, last landing at {last} s"
+    );
+}
+
+/// The 1.55 m / 50 kg patient on their own gait (0.14 m steps): ten
+/// steps, back to rest, and standing.
+#[test]
+fn the_smallest_patient_walks_ten_steps_and_stands() {
+    let patient = Patient {
+        height_m: 1.55,
+        mass_kg: 50.0,
+    };
+    let (model, gait) = patient_model_and_gait(patient, 0.14);
+    let r = run_on(
+        &model,
+        &gait,
+        nominal_plan(10),
+        WalkGains::default(),
+        usize::MAX,
+    );
+    assert!(!r.fell, "fell at {:?}", r.fall_time_s);
+    assert!(r.done, "{r:?}");
+    assert_eq!(r.fault_ticks, 0);
+    assert_eq!(r.landings.len(), 10, "{:?}", r.landings);
 }
 
 /// The measured touchdown (at the defaults, 300 N past 85 % of the path):

@@ -35,4 +35,5 @@ pub use served::{device_server_config, stance_config, standing_plant, ScheduledP
 pub use state::{is_fallen, Imu, PlantState, FALL_PELVIS_HEIGHT_M, FALL_TILT_RAD};
 pub use walk::{
     command_torque, run_full_body_walk, run_full_body_walk_with, run_full_body_walk_with_gains,
+    STAND_AFTER_S,
 };

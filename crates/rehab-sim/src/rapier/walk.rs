@@ -5,7 +5,8 @@
 //! ([`WalkConfig`], [`WalkReport`], [`TickData`]), so that `rehab walk`,
 //! `rehab stability` and their logs and figures take either plant.
 //!
-//! The plant starts in the nominal gait's staggered stance. Each tick the
+//! The plant starts in the nominal gait's staggered stance, and a walk that
+//! ends stands [`STAND_AFTER_S`] more. Each tick the
 //! plant applies what its server would: the command's PD plus feed-forward
 //! within the efforts, plus the patient's torque on the swing leg
 //! ([`Patient::torque`], left-leg convention, mirrored for the right leg).
@@ -49,6 +50,10 @@ pub fn command_torque(command: &JointCommand, measured: &PlantState) -> [f64; JO
     tau
 }
 
+/// How long a walk stands after its final transfer to rest (s): the log
+/// shows that it stands, not only that it arrived.
+pub const STAND_AFTER_S: f64 = 3.0;
+
 /// The walk plan of `cfg` for the walk law.
 fn plan_of(cfg: &WalkConfig) -> WalkPlan {
     WalkPlan {
@@ -63,7 +68,7 @@ fn plan_of(cfg: &WalkConfig) -> WalkPlan {
             }),
             Patient::Torque { .. } => None,
         },
-        hold_s: 1.0,
+        hold_s: STAND_AFTER_S,
     }
 }
 
