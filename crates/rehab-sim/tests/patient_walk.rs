@@ -4,7 +4,7 @@
 //! slow and nominal steps is followed through ten single supports and falls
 //! in the tenth, one who wants 70 % throughout walks the ten steps
 //! (docs/controller.md, known limits); these tests hold what reading the
-//! whole robot's swing leg takes.
+//! whole robot's swing leg takes, and what the walk's report measures.
 
 use rehab_core::reference::Strategy;
 use rehab_core::walking::WalkGains;
@@ -95,5 +95,22 @@ fn a_patient_who_wants_seventy_percent_walks_ten_steps_at_that_pace() {
     assert_eq!(r.steps_completed, 10, "{durations:?}");
     for d in &durations {
         assert!((1.2..1.45).contains(d), "{durations:?}");
+    }
+}
+
+/// The report compares each single support's end with that phase's own
+/// nominal end state (the true CoM against the LIP's): at the nominal rate
+/// every step ends within 3 cm of it (measured 0.9-1.7 cm; the offset is
+/// the robot's CoM against the LIP's). The report used to take the phase
+/// after the tick, the double support that had just begun: it read
+/// 4.5-4.9 cm for every step and 21 cm for the last, compared with the
+/// rest state of the final transfer.
+#[test]
+fn each_step_is_compared_with_its_own_nominal_end_state() {
+    let r = walk_of(Patient::Nominal, WalkGains::default());
+    assert!(r.fall.is_none());
+    assert_eq!(r.steps.len(), 10);
+    for s in &r.steps {
+        assert!(s.end_state_error < 0.03, "{:?}", r.steps);
     }
 }

@@ -161,6 +161,9 @@ pub fn run_full_body_walk_with_gains(
                 return Err(format!("walk start: {e}"));
             }
         }
+        // The phase this tick runs in: a single support that ends at this
+        // tick is compared with its own nominal end state below.
+        let phase = law.walk().controller().current_phase().copied();
         let t0 = Instant::now();
         let step = law.step(&state, &mut command);
         times.push(t0.elapsed().as_nanos() as u64);
@@ -188,7 +191,6 @@ pub fn run_full_body_walk_with_gains(
         }
         report.count_tick(&tel);
         let sensors = *walk.sensors();
-        let phase = walk.controller().current_phase().copied();
         served.step(&tau);
         k += 1;
         let truth = served.plant().true_state().clone();
