@@ -29,7 +29,9 @@
 //! names in [`WalkGains`] (see `run`); `WALK_SWING_SCALE=k` tracks the
 //! swing leg with `k` times the device gains; `WALK_RATE=level` (with
 //! `WALK_RATE_START`, `WALK_RATE_LENGTH`) injects a slower target rate in
-//! every single support and `WALK_STRATEGY=tr` walks time rescaling. For
+//! every single support, `WALK_TORQUE=r1,r2,...[,gain=G]` walks the torque
+//! patient of `rehab walk --profile torque:...` instead (Eq. (5) reads
+//! it), and `WALK_STRATEGY=tr` walks time rescaling. For
 //! diagnosis:
 //! `WALK_GAIT=file.csv` walks another gait (`rehab gait --out`),
 //! `WALK_PATIENT=height,mass,step` another patient on its own gait, and
@@ -41,6 +43,7 @@ mod common;
 
 use rehab_core::controller::flags;
 use rehab_core::gait::PhaseKind;
+use rehab_core::kinematics::mirror_leg;
 use rehab_core::kinematics::{Model, Side};
 use rehab_core::reference::Strategy;
 use rehab_core::walking::{WalkGains, YawHold};
@@ -51,6 +54,7 @@ use rehab_hal::plant_side::Actuated;
 use rehab_hal::urdf_gen::{generate_urdf, Patient};
 use rehab_hal::walk_law::{InjectedRate, Landing, LandingCompliance, WalkLaw, WalkPlan};
 use rehab_hal::NominalGait;
+use rehab_sim::lip::{patient_torque, Patient as Pusher};
 use rehab_sim::rapier::{command_torque, stance_config, FullBodyPlant, ServedPlant};
 
 /// What a walk measured.
@@ -144,6 +148,22 @@ fn run_on(
             start_s: env("WALK_RATE_START").unwrap_or(0.0),
             length_s: env("WALK_RATE_LENGTH").unwrap_or(10.0),
         });
+    }
+    // A torque patient (`WALK_TORQUE=r1,r2,...[,gain=G]`, as `rehab walk
+    // --profile torque:rates=...`): Eq. (5) reads their push.
+    let patient = std::env::var("WALK_TORQUE").ok().map(|v| {
+        let mut rates = Vec::new();
+        let mut gain = 300.0;
+        for item in v.split(',') {
+            match item.strip_prefix("gain=") {
+                Some(g) => gain = g.parse().expect("WALK_TORQUE gain"),
+                None => rates.push(item.parse().expect("WALK_TORQUE rate")),
+            }
+        }
+        Pusher::Torque { rates, gain }
+    });
+    if patient.is_some() {
+        plan.rate = None;
     }
     if std::env::var("WALK_STRATEGY").as_deref() == Ok("tr") {
         plan.strategy = Strategy::TimeRescaling;
@@ -263,7 +283,20 @@ fn run_on(
 
         let measured = served.plant().state();
         // The plant server's law: PD plus feed-forward, within the efforts.
-        let tau = command_torque(&command, &measured);
+        let mut tau = command_torque(&command, &measured);
+        if let (Some(p), Some(side)) = (&patient, law.walk().commands().swing) {
+            let o = side.first_joint();
+            let qd: [f64; 6] = std::array::from_fn(|j| measured.joint_velocities_rad_s[o + j]);
+            let right = side == Side::Right;
+            let qd = if right { mirror_leg(&qd) } else { qd };
+            let tel = *law.walk().controller().telemetry();
+            let push = patient_torque(p, law.walk().controller().path(), &tel, &qd);
+            let push = if right { mirror_leg(&push) } else { push };
+            for (j, pj) in push.iter().enumerate() {
+                let e = rehab_hal::device::DEVICE_EFFORT_NM[o + j];
+                tau[o + j] = (tau[o + j] + pj).clamp(-e, e);
+            }
+        }
         let truth = served.plant().true_state().clone();
         if trace && k % 50 == 0 {
             if let Some(e) = law.last_output().and_then(|o| o.landing_error_m) {
@@ -953,4 +986,20 @@ fn truth_sole(model: &Model, foot: &nalgebra::Isometry3<f64>, side: usize) -> [f
     let s = if side == 0 { Side::Left } else { Side::Right };
     let p = foot * model.sole_in_foot(s);
     [p.translation.x, p.translation.y]
+}
+
+#[test]
+fn scratch_summary() {
+    if std::env::var_os("SCRATCH").is_none() {
+        return;
+    }
+    let r = run(nominal_plan(10), WalkGains::default(), usize::MAX);
+    println!(
+        "SUMMARY fell {:?} done {} landings {} faults {} durations {:.2?}",
+        r.fall_time_s,
+        r.done,
+        r.landings.len(),
+        r.fault_ticks,
+        r.durations_s
+    );
 }
