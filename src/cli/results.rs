@@ -100,7 +100,18 @@ fn cm(x: f64) -> String {
     format!("{:.2} cm", 100.0 * x)
 }
 
-fn walk_row(name: &str, r: &WalkReport) -> String {
+/// One row of a walk table. `single_only`: the reference CoP excess over
+/// the single supports only (the full body's double supports blend the CoP
+/// from sole to sole, outside their rectangle by design).
+fn walk_row(name: &str, r: &WalkReport, single_only: bool) -> String {
+    let excess = if single_only {
+        r.steps
+            .iter()
+            .map(|s| s.max_cop_excess_m)
+            .fold(0.0, f64::max)
+    } else {
+        r.max_cop_excess_m
+    };
     let errs: Vec<f64> = r.steps.iter().map(|s| s.end_state_error).collect();
     let max_err = errs.iter().copied().fold(0.0, f64::max);
     let durs: Vec<String> = r
@@ -112,7 +123,7 @@ fn walk_row(name: &str, r: &WalkReport) -> String {
         "| {name} | {} | {} | {} | {} | {} |\n",
         r.steps_completed,
         super::walk::fall_reason(&r.fall).unwrap_or_else(|| "no".into()),
-        cm(r.max_cop_excess_m),
+        cm(excess),
         cm(max_err),
         durs.join(", ")
     )
@@ -325,8 +336,8 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
          final state and the robot falls; with OP the reference CoP stays inside and the final state is met.\n"
     );
     md.push_str("| strategy | steps completed | fall | max reference CoP excess | max end-state error | single-support durations (s) |\n|---|---|---|---|---|---|\n");
-    md.push_str(&walk_row("TR", &tr60));
-    md.push_str(&walk_row("OP", &op60));
+    md.push_str(&walk_row("TR", &tr60, false));
+    md.push_str(&walk_row("OP", &op60, false));
     let _ = writeln!(
         md,
         "\nEnd-state error: largest component of |measured CoM state - nominal end state| at the end of each single \
@@ -713,10 +724,10 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
     let _ = writeln!(
         md,
         "The same protocols on the full-body plant (`--plant rapier`), 10 steps each, from the nominal gait's \
-         staggered stance. The walk lands the nominal ten steps within 1 cm of their footsteps and stands \
-         again. With the target velocity held through every whole single support, online planning walks \
-         the ten steps and stands again at 90, 80 and 60 % (at 70 % it lands ten and falls in the final \
-         transfer to rest), and time rescaling falls at 70 % and below \
+         staggered stance; a walk that ends stands {stand} s more. The walk lands the nominal ten steps \
+         within 1 cm of their footsteps and stands again. With the target velocity held through every \
+         whole single support, online planning walks the ten steps and stands again at 90, 80, 70 and \
+         60 %, and time rescaling falls at 70 % and below \
          (`crates/rehab-sim/tests/full_body_walk.rs`). The map's drops are partial: the rate is `level` \
          for the first `length` seconds of each single support and nominal after. There time rescaling \
          is the sturdier one on this plant, the reverse of the seed: after a drop, online planning \
@@ -730,25 +741,36 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
          steps are faster than this robot walks. The full-body patient is `{}`: Eq. (5) read on the \
          whole robot sets the step durations (slow steps slow, nominal ones nominal) through ten single \
          supports, and the walk falls in the tenth; `{}`, who wants 70 % throughout, walks the ten steps \
-         and stands again; `{}`, who slows down once, falls after seven. The falls share one mechanism: \
-         the DCM overshoots sideways in the double support before a step, and the measured CoP does not \
-         reach the last 2 cm of the sole's outer edge to bring it back. \
+         and stands again; `{}`, who slows down once, falls after seven. In the alternating patient's \
+         traced fall the DCM overshoots sideways in the double supports before steps, the eighth and \
+         ninth landings miss their footsteps by 3.8 cm outwards and 4.7 cm inwards, and the support \
+         polygon stays on the footsteps: in the last single support `u_d` sits on an edge 4.6 cm \
+         outside the real sole, which rolls over. \
          `docs/controller.md` (\"Whole-body walk\") has the measurements and the known limits. These \
-         rows are what the plant shows, not a tuning of it.\n",
+         rows are what the plant shows, not a tuning of it. The end-state error is the true CoM state \
+         against the LIP's nominal end state of each single support (about 1-2 cm at the nominal rate: \
+         the robot's CoM is not the LIP's); the double supports' reference CoP is blended from sole to \
+         sole, outside their rectangle by design, so the excess column is over single supports.\n",
         a.rapier_patient,
         RAPIER_PATIENT_STEADY,
-        RAPIER_PATIENT_ONCE
+        RAPIER_PATIENT_ONCE,
+        stand = rehab_sim::rapier::STAND_AFTER_S,
     );
-    md.push_str("| walk | steps completed | fall | max reference CoP excess | max end-state error | single-support durations (s) |\n|---|---|---|---|---|---|\n");
-    md.push_str(&walk_row("OP, nominal", &nominal));
-    md.push_str(&walk_row("TR, 60 %", &tr60));
-    md.push_str(&walk_row("OP, 60 %", &op60));
-    md.push_str(&walk_row("OP, patient torque", &pat));
+    md.push_str("| walk | steps completed | fall | max reference CoP excess, single supports | max end-state error | single-support durations (s) |\n|---|---|---|---|---|---|\n");
+    md.push_str(&walk_row("OP, nominal", &nominal, true));
+    md.push_str(&walk_row("TR, 60 %", &tr60, true));
+    md.push_str(&walk_row("OP, 60 %", &op60, true));
+    md.push_str(&walk_row("OP, patient torque", &pat, true));
     md.push_str(&walk_row(
         "OP, patient torque, 70 % throughout",
         &pat_steady,
+        true,
     ));
-    md.push_str(&walk_row("OP, patient torque, slowing once", &pat_once));
+    md.push_str(&walk_row(
+        "OP, patient torque, slowing once",
+        &pat_once,
+        true,
+    ));
     let _ = writeln!(
         md,
         "\nStability map, {} x {} cells per strategy, {} threads, {:.1} s wall. `S` stable, `F` fell \
