@@ -210,8 +210,10 @@ fn the_full_body_plant_walks_one_step_logged_and_its_map_tells_nominal_from_half
     assert_eq!(r["max_abs_diff"], 0.0, "{r}");
     assert!(r["ticks"].as_u64().unwrap() > 3000, "{r}");
     // The stability protocol on the full body: three steps at the nominal
-    // rate hold, three at half of it fall in the second (docs/results.md):
-    // the map says so cell by cell.
+    // rate hold; with the rate at half of it for the first 0.5 s of every
+    // single support, online planning falls (docs/results.md, section 6;
+    // at 0.9 s it stands since the walks stand after their end): the map
+    // says so cell by cell.
     let out = d.join("map");
     let o = rehab(&[
         "stability",
@@ -222,7 +224,7 @@ fn the_full_body_plant_walks_one_step_logged_and_its_map_tells_nominal_from_half
         "--levels",
         "0.5:1.0:0.5",
         "--lengths",
-        "0.9:0.9:0.1",
+        "0.5:0.5:0.1",
         "--steps",
         "3",
         "--no-png",
@@ -231,7 +233,7 @@ fn the_full_body_plant_walks_one_step_logged_and_its_map_tells_nominal_from_half
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let csv = std::fs::read_to_string(out.join("stability.csv")).unwrap();
-    for row in ["op,0.5,0.9,fell", "op,1,0.9,stable"] {
+    for row in ["op,0.5,0.5,fell", "op,1,0.5,stable"] {
         assert!(csv.lines().any(|l| l == row), "{row} not in\n{csv}");
     }
 }
