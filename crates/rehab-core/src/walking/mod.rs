@@ -87,7 +87,7 @@
 //!
 //! | gain | default | effect |
 //! |---|---|---|
-//! | `com_admittance_gain` (`A`) | 70 1/s^2 | Reference-CoM acceleration per metre of CoP error: how hard the body moves so that the measured CoP follows `u_d`. 60 walks the nominal ten steps too (and is the one that walks the 1.95 m / 110 kg patient), 80 lands them but falls at the end. |
+//! | `com_admittance_gain` (`A`) | 70 1/s^2 | Reference-CoM acceleration per metre of CoP error: how hard the body moves so that the measured CoP follows `u_d`. 60 walks the nominal ten steps too, 80 lands them but falls at the end. The 1.95 m / 110 kg patient walks ten steps with 60 and `b` = 7, the landing correction off, foot damping 20, foot-force gain 3e-4, toe-off 0.06 rad (a setting found by search for that patient; docs/controller.md, "Other patients"). |
 //! | `com_admittance_damping` (`b`) | 10 1/s | Damping of the reference CoM velocity about `x*'`. 7 and 15 land the ten steps but fall at the end. |
 //! | `com_admittance_limit_m_s2` | none | Bound of the admittance term per axis. 1-3 m/s^2 made the rapier walk fall sooner. |
 //! | `com_tracking_kp` | 0 1/s^2 | Spring of the reference CoM onto `x*`; 20 (with `A` = 10) fell in the first step. |
