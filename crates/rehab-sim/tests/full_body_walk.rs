@@ -988,18 +988,43 @@ fn truth_sole(model: &Model, foot: &nalgebra::Isometry3<f64>, side: usize) -> [f
     [p.translation.x, p.translation.y]
 }
 
+/// The 1.95 m / 110 kg patient on their own gait falls after six landings
+/// with the defaults (tuned on the committed patient). A search of 40
+/// settings of seven gains (`WALK_A`, `WALK_B`, `WALK_LC`, `WALK_FDC`,
+/// `WALK_FFDC`, `WALK_TOE`, `WALK_UDF`; seed 1) found one that walks them
+/// ten steps and stands: a softer and less damped CoM admittance, no
+/// landing correction, softer foot damping, a stiffer foot-force control
+/// and a deeper toe-off. It is an isolated point (of its 12 one-knob
+/// neighbours, `b` = 8 walks too), and on the committed patient it walks
+/// the nominal steps but falls at 60-90 %: a per-patient retuning, not new
+/// defaults (docs/controller.md).
 #[test]
-fn scratch_summary() {
-    if std::env::var_os("SCRATCH").is_none() {
-        return;
-    }
-    let r = run(nominal_plan(10), WalkGains::default(), usize::MAX);
-    println!(
-        "SUMMARY fell {:?} done {} landings {} faults {} durations {:.2?}",
-        r.fall_time_s,
-        r.done,
-        r.landings.len(),
-        r.fault_ticks,
-        r.durations_s
+fn the_largest_patient_walks_ten_steps_with_its_own_gains() {
+    let patient = Patient {
+        height_m: 1.95,
+        mass_kg: 110.0,
+    };
+    let (model, gait) = patient_model_and_gait(patient, 0.16);
+    let mut gains = WalkGains {
+        com_admittance_gain: 60.0,
+        com_admittance_damping: 7.0,
+        foot_force_gain_m_per_ns: 3e-4,
+        toe_off_rad: 0.06,
+        desired_cop_filter_s: 0.02,
+        ..WalkGains::default()
+    };
+    gains.landing_correction.filter_s = 0.0;
+    gains.foot_damping.gain_rad_per_ms = 20.0;
+    let r = run_on(&model, &gait, nominal_plan(10), gains, usize::MAX);
+    assert!(!r.fell, "fell at {:?}", r.fall_time_s);
+    assert!(r.done, "{r:?}");
+    assert_eq!(r.landings.len(), 10, "{:?}", r.landings);
+    let d = run_on(
+        &model,
+        &gait,
+        nominal_plan(10),
+        WalkGains::default(),
+        usize::MAX,
     );
+    assert!(d.fell, "{d:?}");
 }
