@@ -4,8 +4,9 @@
 # controller holds a whole walk today), logged to out/walk.mcap, with the
 # seed's figures; then the full-body rapier plant and the executive as two
 # processes over iceoryx2: the balance law under a push, and the walking
-# controller for one step; then the nominal 10-step walk on the full body
-# (every foot within 1 cm of its footstep, back to rest) and its
+# controller for the nominal ten steps and 3 s of standing; then the same
+# walk in-process, logged (every foot within 1 cm of its footstep, back to
+# rest and standing) and its
 # patient-driven walks (a patient who wants 70 % throughout walks the ten
 # steps; one who alternates slow and nominal steps is followed through ten
 # single supports and falls in the tenth, docs/controller.md), with their
@@ -50,15 +51,15 @@ kill -INT "$plant"; wait "$plant" || true
 echo "in out/processes: plant.jsonl (plant events), exec.mcap (executive log), check.json (conformance)"
 
 echo
-echo "== 5. The seed's controller on the full body: one step over iceoryx2, then the 10-step walk in-process"
+echo "== 5. The seed's controller on the full body: ten steps over iceoryx2, then in-process, logged"
 # The walk law (Controller::tick inside the whole-body walk: planner, guides,
 # DCM admittance, SoT1/SoT2) in the executive; the plant starts in the gait's
-# staggered stance. One step is what the full body holds today.
+# staggered stance. Ten steps, back to rest, then 3 s of standing balance.
 ns="walk-$$"
 ./target/release/rehab-sim --namespace "$ns" --stance staggered --realtime-priority 50 \
   > out/processes/walk_plant.jsonl &
 plant=$!
-./target/release/rehab-exec --namespace "$ns" --law walk --steps 1 --realtime-priority 50 \
+./target/release/rehab-exec --namespace "$ns" --law walk --steps 10 --duration-s 3 --realtime-priority 50 \
   --log out/processes/walk_exec.mcap | tee out/processes/walk_exec.jsonl
 kill -INT "$plant"; wait "$plant" || true
 # The nominal 10-step walk on the full body, logged; then two patient-driven

@@ -315,6 +315,11 @@ fn the_balance_law_over_iceoryx2_rejects_a_50_n_push() {
 /// The plant in the gait's staggered stance with a command deadline of
 /// `deadline_ms`, ready, and an executive walking one step on it.
 fn one_step_walk(ns: &str, deadline_ms: &str) -> (Proc, Proc) {
+    walk(ns, deadline_ms, "1", "1")
+}
+
+/// [`one_step_walk`] with `steps` steps, then `stand_s` standing.
+fn walk(ns: &str, deadline_ms: &str, steps: &str, stand_s: &str) -> (Proc, Proc) {
     let plant = ready_plant(&[
         "--namespace",
         ns,
@@ -331,7 +336,9 @@ fn one_step_walk(ns: &str, deadline_ms: &str) -> (Proc, Proc) {
             "--law",
             "walk",
             "--steps",
-            "1",
+            steps,
+            "--duration-s",
+            stand_s,
             "--late-limit-ms",
             "50",
         ],
@@ -370,6 +377,35 @@ fn the_walk_law_over_iceoryx2_takes_a_step_and_stands() {
         let footstep = touchdown["footstep_m"][k].as_f64().unwrap();
         assert!((landed - footstep).abs() < 0.05, "{touchdown}");
     }
+    let summary = &plant_summary(plant);
+    assert_eq!(summary["fallen"], false, "{summary}");
+    assert!(f(summary, "pelvis_height_m") > 0.9, "{summary}");
+}
+
+/// The nominal walk over two processes: ten steps, each foot
+/// within 1 cm of its footstep (measured 0.2-0.8 cm, the in-process
+/// walk's landings), back to rest, and 3 s of standing balance before the
+/// executive finishes (the plant then damps); the robot is up when the
+/// plant stops.
+#[test]
+fn the_walk_law_over_iceoryx2_walks_ten_steps_and_stands() {
+    let _serial = serial();
+    let ns = namespace("walk10");
+    let (plant, exec) = walk(&ns, "50", "10", "3");
+    let (code, lines) = exec.finish(LONG);
+    let summary = lines.last().expect("executive summary").clone();
+    assert_eq!(code, Some(0), "{summary}");
+    assert_eq!(summary["law_fault_ticks"], 0, "{summary}");
+    assert_eq!(summary["outcome"], "finished", "{summary}");
+    let touchdowns: Vec<_> = lines.iter().filter(|v| v["event"] == "touchdown").collect();
+    assert_eq!(touchdowns.len(), 10, "{lines:?}");
+    for t in &touchdowns {
+        let d =
+            |k: usize| t["landed_m"][k].as_f64().unwrap() - t["footstep_m"][k].as_f64().unwrap();
+        assert!(d(0).hypot(d(1)) < 0.01, "{t}");
+    }
+    // 13.3 s of walk and 3 s of standing, at 1 kHz.
+    assert!(f(&summary, "ticks") >= 16_000.0, "{summary}");
     let summary = &plant_summary(plant);
     assert_eq!(summary["fallen"], false, "{summary}");
     assert!(f(summary, "pelvis_height_m") > 0.9, "{summary}");

@@ -52,7 +52,8 @@ pub struct ExecArgs {
     /// Pelvis push force (N, world) as FX,FY,FZ, 1 s into the run, for 0.2 s.
     #[arg(long, value_delimiter = ',', num_args = 1..)]
     pub push_n: Option<Vec<f64>>,
-    /// Plant time to stand (s).
+    /// Plant time to stand (s); with the walk law, the time it stands
+    /// balancing after the walk.
     #[arg(long, default_value_t = 3.0)]
     pub duration_s: f64,
     /// MCAP log of the executive.
@@ -106,6 +107,7 @@ pub fn run(a: &ExecArgs) -> Result<(), String> {
             let plan = WalkPlan {
                 steps: a.steps,
                 strategy: a.strategy.strategy(),
+                hold_s: a.duration_s,
                 ..WalkPlan::default()
             };
             ExecutiveLaw::walk(&model, &gait, plan).map_err(|e| e.to_string())?

@@ -36,7 +36,8 @@ struct Args {
     /// The robot's URDF.
     #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/atalante.urdf"))]
     urdf: PathBuf,
-    /// Plant time to stand (s) before finishing.
+    /// Plant time to stand (s) before finishing; with the walk law, the
+    /// time it stands balancing after the walk.
     #[arg(long, default_value_t = 5.0)]
     duration_s: f64,
     /// The control law.
@@ -110,6 +111,7 @@ fn main() -> ExitCode {
                         StrategyArg::Op => rehab_core::reference::Strategy::OnlinePlanning,
                         StrategyArg::Tr => rehab_core::reference::Strategy::TimeRescaling,
                     },
+                    hold_s: args.duration_s,
                     ..Default::default()
                 };
                 ExecutiveLaw::walk(&model, &gait, plan).map_err(|e| e.to_string())
