@@ -1,16 +1,15 @@
 #!/usr/bin/env bash
 # The main job, from a fresh checkout: the planner demo, then a 10-step
-# patient-driven walk on the reduced plant (the simulator on which the
-# controller holds a whole walk today), logged to out/walk.mcap, with the
-# seed's figures; then the full-body rapier plant and the executive as two
+# patient-driven walk on the reduced plant (the LIP, where the seed's
+# claims are checked first), logged to out/walk.mcap, with the seed's
+# figures; then the full-body rapier plant and the executive as two
 # processes over iceoryx2: the balance law under a push, and the walking
 # controller for the nominal ten steps and 3 s of standing; then the same
 # walk in-process, logged (every foot within 1 cm of its footstep, back to
 # rest and standing) and its
 # patient-driven walks (a patient who wants 70 % throughout walks the ten
-# steps; one who alternates slow and nominal steps is followed through ten
-# single supports and falls in the tenth, docs/controller.md), with their
-# figures.
+# steps, and one who alternates slow and nominal steps walks ten steps at a
+# push gain of 350, docs/controller.md), with their figures.
 # Installs what it needs: a release build, and a .venv with the Python side.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -63,15 +62,17 @@ plant=$!
   --log out/processes/walk_exec.mcap | tee out/processes/walk_exec.jsonl
 kill -INT "$plant"; wait "$plant" || true
 # The nominal 10-step walk on the full body, logged; then two patient-driven
-# ones (Eq. (5) read on the whole robot): a patient who wants 70 % in every
-# step, who walks the ten steps, and the full body's patient of
-# docs/results.md (slow and nominal steps), who falls in the tenth single
-# support (docs/controller.md, "Whole-body walk"); the figures show where.
+# ones (Eq. (5) read on the whole robot): the patient of docs/results.md
+# who alternates slow and nominal steps (velocity changes of 40-67 %),
+# pushing with a gain of 350, who walks the ten steps and stands (at 300,
+# the results' main row, the same wish falls in the tenth single support:
+# docs/results.md, section 6, has the gains that walk), and a patient who
+# wants 70 % in every step, who walks the ten steps too.
 mkdir -p out/rapier
 $bin walk --plant rapier --strategy op --steps 10 --log out/rapier/op_nominal.mcap --json \
   > out/rapier/op_nominal.json
 $bin walk --plant rapier --strategy op --steps 10 \
-  --profile torque:rates=1.0,0.6,1.0,0.7,1.0,0.6,0.9,0.7,1.0,1.0,gain=300 \
+  --profile torque:rates=1.0,0.6,1.0,0.7,1.0,0.6,0.9,0.7,1.0,1.0,gain=350 \
   --log out/rapier/op_patient.mcap --json > out/rapier/op_patient.json
 $bin walk --plant rapier --strategy op --steps 10 \
   --profile torque:rates=0.7,gain=300 \

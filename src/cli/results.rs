@@ -37,6 +37,12 @@ pub const RAPIER_PATIENT: &str = "torque:rates=1.0,0.6,1.0,0.7,1.0,0.6,0.9,0.7,1
 pub const RAPIER_PATIENT_ONCE: &str = "torque:rates=1.0,0.6,gain=300";
 /// A full-body patient who wants 70 % of the nominal rate throughout.
 pub const RAPIER_PATIENT_STEADY: &str = "torque:rates=0.7,gain=300";
+/// The intended rates of [`RAPIER_PATIENT`], walked again at each of
+/// [`RAPIER_PATIENT_GAINS`]: how the patient-driven walk depends on how
+/// hard the patient pushes.
+pub const RAPIER_PATIENT_RATES: &str = "1.0,0.6,1.0,0.7,1.0,0.6,0.9,0.7,1.0,1.0";
+/// Push gains of the full-body patient's sweep (N m s/rad).
+pub const RAPIER_PATIENT_GAINS: [f64; 7] = [200.0, 250.0, 300.0, 325.0, 350.0, 375.0, 400.0];
 
 #[derive(Args, Clone, Debug)]
 pub struct ResultsArgs {
@@ -740,7 +746,8 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
          tick's Eq. (5) reading over-corrects the last (it falls in its second step), and its 150 % \
          steps are faster than this robot walks. The full-body patient is `{}`: Eq. (5) read on the \
          whole robot sets the step durations (slow steps slow, nominal ones nominal) through ten single \
-         supports, and the walk falls in the tenth; `{}`, who wants 70 % throughout, walks the ten steps \
+         supports, and the walk falls in the tenth (at a push gain of 350 instead of 300 the same wish \
+         walks the ten steps and stands: the second table); `{}`, who wants 70 % throughout, walks the ten steps \
          and stands again; `{}`, who slows down once, falls after seven. In the alternating patient's \
          traced fall the DCM overshoots sideways in the double supports before steps, the eighth and \
          ninth landings miss their footsteps by 3.8 cm outwards and 4.7 cm inwards, and the support \
@@ -771,6 +778,38 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
         &pat_once,
         true,
     ));
+    eprintln!("== full body: the patient's push gains");
+    let _ = writeln!(
+        md,
+        "\nThe alternating patient (rates `{RAPIER_PATIENT_RATES}`) at other push gains: \
+         the same wish, pushed harder or softer. Chaotic, as every walk on this plant: which gains \
+         walk is not monotone.\n"
+    );
+    md.push_str("| push gain (N m s/rad) | steps completed | fall | max end-state error | single-support durations (s) |\n|---|---|---|---|---|\n");
+    for g in RAPIER_PATIENT_GAINS {
+        let profile = format!("torque:rates={RAPIER_PATIENT_RATES},gain={g}");
+        let r = walk(
+            &spec_on(PlantKind::Rapier, StrategyArg::Op, &profile),
+            None,
+            false,
+        )?;
+        let durs: Vec<String> = r
+            .steps
+            .iter()
+            .map(|s| format!("{:.2}", s.duration_s))
+            .collect();
+        let _ = writeln!(
+            md,
+            "| {g} | {} | {} | {} | {} |",
+            r.steps_completed,
+            super::walk::fall_reason(&r.fall).unwrap_or_else(|| "no".into()),
+            cm(r.steps
+                .iter()
+                .map(|s| s.end_state_error)
+                .fold(0.0, f64::max)),
+            durs.join(", ")
+        );
+    }
     let _ = writeln!(
         md,
         "\nStability map, {} x {} cells per strategy, {} threads, {:.1} s wall. `S` stable, `F` fell \

@@ -114,3 +114,31 @@ fn each_step_is_compared_with_its_own_nominal_end_state() {
         assert!(s.end_state_error < 0.03, "{:?}", r.steps);
     }
 }
+
+/// The patient-driven walk with velocity changes of more than 50 %
+/// (the alternating patient: 60 % to nominal is +67 %) walked to the end:
+/// pushing with a gain of 350 instead of 300, the patient is followed
+/// through ten steps (measured 0.88-1.43 s single supports, -7 % to
+/// +51 % of the nominal 0.95 s), back to rest and standing. One gain of
+/// seven: at 200, 250, 300, 325, 375 and 400 the same wish falls after 3,
+/// 8, 10, 7, 8 and 7 single supports (`docs/results.md`, section 6).
+#[test]
+fn pushing_at_350_the_alternating_patient_walks_ten_steps_and_stands() {
+    let p = Patient::Torque {
+        rates: vec![1.0, 0.6, 1.0, 0.7, 1.0, 0.6, 0.9, 0.7, 1.0, 1.0],
+        gain: 350.0,
+    };
+    let r = walk_of(p, WalkGains::default());
+    let durations: Vec<f64> = r.steps.iter().map(|s| s.duration_s).collect();
+    assert!(r.fall.is_none(), "{durations:?}");
+    assert_eq!(r.steps_completed, 10, "{durations:?}");
+    // The slow wishes (60 % and 70 %, steps 2, 4, 6 and 8) are slow, the
+    // nominal ones near nominal.
+    for (k, d) in durations.iter().enumerate() {
+        if [1, 3, 5, 7].contains(&k) {
+            assert!(*d > 1.2, "{durations:?}");
+        } else {
+            assert!(*d < 1.1, "{durations:?}");
+        }
+    }
+}
