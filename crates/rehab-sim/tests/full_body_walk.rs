@@ -1028,19 +1028,3 @@ fn the_largest_patient_walks_ten_steps_with_its_own_gains() {
     );
     assert!(d.fell, "{d:?}");
 }
-
-#[test]
-fn scratch_summary() {
-    if std::env::var_os("SCRATCH").is_none() {
-        return;
-    }
-    let r = run(nominal_plan(10), WalkGains::default(), usize::MAX);
-    println!(
-        "SUMMARY fell {:?} done {} landings {} faults {} durations {:.2?}",
-        r.fall_time_s,
-        r.done,
-        r.landings.len(),
-        r.fault_ticks,
-        r.durations_s
-    );
-}
