@@ -579,12 +579,14 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
             map: &map0,
             tr60: &tr60,
             pat: &pat,
+            pat_note: "",
         },
         body.as_ref()
             .map(|b| Claims {
                 map: &b.map,
                 tr60: &b.tr60,
                 pat: &b.pat,
+                pat_note: &b.gains_note,
             })
             .as_ref(),
     );
@@ -606,6 +608,8 @@ struct FullBody {
     map: Vec<CellResult>,
     tr60: WalkReport,
     pat: WalkReport,
+    /// The push-gain sweep of the patient, for the claims table.
+    gains_note: String,
 }
 
 /// The runs a plant's column of the claims table reads.
@@ -613,6 +617,8 @@ struct Claims<'a> {
     map: &'a [CellResult],
     tr60: &'a WalkReport,
     pat: &'a WalkReport,
+    /// Appended to the patient walk's cell (the full body's push gains).
+    pat_note: &'a str,
 }
 
 fn level_text(b: Option<f64>) -> String {
@@ -665,7 +671,7 @@ fn claim_cells(c: &Claims<'_>) -> [String; 5] {
                 .fold(0.0, f64::max)),
             walk_text(c.tr60)
         ),
-        walk_text(c.pat),
+        format!("{}{}", walk_text(c.pat), c.pat_note),
         span,
     ]
 }
@@ -786,6 +792,7 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
          walk is not monotone.\n"
     );
     md.push_str("| push gain (N m s/rad) | steps completed | fall | max end-state error | single-support durations (s) |\n|---|---|---|---|---|\n");
+    let mut walked = Vec::new();
     for g in RAPIER_PATIENT_GAINS {
         let profile = format!("torque:rates={RAPIER_PATIENT_RATES},gain={g}");
         let r = walk(
@@ -809,7 +816,25 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
                 .fold(0.0, f64::max)),
             durs.join(", ")
         );
+        if r.fall.is_none() && r.steps_completed == 10 {
+            walked.push(format!("{g}"));
+        }
     }
+    let gains_note = format!(
+        "; pushing at gains of {}: {} of {} walk the ten steps and stand{}",
+        RAPIER_PATIENT_GAINS
+            .iter()
+            .map(|g| format!("{g}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        walked.len(),
+        RAPIER_PATIENT_GAINS.len(),
+        if walked.is_empty() {
+            String::new()
+        } else {
+            format!(" (at {})", walked.join(", "))
+        }
+    );
     let _ = writeln!(
         md,
         "\nStability map, {} x {} cells per strategy, {} threads, {:.1} s wall. `S` stable, `F` fell \
@@ -832,5 +857,10 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
             rel(&figs.join("fig3_5_cop_com_y.png"), &a.out)
         );
     }
-    Ok(FullBody { map, tr60, pat })
+    Ok(FullBody {
+        map,
+        tr60,
+        pat,
+        gains_note,
+    })
 }

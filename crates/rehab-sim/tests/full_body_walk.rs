@@ -899,22 +899,20 @@ fn without_the_final_com_drop_the_robot_falls_after_the_walk() {
 /// steps, back to rest, and standing.
 #[test]
 fn the_smallest_patient_walks_ten_steps_and_stands() {
-    let patient = Patient {
-        height_m: 1.55,
-        mass_kg: 50.0,
-    };
-    let (model, gait) = patient_model_and_gait(patient, 0.14);
-    let r = run_on(
-        &model,
-        &gait,
-        nominal_plan(10),
-        WalkGains::default(),
-        usize::MAX,
-    );
+    let r = walk_patient(1.55, 50.0, 0.14, WalkGains::default());
     assert!(!r.fell, "fell at {:?}", r.fall_time_s);
     assert!(r.done, "{r:?}");
     assert_eq!(r.fault_ticks, 0);
     assert_eq!(r.landings.len(), 10, "{:?}", r.landings);
+}
+
+/// The nominal ten steps and the standing of [`nominal_plan`] for the
+/// patient of `height_m` (m) and `mass_kg` (kg) on their own gait, steps of
+/// `step_m` (m).
+fn walk_patient(height_m: f64, mass_kg: f64, step_m: f64, gains: WalkGains) -> Run {
+    let patient = Patient { height_m, mass_kg };
+    let (model, gait) = patient_model_and_gait(patient, step_m);
+    run_on(&model, &gait, nominal_plan(10), gains, usize::MAX)
 }
 
 /// The measured touchdown (at the defaults, 300 N past 85 % of the path):
@@ -1000,11 +998,6 @@ fn truth_sole(model: &Model, foot: &nalgebra::Isometry3<f64>, side: usize) -> [f
 /// defaults (docs/controller.md).
 #[test]
 fn the_largest_patient_walks_ten_steps_with_its_own_gains() {
-    let patient = Patient {
-        height_m: 1.95,
-        mass_kg: 110.0,
-    };
-    let (model, gait) = patient_model_and_gait(patient, 0.16);
     let mut gains = WalkGains {
         com_admittance_gain: 60.0,
         com_admittance_damping: 7.0,
@@ -1015,16 +1008,10 @@ fn the_largest_patient_walks_ten_steps_with_its_own_gains() {
     };
     gains.landing_correction.filter_s = 0.0;
     gains.foot_damping.gain_rad_per_ms = 20.0;
-    let r = run_on(&model, &gait, nominal_plan(10), gains, usize::MAX);
+    let r = walk_patient(1.95, 110.0, 0.16, gains);
     assert!(!r.fell, "fell at {:?}", r.fall_time_s);
     assert!(r.done, "{r:?}");
     assert_eq!(r.landings.len(), 10, "{:?}", r.landings);
-    let d = run_on(
-        &model,
-        &gait,
-        nominal_plan(10),
-        WalkGains::default(),
-        usize::MAX,
-    );
+    let d = walk_patient(1.95, 110.0, 0.16, WalkGains::default());
     assert!(d.fell, "{d:?}");
 }
