@@ -242,8 +242,9 @@ impl Controller {
             // DCM admittance (Eq. 7) still closing the loop about the rest
             // state. A fixed `u_d` at the centre leaves the CoM unobserved:
             // on the rapier robot the nominal walk then fell forwards 1.1 s
-            // after its final transfer ended.
-            out.mode = Mode::Stand;
+            // after its final transfer ended. Bad sensors: hold, `u_d` on
+            // the rest point.
+            out.mode = if sensors_ok { Mode::Stand } else { Mode::Hold };
             if let Some(last) = self.schedule.phases().last().copied() {
                 let rest = Reference {
                     state: last.terminal,
@@ -867,6 +868,13 @@ mod tests {
         let p = last.polygon;
         let local = last.to_local(cmd.desired_cop);
         assert!(p.excess(local) <= ctrl.cycle().params.cop_margin_m + 1e-12);
+        // Sensors it cannot trust: hold, `u_d` back on the rest point.
+        ctrl.tick(&at([f64::NAN, rest[1]], [0.0; 2]), &mut cmd);
+        assert_eq!(cmd.mode, Mode::Hold);
+        assert_ne!(ctrl.telemetry().flags & flags::SENSOR_FAULT, 0);
+        for (u, r) in cmd.desired_cop.iter().zip(rest.iter()) {
+            assert!((u - r).abs() < 1e-9, "{:?} vs {rest:?}", cmd.desired_cop);
+        }
     }
 
     /// A measured touchdown at 87 % of every single support (the committed
