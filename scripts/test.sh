@@ -9,6 +9,11 @@ echo "== Rust: cargo fmt --check"
 cargo fmt --all -- --check
 
 echo "== Rust: cargo test --workspace"
+# Build first, then let the kernel write the build's gigabytes to disk: the
+# multi-process tests hold real deadlines (2-5 ms), and a writeback storm
+# right after a fresh build stalled them once (a 20 ms silence).
+cargo test --workspace --locked --no-run
+sync
 cargo test --workspace --locked
 
 echo "== Python: wheel and pytest"
