@@ -9,12 +9,16 @@ echo "== Rust: cargo fmt --check"
 cargo fmt --all -- --check
 
 echo "== Rust: cargo test --workspace"
-# Build first, then let the kernel write the build's gigabytes to disk: the
-# multi-process tests hold real deadlines (2-5 ms), and a writeback storm
-# right after a fresh build stalled them once (a 20 ms silence).
+# The multi-process tests (tests/ipc_faults.rs) hold real deadlines (5-50
+# ms). Run straight after a fresh build they failed twice (a plant 18 ms
+# late, an executive 20 ms silent), later about once in ten runs. So: build,
+# let the kernel write the build to disk, run every other test, then those.
 cargo test --workspace --locked --no-run
 sync
-cargo test --workspace --locked
+cargo test --workspace --locked -- --skip multi_process::
+
+echo "== Rust: the multi-process tests (iceoryx2, real deadlines)"
+cargo test --workspace --locked -- multi_process::
 
 echo "== Python: wheel and pytest"
 if [ ! -x .venv/bin/python ]; then
