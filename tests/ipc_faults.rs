@@ -78,20 +78,8 @@ mod multi_process {
         let _serial = serial();
         let ns = namespace("killexec");
         let mut plant = ready_plant(&["--namespace", &ns]);
-        let exec = Proc::spawn(
-            "rehab-exec",
-            &[
-                "--namespace",
-                &ns,
-                "--duration-s",
-                "30",
-                "--ramp-s",
-                "0.2",
-                // This test is about the plant's watchdog: a generous one here.
-                "--late-limit-ms",
-                "50",
-            ],
-        );
+        // This test is about the plant's watchdog: a generous late limit.
+        let exec = executive(&ns, "30", "50", &["--ramp-s", "0.2"]);
         plant
             .wait_for("event", "connected", LONG)
             .expect("executive connected");
@@ -100,19 +88,7 @@ mod multi_process {
 
         // A new executive: stale resources of the killed one are cleaned, it
         // connects, ramps back to the standing posture and holds.
-        let restarted = Proc::spawn(
-            "rehab-exec",
-            &[
-                "--namespace",
-                &ns,
-                "--duration-s",
-                "1.5",
-                "--ramp-s",
-                "0.5",
-                "--late-limit-ms",
-                "50",
-            ],
-        );
+        let restarted = executive(&ns, "1.5", "50", &["--ramp-s", "0.5"]);
         plant
             .wait_for("event", "resumed", Duration::from_secs(20))
             .expect("the plant obeys the restarted executive");
@@ -137,19 +113,7 @@ mod multi_process {
         let log = dir.join("exec.mcap");
         let log_arg = log.to_string_lossy().to_string();
         let mut plant = ready_plant(&["--namespace", &ns]);
-        let exec = Proc::spawn(
-            "rehab-exec",
-            &[
-                "--namespace",
-                &ns,
-                "--duration-s",
-                "30",
-                "--late-limit-ms",
-                "20",
-                "--log",
-                &log_arg,
-            ],
-        );
+        let exec = executive(&ns, "30", "20", &["--log", &log_arg]);
         plant
             .wait_for("event", "connected", LONG)
             .expect("connected");
@@ -228,6 +192,46 @@ mod multi_process {
             .any(|v| v["error"].as_str().unwrap_or("").contains("non-finite")));
     }
 
+    /// An executive of the standing law for `duration_s` that gives up on
+    /// a silent plant after `late_limit_ms`, with `extra` arguments.
+    fn executive(ns: &str, duration_s: &str, late_limit_ms: &str, extra: &[&str]) -> Proc {
+        let mut args = vec![
+            "--namespace",
+            ns,
+            "--duration-s",
+            duration_s,
+            "--late-limit-ms",
+            late_limit_ms,
+        ];
+        args.extend_from_slice(extra);
+        Proc::spawn("rehab-exec", &args)
+    }
+
+    /// [`executive`] with a generous late limit (50 ms): for the tests that
+    /// do not study it, so that a stall of the shared machine is not taken
+    /// for a lost plant.
+    fn standing_executive(ns: &str, duration_s: &str) -> Proc {
+        executive(ns, duration_s, "50", &[])
+    }
+
+    /// A plant whose pelvis is pushed with `force_n` ("x,y,z", N) for
+    /// `push_s` seconds, 1 s into the run, with a command deadline of
+    /// `deadline_ms`.
+    fn pushed_plant(ns: &str, force_n: &str, push_s: &str, deadline_ms: &str) -> Proc {
+        ready_plant(&[
+            "--namespace",
+            ns,
+            "--push-n",
+            force_n,
+            "--push-at-s",
+            "1.0",
+            "--push-s",
+            push_s,
+            "--deadline-ms",
+            deadline_ms,
+        ])
+    }
+
     #[test]
     fn a_fall_stops_the_run_with_damping() {
         let _serial = serial();
@@ -235,29 +239,8 @@ mod multi_process {
         // A 400 N push for 0.5 s from behind, 1 s into the run: beyond what
         // the standing PD can reject (the 15 N s push of the plant tests is
         // survived; this one is 200 N s).
-        let plant = ready_plant(&[
-            "--namespace",
-            &ns,
-            "--push-n",
-            "400,0,0",
-            "--push-at-s",
-            "1.0",
-            "--push-s",
-            "0.5",
-        ]);
-        // This test is about the fall: a generous late limit, so that a
-        // stall of the shared machine is not taken for a lost plant.
-        let exec = Proc::spawn(
-            "rehab-exec",
-            &[
-                "--namespace",
-                &ns,
-                "--duration-s",
-                "20",
-                "--late-limit-ms",
-                "50",
-            ],
-        );
+        let plant = pushed_plant(&ns, "400,0,0", "0.5", "2");
+        let exec = standing_executive(&ns, "20");
         let (code, lines) = exec.finish(LONG);
         let summary = lines.last().expect("executive summary").clone();
         assert_eq!(code, Some(4), "{summary}");
@@ -286,17 +269,7 @@ mod multi_process {
             "--duration-s",
             "1.5",
         ]);
-        let exec = Proc::spawn(
-            "rehab-exec",
-            &[
-                "--namespace",
-                &ns,
-                "--duration-s",
-                "1.0",
-                "--late-limit-ms",
-                "50",
-            ],
-        );
+        let exec = standing_executive(&ns, "1.0");
         let (code, lines) = exec.finish(LONG);
         assert_eq!(code, Some(0), "{lines:?}");
         let (code, lines) = plant.finish(LONG);
@@ -318,21 +291,10 @@ mod multi_process {
         // The stack-of-tasks controller (DCM admittance + SoT1) in the
         // executive process, the rapier plant in its own, a 50 N push of
         // 0.2 s at the pelvis from behind, 1 s in.
-        let plant = ready_plant(&[
-            "--namespace",
-            &ns,
-            "--push-n",
-            "50,0,0",
-            "--push-at-s",
-            "1.0",
-            "--push-s",
-            "0.2",
-            // This test is about balance, not the watchdog: under CI load
-            // an answer can be 16 ms late, and a 2 ms deadline would damp
-            // (and advance plant time without the law) for those steps.
-            "--deadline-ms",
-            "50",
-        ]);
+        // This test is about balance, not the watchdog: under CI load an
+        // answer can be 16 ms late, and a 2 ms deadline would damp (and
+        // advance plant time without the law) for those steps.
+        let plant = pushed_plant(&ns, "50,0,0", "0.2", "50");
         let exec = Proc::spawn(
             "rehab-exec",
             &[
@@ -390,6 +352,23 @@ mod multi_process {
         (plant, exec)
     }
 
+    /// Waits for a walk's executive: it finished without a faulted tick.
+    /// Its summary and every line it printed.
+    fn finished_walk(exec: Proc) -> (serde_json::Value, Vec<serde_json::Value>) {
+        let (code, lines) = exec.finish(LONG);
+        let summary = lines.last().expect("executive summary").clone();
+        assert_eq!(code, Some(0), "{summary}");
+        assert_eq!(summary["law_fault_ticks"], 0, "{summary}");
+        (summary, lines)
+    }
+
+    /// Stops the plant: the robot did not fall and its pelvis is up.
+    fn assert_standing(plant: Proc) {
+        let summary = &plant_summary(plant);
+        assert_eq!(summary["fallen"], false, "{summary}");
+        assert!(f(summary, "pelvis_height_m") > 0.9, "{summary}");
+    }
+
     #[test]
     fn the_walk_law_over_iceoryx2_takes_a_step_and_stands() {
         let _serial = serial();
@@ -398,10 +377,7 @@ mod multi_process {
         // in the executive process; the plant starts in the gait's stance. One
         // step: the one the full body holds today (docs/controller.md).
         let (plant, exec) = one_step_walk(&ns, "50");
-        let (code, lines) = exec.finish(LONG);
-        let summary = lines.last().expect("executive summary").clone();
-        assert_eq!(code, Some(0), "{summary}");
-        assert_eq!(summary["law_fault_ticks"], 0, "{summary}");
+        let (_, lines) = finished_walk(exec);
         let phases: Vec<_> = lines
             .iter()
             .filter(|v| v["event"] == "phase")
@@ -421,9 +397,7 @@ mod multi_process {
             let footstep = touchdown["footstep_m"][k].as_f64().unwrap();
             assert!((landed - footstep).abs() < 0.05, "{touchdown}");
         }
-        let summary = &plant_summary(plant);
-        assert_eq!(summary["fallen"], false, "{summary}");
-        assert!(f(summary, "pelvis_height_m") > 0.9, "{summary}");
+        assert_standing(plant);
     }
 
     /// The nominal walk over two processes: ten steps, each foot
@@ -436,10 +410,7 @@ mod multi_process {
         let _serial = serial();
         let ns = namespace("walk10");
         let (plant, exec) = walk(&ns, "50", "10", "3");
-        let (code, lines) = exec.finish(LONG);
-        let summary = lines.last().expect("executive summary").clone();
-        assert_eq!(code, Some(0), "{summary}");
-        assert_eq!(summary["law_fault_ticks"], 0, "{summary}");
+        let (summary, lines) = finished_walk(exec);
         assert_eq!(summary["outcome"], "finished", "{summary}");
         let touchdowns: Vec<_> = lines.iter().filter(|v| v["event"] == "touchdown").collect();
         assert_eq!(touchdowns.len(), 10, "{lines:?}");
@@ -451,9 +422,7 @@ mod multi_process {
         }
         // 13.3 s of walk and 3 s of standing, at 1 kHz.
         assert!(f(&summary, "ticks") >= 16_000.0, "{summary}");
-        let summary = &plant_summary(plant);
-        assert_eq!(summary["fallen"], false, "{summary}");
-        assert!(f(summary, "pelvis_height_m") > 0.9, "{summary}");
+        assert_standing(plant);
     }
 
     #[test]
