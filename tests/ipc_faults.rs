@@ -38,6 +38,64 @@ mod multi_process {
         plant
     }
 
+    /// An executive for `duration_s` (of standing after the walk with
+    /// `--law walk`) that gives up on a silent plant after `late_limit_ms`,
+    /// with `extra` arguments (the standing law unless they name another).
+    fn executive(ns: &str, duration_s: &str, late_limit_ms: &str, extra: &[&str]) -> Proc {
+        let mut args = vec![
+            "--namespace",
+            ns,
+            "--duration-s",
+            duration_s,
+            "--late-limit-ms",
+            late_limit_ms,
+        ];
+        args.extend_from_slice(extra);
+        Proc::spawn("rehab-exec", &args)
+    }
+
+    /// [`executive`] with a generous late limit (50 ms): for the tests that
+    /// do not study it, so that a stall of the shared machine is not taken
+    /// for a lost plant.
+    fn standing_executive(ns: &str, duration_s: &str) -> Proc {
+        executive(ns, duration_s, "50", &[])
+    }
+
+    /// A plant whose pelvis is pushed with `force_n` ("x,y,z", N) for
+    /// `push_s` seconds, 1 s into the run, with a command deadline of
+    /// `deadline_ms`.
+    fn pushed_plant(ns: &str, force_n: &str, push_s: &str, deadline_ms: &str) -> Proc {
+        ready_plant(&[
+            "--namespace",
+            ns,
+            "--push-n",
+            force_n,
+            "--push-at-s",
+            "1.0",
+            "--push-s",
+            push_s,
+            "--deadline-ms",
+            deadline_ms,
+        ])
+    }
+
+    /// Waits for an executive running a law: it finished without a faulted
+    /// tick. Its summary and every line it printed.
+    fn finished_run(exec: Proc) -> (serde_json::Value, Vec<serde_json::Value>) {
+        let (code, lines) = exec.finish(LONG);
+        let summary = lines.last().expect("executive summary").clone();
+        assert_eq!(code, Some(0), "{summary}");
+        assert_eq!(summary["law_fault_ticks"], 0, "{summary}");
+        (summary, lines)
+    }
+
+    /// Stops the plant: the robot did not fall and its pelvis is up.
+    fn assert_standing(plant: Proc) {
+        let summary = &plant_summary(plant);
+        assert_eq!(summary["fallen"], false, "{summary}");
+        assert!(f(summary, "pelvis_height_m") > 0.9, "{summary}");
+    }
+
     /// Interrupts the plant; its `summary` line and every line it printed.
     fn plant_lines(plant: Proc) -> (serde_json::Value, Vec<serde_json::Value>) {
         plant.interrupt();
@@ -192,46 +250,6 @@ mod multi_process {
             .any(|v| v["error"].as_str().unwrap_or("").contains("non-finite")));
     }
 
-    /// An executive of the standing law for `duration_s` that gives up on
-    /// a silent plant after `late_limit_ms`, with `extra` arguments.
-    fn executive(ns: &str, duration_s: &str, late_limit_ms: &str, extra: &[&str]) -> Proc {
-        let mut args = vec![
-            "--namespace",
-            ns,
-            "--duration-s",
-            duration_s,
-            "--late-limit-ms",
-            late_limit_ms,
-        ];
-        args.extend_from_slice(extra);
-        Proc::spawn("rehab-exec", &args)
-    }
-
-    /// [`executive`] with a generous late limit (50 ms): for the tests that
-    /// do not study it, so that a stall of the shared machine is not taken
-    /// for a lost plant.
-    fn standing_executive(ns: &str, duration_s: &str) -> Proc {
-        executive(ns, duration_s, "50", &[])
-    }
-
-    /// A plant whose pelvis is pushed with `force_n` ("x,y,z", N) for
-    /// `push_s` seconds, 1 s into the run, with a command deadline of
-    /// `deadline_ms`.
-    fn pushed_plant(ns: &str, force_n: &str, push_s: &str, deadline_ms: &str) -> Proc {
-        ready_plant(&[
-            "--namespace",
-            ns,
-            "--push-n",
-            force_n,
-            "--push-at-s",
-            "1.0",
-            "--push-s",
-            push_s,
-            "--deadline-ms",
-            deadline_ms,
-        ])
-    }
-
     #[test]
     fn a_fall_stops_the_run_with_damping() {
         let _serial = serial();
@@ -295,23 +313,8 @@ mod multi_process {
         // answer can be 16 ms late, and a 2 ms deadline would damp (and
         // advance plant time without the law) for those steps.
         let plant = pushed_plant(&ns, "50,0,0", "0.2", "50");
-        let exec = Proc::spawn(
-            "rehab-exec",
-            &[
-                "--namespace",
-                &ns,
-                "--law",
-                "balance",
-                "--duration-s",
-                "3",
-                "--late-limit-ms",
-                "50",
-            ],
-        );
-        let (code, lines) = exec.finish(LONG);
-        let summary = lines.last().expect("executive summary").clone();
-        assert_eq!(code, Some(0), "{summary}");
-        assert_eq!(summary["law_fault_ticks"], 0, "{summary}");
+        let exec = executive(&ns, "3", "50", &["--law", "balance"]);
+        let (summary, _) = finished_run(exec);
         assert!(f(&summary, "ticks") >= 3000.0, "{summary}");
         let summary = &plant_summary(plant);
         assert_eq!(summary["fallen"], false, "{summary}");
@@ -334,39 +337,8 @@ mod multi_process {
             "--deadline-ms",
             deadline_ms,
         ]);
-        let exec = Proc::spawn(
-            "rehab-exec",
-            &[
-                "--namespace",
-                ns,
-                "--law",
-                "walk",
-                "--steps",
-                steps,
-                "--duration-s",
-                stand_s,
-                "--late-limit-ms",
-                "50",
-            ],
-        );
+        let exec = executive(ns, stand_s, "50", &["--law", "walk", "--steps", steps]);
         (plant, exec)
-    }
-
-    /// Waits for a walk's executive: it finished without a faulted tick.
-    /// Its summary and every line it printed.
-    fn finished_walk(exec: Proc) -> (serde_json::Value, Vec<serde_json::Value>) {
-        let (code, lines) = exec.finish(LONG);
-        let summary = lines.last().expect("executive summary").clone();
-        assert_eq!(code, Some(0), "{summary}");
-        assert_eq!(summary["law_fault_ticks"], 0, "{summary}");
-        (summary, lines)
-    }
-
-    /// Stops the plant: the robot did not fall and its pelvis is up.
-    fn assert_standing(plant: Proc) {
-        let summary = &plant_summary(plant);
-        assert_eq!(summary["fallen"], false, "{summary}");
-        assert!(f(summary, "pelvis_height_m") > 0.9, "{summary}");
     }
 
     #[test]
@@ -377,7 +349,7 @@ mod multi_process {
         // in the executive process; the plant starts in the gait's stance. One
         // step: the one the full body holds today (docs/controller.md).
         let (plant, exec) = one_step_walk(&ns, "50");
-        let (_, lines) = finished_walk(exec);
+        let (_, lines) = finished_run(exec);
         let phases: Vec<_> = lines
             .iter()
             .filter(|v| v["event"] == "phase")
@@ -410,7 +382,7 @@ mod multi_process {
         let _serial = serial();
         let ns = namespace("walk10");
         let (plant, exec) = walk(&ns, "50", "10", "3");
-        let (summary, lines) = finished_walk(exec);
+        let (summary, lines) = finished_run(exec);
         assert_eq!(summary["outcome"], "finished", "{summary}");
         let touchdowns: Vec<_> = lines.iter().filter(|v| v["event"] == "touchdown").collect();
         assert_eq!(touchdowns.len(), 10, "{lines:?}");
