@@ -4,10 +4,12 @@
 //! - `square:level=0.6,start=0.3,length=0.5`: the seed's protocol (section
 //!   IV-A), the target rate `level` during `[start, start + length)` s of
 //!   every single support, 1 elsewhere (fields as in `SquareWave::parse`);
-//! - `torque:rates=0.6,1.3,0.9[,gain=G]`: a patient pushing the swing leg
-//!   towards an intended rate per step (the last repeats), with the gain
-//!   `G` (N m s/rad, default [`DEFAULT_TORQUE_GAIN`], about the largest the
-//!   plant's explicit swing-leg integration takes at 1 kHz), through Eq. (5).
+//! - `torque:rates=0.6,1.3,0.9[,gain=G][,limit=L]`: a patient pushing the
+//!   swing leg towards an intended rate per step (the last repeats), with
+//!   the gain `G` (N m s/rad, default [`DEFAULT_TORQUE_GAIN`], about the
+//!   largest the plant's explicit swing-leg integration takes at 1 kHz),
+//!   through Eq. (5); `L` bounds the push (N m on every joint, default
+//!   none): a weaker patient.
 use rehab_sim::lip::{Patient, SquareWave};
 
 /// Default gain of the torque patient (N m s/rad).
@@ -20,7 +22,7 @@ pub fn parse_profile(spec: &str) -> Result<Patient, String> {
         return Ok(Patient::Nominal);
     }
     let (kind, rest) = spec.split_once(':').ok_or_else(|| {
-        format!("profile '{spec}': expected 'nominal', 'square:level=..,start=..,length=..' or 'torque:rates=..[,gain=..]'")
+        format!("profile '{spec}': expected 'nominal', 'square:level=..,start=..,length=..' or 'torque:rates=..[,gain=..][,limit=..]'")
     })?;
     match kind.trim() {
         "square" => SquareWave::parse(rest)
@@ -33,10 +35,12 @@ pub fn parse_profile(spec: &str) -> Result<Patient, String> {
     }
 }
 
-/// `rates=0.6,1.3,0.9,gain=40`: values without a key continue `rates`.
+/// `rates=0.6,1.3,0.9,gain=40,limit=50`: values without a key continue
+/// `rates`.
 fn parse_torque(rest: &str) -> Result<Patient, String> {
     let mut rates = Vec::new();
     let mut gain = DEFAULT_TORQUE_GAIN;
+    let mut effort_limit_nm = f64::INFINITY;
     let mut in_rates = false;
     for part in rest.split(',').map(str::trim) {
         if part.is_empty() {
@@ -61,7 +65,15 @@ fn parse_torque(rest: &str) -> Result<Patient, String> {
                 in_rates = false;
                 gain = x;
             }
-            Some(other) => return Err(format!("unknown torque field '{other}' (rates, gain)")),
+            Some("limit") => {
+                in_rates = false;
+                effort_limit_nm = x;
+            }
+            Some(other) => {
+                return Err(format!(
+                    "unknown torque field '{other}' (rates, gain, limit)"
+                ))
+            }
             None if in_rates => rates.push(x),
             None => return Err(format!("'{part}': a value outside 'rates=...'")),
         }
@@ -69,7 +81,11 @@ fn parse_torque(rest: &str) -> Result<Patient, String> {
     if rates.is_empty() {
         return Err("torque needs rates=r1,r2,...".to_string());
     }
-    Ok(Patient::Torque { rates, gain })
+    Ok(Patient::Torque {
+        rates,
+        gain,
+        effort_limit_nm,
+    })
 }
 
 #[cfg(test)]
@@ -91,14 +107,24 @@ mod tests {
             parse_profile("torque:rates=0.6,1.3,0.9").unwrap(),
             Patient::Torque {
                 rates: vec![0.6, 1.3, 0.9],
-                gain: DEFAULT_TORQUE_GAIN
+                gain: DEFAULT_TORQUE_GAIN,
+                effort_limit_nm: f64::INFINITY
             }
         );
         assert_eq!(
             parse_profile("torque:rates=0.6,1.3,gain=12.5").unwrap(),
             Patient::Torque {
                 rates: vec![0.6, 1.3],
-                gain: 12.5
+                gain: 12.5,
+                effort_limit_nm: f64::INFINITY
+            }
+        );
+        assert_eq!(
+            parse_profile("torque:rates=1.0,0.6,limit=50,gain=300").unwrap(),
+            Patient::Torque {
+                rates: vec![1.0, 0.6],
+                gain: 300.0,
+                effort_limit_nm: 50.0
             }
         );
     }
@@ -120,6 +146,9 @@ mod tests {
             ("torque:rates=0", "must be finite and > 0"),
             ("torque:rates=1,gain=2,3", "outside 'rates"),
             ("torque:rates=1,stiff=2", "unknown torque field"),
+            ("torque:rates=1,limit=0", "must be finite and > 0"),
+            ("torque:rates=1,limit=inf", "must be finite and > 0"),
+            ("torque:rates=1,limit=50,2", "outside 'rates"),
         ];
         for (spec, want) in cases {
             let err = parse_profile(spec).unwrap_err();

@@ -112,7 +112,7 @@ pub struct WalkArgs {
     #[arg(long, default_value_t = 10)]
     pub steps: usize,
     /// `nominal`, `square:level=0.6,start=0.3,length=0.5` or
-    /// `torque:rates=0.6,1.3,0.9[,gain=G]`.
+    /// `torque:rates=0.6,1.3,0.9[,gain=G][,limit=L]`.
     #[arg(long, default_value = "nominal")]
     pub profile: String,
     /// Loss of reachable CoP per side of the plant's feet (m; negative: more reach).

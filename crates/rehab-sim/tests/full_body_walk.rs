@@ -29,9 +29,10 @@
 //! names in [`WalkGains`] (see `run`); `WALK_SWING_SCALE=k` tracks the
 //! swing leg with `k` times the device gains; `WALK_RATE=level` (with
 //! `WALK_RATE_START`, `WALK_RATE_LENGTH`) injects a slower target rate in
-//! every single support, `WALK_TORQUE=r1,r2,...[,gain=G]` walks the torque
+//! every single support, `WALK_TORQUE=r1,r2,...[,gain=G][,limit=L]` walks the torque
 //! patient of `rehab walk --profile torque:...` instead (Eq. (5) reads
-//! it), and `WALK_STRATEGY=tr` walks time rescaling. For
+//! it; with `WALK_RATE` too the patient pushes against the injected
+//! schedule), and `WALK_STRATEGY=tr` walks time rescaling. For
 //! diagnosis:
 //! `WALK_GAIT=file.csv` walks another gait (`rehab gait --out`),
 //! `WALK_PATIENT=height,mass,step` another patient on its own gait, and
@@ -149,20 +150,29 @@ fn run_on(
             length_s: env("WALK_RATE_LENGTH").unwrap_or(10.0),
         });
     }
-    // A torque patient (`WALK_TORQUE=r1,r2,...[,gain=G]`, as `rehab walk
-    // --profile torque:rates=...`): Eq. (5) reads their push.
+    // A torque patient (`WALK_TORQUE=r1,r2,...[,gain=G][,limit=L]`, as
+    // `rehab walk --profile torque:rates=...`): Eq. (5) reads their push.
     let patient = std::env::var("WALK_TORQUE").ok().map(|v| {
         let mut rates = Vec::new();
-        let mut gain = 300.0;
+        let (mut gain, mut effort_limit_nm) = (300.0, f64::INFINITY);
         for item in v.split(',') {
-            match item.strip_prefix("gain=") {
-                Some(g) => gain = g.parse().expect("WALK_TORQUE gain"),
-                None => rates.push(item.parse().expect("WALK_TORQUE rate")),
+            if let Some(g) = item.strip_prefix("gain=") {
+                gain = g.parse().expect("WALK_TORQUE gain");
+            } else if let Some(l) = item.strip_prefix("limit=") {
+                effort_limit_nm = l.parse().expect("WALK_TORQUE limit");
+            } else {
+                rates.push(item.parse().expect("WALK_TORQUE rate"));
             }
         }
-        Pusher::Torque { rates, gain }
+        Pusher::Torque {
+            rates,
+            gain,
+            effort_limit_nm,
+        }
     });
-    if patient.is_some() {
+    // With `WALK_RATE` as well the patient pushes but the schedule stays
+    // injected: what the patient's torque alone does to the walk.
+    if patient.is_some() && env("WALK_RATE").is_none() {
         plan.rate = None;
     }
     if std::env::var("WALK_STRATEGY").as_deref() == Ok("tr") {

@@ -19,6 +19,7 @@ fn patient() -> Patient {
     Patient::Torque {
         rates: vec![1.0, 0.6, 1.0, 0.7, 1.0, 0.6, 0.9, 0.7, 1.0, 1.0],
         gain: 300.0,
+        effort_limit_nm: f64::INFINITY,
     }
 }
 
@@ -88,6 +89,7 @@ fn a_patient_who_wants_seventy_percent_walks_ten_steps_at_that_pace() {
     let steady = Patient::Torque {
         rates: vec![0.7],
         gain: 300.0,
+        effort_limit_nm: f64::INFINITY,
     };
     let r = walk_of(steady, WalkGains::default());
     let durations: Vec<f64> = r.steps.iter().map(|s| s.duration_s).collect();
@@ -127,6 +129,7 @@ fn pushing_at_350_the_alternating_patient_walks_ten_steps_and_stands() {
     let p = Patient::Torque {
         rates: vec![1.0, 0.6, 1.0, 0.7, 1.0, 0.6, 0.9, 0.7, 1.0, 1.0],
         gain: 350.0,
+        effort_limit_nm: f64::INFINITY,
     };
     let r = walk_of(p, WalkGains::default());
     let durations: Vec<f64> = r.steps.iter().map(|s| s.duration_s).collect();

@@ -82,6 +82,7 @@ fn patient_torque_is_read_by_eq5() {
             patient: Patient::Torque {
                 rates: vec![intended],
                 gain: 400.0,
+                effort_limit_nm: f64::INFINITY,
             },
             record: true,
             ..WalkConfig::default()
@@ -132,6 +133,7 @@ fn eq5_reads_the_nominal_rate_from_the_first_tick_of_a_single_support() {
         patient: Patient::Torque {
             rates: vec![1.0],
             gain: 400.0,
+            effort_limit_nm: f64::INFINITY,
         },
         record: true,
         ..WalkConfig::default()

@@ -8,6 +8,10 @@
 //!   towards an intended rate, `tau_p = b T (r_i ds/dtau - T^T q_dot)`, so
 //!   that Eq. (5) is exercised for real. The patient reads the path tangent
 //!   at the guide's set point `sigma*` (the guide is stiff: the leg is there).
+//!   Its push can be bounded by an effort limit (N m on every joint): a
+//!   person gives of the order of 1 N m/kg at the hip, while the unbounded
+//!   model pushes with `b r_i ds/dtau` at each lift-off, where the leg is
+//!   still at rest (270 N m at the hip, gain 350, on the rapier robot).
 //!
 //! Rates are normalised velocities (1 = nominal); times in s; torques N m.
 
@@ -82,6 +86,9 @@ pub enum Patient {
         rates: Vec<f64>,
         /// Gain of the push along the path (N m s/rad).
         gain: f64,
+        /// Bound of the push along the path (N m; infinite: none). The
+        /// tangent is a unit vector, so no joint gets more.
+        effort_limit_nm: f64,
     },
 }
 
@@ -115,11 +122,18 @@ impl Patient {
         path_speed: f64,
         q_dot: &[f64; 6],
     ) -> [f64; 6] {
-        let Patient::Torque { gain, .. } = self else {
+        let Patient::Torque {
+            gain,
+            effort_limit_nm,
+            ..
+        } = self
+        else {
             return [0.0; 6];
         };
         let along: f64 = tangent.iter().zip(q_dot).map(|(t, v)| t * v).sum();
         let push = gain * (self.intended_rate(step) * path_speed - along);
+        // `max`/`min` rather than `clamp`: a NaN limit must not panic.
+        let push = push.min(*effort_limit_nm).max(-*effort_limit_nm);
         std::array::from_fn(|j| push * tangent[j])
     }
 }
@@ -157,10 +171,36 @@ mod tests {
         let p = Patient::Torque {
             rates: vec![0.5, 1.5],
             gain: 10.0,
+            effort_limit_nm: f64::INFINITY,
         };
         let t = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
         let tau = p.torque(2, &t, 1.0, &[1.0, 5.0, 0.0, 0.0, 0.0, 0.0]);
         assert!((tau[0] - 5.0).abs() < 1e-12 && tau[1] == 0.0);
         assert_eq!(p.intended_rate(7), 1.5);
+    }
+
+    #[test]
+    fn the_effort_limit_bounds_the_push_both_ways() {
+        let p = |limit| Patient::Torque {
+            rates: vec![1.0],
+            gain: 100.0,
+            effort_limit_nm: limit,
+        };
+        let s = 0.5_f64.sqrt();
+        let t = [s, s, 0.0, 0.0, 0.0, 0.0];
+        let at_rest = [0.0; 6];
+        // Unbounded: 100 N m along the tangent, 70.7 N m a joint.
+        let free = p(f64::INFINITY).torque(1, &t, 1.0, &at_rest);
+        assert!((free[0] - 100.0 * s).abs() < 1e-9);
+        // Bounded at 20 N m along the tangent, pushing and holding back.
+        let pushed = p(20.0).torque(1, &t, 1.0, &at_rest);
+        assert!((pushed[0] - 20.0 * s).abs() < 1e-9 && (pushed[1] - 20.0 * s).abs() < 1e-9);
+        let fast = [3.0 * s, 3.0 * s, 0.0, 0.0, 0.0, 0.0];
+        let held = p(20.0).torque(1, &t, 1.0, &fast);
+        assert!((held[0] + 20.0 * s).abs() < 1e-9);
+        // Below the limit the push is the model's own.
+        let near = [0.9 * s, 0.9 * s, 0.0, 0.0, 0.0, 0.0];
+        let small = p(20.0).torque(1, &t, 1.0, &near);
+        assert!((small[0] - 10.0 * s).abs() < 1e-9);
     }
 }
