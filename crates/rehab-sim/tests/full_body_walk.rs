@@ -130,16 +130,18 @@ fn model_and_gait() -> (Model, NominalGait) {
 /// touchdowns (and 0.1 s more) have happened.
 fn run(plan: WalkPlan, gains: WalkGains, stop_after_landings: usize) -> Run {
     let (model, gait) = model_and_gait();
-    run_on(&model, &gait, plan, gains, stop_after_landings)
+    run_on(&model, &gait, plan, gains, stop_after_landings, None)
 }
 
-/// [`run`] on a given model and gait.
+/// [`run`] on a given model and gait; `pusher` pushes the swing leg against
+/// the plan's schedule (injected, or Eq. (5) if the plan has no rate).
 fn run_on(
     model: &Model,
     gait: &NominalGait,
     plan: WalkPlan,
     mut gains: WalkGains,
     stop_after_landings: usize,
+    pusher: Option<Pusher>,
 ) -> Run {
     let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
     let mut plan = plan;
@@ -152,7 +154,7 @@ fn run_on(
     }
     // A torque patient (`WALK_TORQUE=r1,r2,...[,gain=G][,limit=L]`, as
     // `rehab walk --profile torque:rates=...`): Eq. (5) reads their push.
-    let patient = std::env::var("WALK_TORQUE").ok().map(|v| {
+    let from_env = std::env::var("WALK_TORQUE").ok().map(|v| {
         let mut rates = Vec::new();
         let (mut gain, mut effort_limit_nm) = (300.0, f64::INFINITY);
         for item in v.split(',') {
@@ -172,9 +174,10 @@ fn run_on(
     });
     // With `WALK_RATE` as well the patient pushes but the schedule stays
     // injected: what the patient's torque alone does to the walk.
-    if patient.is_some() && env("WALK_RATE").is_none() {
+    if from_env.is_some() && env("WALK_RATE").is_none() {
         plan.rate = None;
     }
+    let patient = pusher.or(from_env);
     if std::env::var("WALK_STRATEGY").as_deref() == Ok("tr") {
         plan.strategy = Strategy::TimeRescaling;
     }
@@ -727,7 +730,14 @@ fn the_first_step_lands_for_the_smallest_and_the_largest_patient() {
         ),
     ] {
         let (model, gait) = patient_model_and_gait(patient, step);
-        let r = run_on(&model, &gait, nominal_plan(10), WalkGains::default(), 1);
+        let r = run_on(
+            &model,
+            &gait,
+            nominal_plan(10),
+            WalkGains::default(),
+            1,
+            None,
+        );
         assert!(!r.fell, "{patient:?}: fell at {:?}", r.fall_time_s);
         assert_eq!(r.fault_ticks, 0, "{patient:?}");
         let l = r.landings.first().expect("a landing");
@@ -922,7 +932,7 @@ fn the_smallest_patient_walks_ten_steps_and_stands() {
 fn walk_patient(height_m: f64, mass_kg: f64, step_m: f64, gains: WalkGains) -> Run {
     let patient = Patient { height_m, mass_kg };
     let (model, gait) = patient_model_and_gait(patient, step_m);
-    run_on(&model, &gait, nominal_plan(10), gains, usize::MAX)
+    run_on(&model, &gait, nominal_plan(10), gains, usize::MAX, None)
 }
 
 /// The measured touchdown (at the defaults, 300 N past 85 % of the path):
@@ -1024,4 +1034,47 @@ fn the_largest_patient_walks_ten_steps_with_its_own_gains() {
     assert_eq!(r.landings.len(), 10, "{:?}", r.landings);
     let d = walk_patient(1.95, 110.0, 0.16, WalkGains::default());
     assert!(d.fell, "{d:?}");
+}
+
+/// A person's push does not unbalance the walk: the torque patient (gain
+/// 350, wishing the nominal pace) bounded at 50 N m on every joint pushes
+/// the swing leg against the injected nominal schedule through ten steps,
+/// and the robot walks them and stands (landings within 0.7 cm of their
+/// footsteps, measured). Unbounded, the same patient pushes 270 N m at the
+/// hip at each lift-off and the walk falls in its second step (3.7 s) (docs/controller.md, "Known limits": what is fragile in the
+/// patient-driven walk is the Eq. (5) loop, not the support leg's balance
+/// against the push).
+#[test]
+fn a_bounded_patient_pushing_against_the_schedule_does_not_unbalance_the_walk() {
+    let (model, gait) = model_and_gait();
+    let pusher = Pusher::Torque {
+        rates: vec![1.0],
+        gain: 350.0,
+        effort_limit_nm: 50.0,
+    };
+    let r = run_on(
+        &model,
+        &gait,
+        nominal_plan(10),
+        WalkGains::default(),
+        usize::MAX,
+        Some(pusher),
+    );
+    assert!(!r.fell, "fell at {:?}", r.fall_time_s);
+    assert!(r.done, "{r:?}");
+    assert_eq!(r.fault_ticks, 0);
+    assert_eq!(r.landings.len(), 10, "{:?}", r.landings);
+    // The schedule is injected: every single support lasts its 0.95 s.
+    assert!(
+        r.durations_s.iter().all(|d| (d - 0.95).abs() < 0.005),
+        "{:?}",
+        r.durations_s
+    );
+    let worst = r
+        .landings
+        .iter()
+        .map(|l| (l.landed_m[0] - l.footstep_m[0]).hypot(l.landed_m[1] - l.footstep_m[1]))
+        .fold(0.0, f64::max);
+    println!("bounded patient: worst landing {worst:.4} m from its footstep");
+    assert!(worst < 0.015, "{:?}", r.landings);
 }
