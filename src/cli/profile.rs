@@ -103,30 +103,34 @@ mod tests {
                 length_s: 0.5
             })
         );
-        assert_eq!(
-            parse_profile("torque:rates=0.6,1.3,0.9").unwrap(),
-            Patient::Torque {
-                rates: vec![0.6, 1.3, 0.9],
-                gain: DEFAULT_TORQUE_GAIN,
-                effort_limit_nm: f64::INFINITY
-            }
-        );
-        assert_eq!(
-            parse_profile("torque:rates=0.6,1.3,gain=12.5").unwrap(),
-            Patient::Torque {
-                rates: vec![0.6, 1.3],
-                gain: 12.5,
-                effort_limit_nm: f64::INFINITY
-            }
-        );
-        assert_eq!(
-            parse_profile("torque:rates=1.0,0.6,limit=50,gain=300").unwrap(),
-            Patient::Torque {
-                rates: vec![1.0, 0.6],
-                gain: 300.0,
-                effort_limit_nm: 50.0
-            }
-        );
+        let torque = [
+            (
+                "torque:rates=0.6,1.3,0.9",
+                vec![0.6, 1.3, 0.9],
+                DEFAULT_TORQUE_GAIN,
+                f64::INFINITY,
+            ),
+            (
+                "torque:rates=0.6,1.3,gain=12.5",
+                vec![0.6, 1.3],
+                12.5,
+                f64::INFINITY,
+            ),
+            (
+                "torque:rates=1.0,0.6,limit=50,gain=300",
+                vec![1.0, 0.6],
+                300.0,
+                50.0,
+            ),
+        ];
+        for (spec, rates, gain, effort_limit_nm) in torque {
+            let want = Patient::Torque {
+                rates,
+                gain,
+                effort_limit_nm,
+            };
+            assert_eq!(parse_profile(spec).unwrap(), want, "{spec}");
+        }
     }
 
     #[test]

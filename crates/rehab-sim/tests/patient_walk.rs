@@ -16,11 +16,10 @@ use rehab_sim::rapier::run_full_body_walk_with_gains;
 /// ... (variations of 40-67 %), with the gain that Eq. (5)'s reading keeps
 /// stable on this path (below twice the guide's damping along it).
 fn patient() -> Patient {
-    Patient::Torque {
-        rates: vec![1.0, 0.6, 1.0, 0.7, 1.0, 0.6, 0.9, 0.7, 1.0, 1.0],
-        gain: 300.0,
-        effort_limit_nm: f64::INFINITY,
-    }
+    Patient::pushing(
+        vec![1.0, 0.6, 1.0, 0.7, 1.0, 0.6, 0.9, 0.7, 1.0, 1.0],
+        300.0,
+    )
 }
 
 fn walk(gains: WalkGains) -> WalkReport {
@@ -86,11 +85,7 @@ fn the_patient_sets_the_step_durations_until_the_walk_falls() {
 /// after two.
 #[test]
 fn a_patient_who_wants_seventy_percent_walks_ten_steps_at_that_pace() {
-    let steady = Patient::Torque {
-        rates: vec![0.7],
-        gain: 300.0,
-        effort_limit_nm: f64::INFINITY,
-    };
+    let steady = Patient::pushing(vec![0.7], 300.0);
     let r = walk_of(steady, WalkGains::default());
     let durations: Vec<f64> = r.steps.iter().map(|s| s.duration_s).collect();
     assert!(r.fall.is_none(), "{durations:?}");
@@ -126,11 +121,10 @@ fn each_step_is_compared_with_its_own_nominal_end_state() {
 /// 8, 10, 7, 8 and 7 single supports (`docs/results.md`, section 6).
 #[test]
 fn pushing_at_350_the_alternating_patient_walks_ten_steps_and_stands() {
-    let p = Patient::Torque {
-        rates: vec![1.0, 0.6, 1.0, 0.7, 1.0, 0.6, 0.9, 0.7, 1.0, 1.0],
-        gain: 350.0,
-        effort_limit_nm: f64::INFINITY,
-    };
+    let p = Patient::pushing(
+        vec![1.0, 0.6, 1.0, 0.7, 1.0, 0.6, 0.9, 0.7, 1.0, 1.0],
+        350.0,
+    );
     let r = walk_of(p, WalkGains::default());
     let durations: Vec<f64> = r.steps.iter().map(|s| s.duration_s).collect();
     assert!(r.fall.is_none(), "{durations:?}");

@@ -79,11 +79,7 @@ fn patient_torque_is_read_by_eq5() {
         let r = run_walk(&WalkConfig {
             steps: 4,
             strategy: Strategy::OnlinePlanning,
-            patient: Patient::Torque {
-                rates: vec![intended],
-                gain: 400.0,
-                effort_limit_nm: f64::INFINITY,
-            },
+            patient: Patient::pushing(vec![intended], 400.0),
             record: true,
             ..WalkConfig::default()
         })
@@ -130,11 +126,7 @@ fn eq5_reads_the_nominal_rate_from_the_first_tick_of_a_single_support() {
     let r = run_walk(&WalkConfig {
         steps: 4,
         strategy: Strategy::OnlinePlanning,
-        patient: Patient::Torque {
-            rates: vec![1.0],
-            gain: 400.0,
-            effort_limit_nm: f64::INFINITY,
-        },
+        patient: Patient::pushing(vec![1.0], 400.0),
         record: true,
         ..WalkConfig::default()
     })

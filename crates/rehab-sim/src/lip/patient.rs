@@ -93,6 +93,15 @@ pub enum Patient {
 }
 
 impl Patient {
+    /// A [`Patient::Torque`] without an effort limit.
+    pub fn pushing(rates: Vec<f64>, gain: f64) -> Self {
+        Patient::Torque {
+            rates,
+            gain,
+            effort_limit_nm: f64::INFINITY,
+        }
+    }
+
     /// The injected rate `t` s into step `step` (NaN: none, Eq. 5 is used).
     pub fn injected_rate(&self, t: f64) -> f64 {
         match self {
