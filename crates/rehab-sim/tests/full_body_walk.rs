@@ -1041,9 +1041,10 @@ fn the_largest_patient_walks_ten_steps_with_its_own_gains() {
 /// the swing leg against the injected nominal schedule through ten steps,
 /// and the robot walks them and stands (landings within 0.7 cm of their
 /// footsteps, measured). Unbounded, the same patient pushes 270 N m at the
-/// hip at each lift-off and the walk falls in its second step (3.7 s) (docs/controller.md, "Known limits": what is fragile in the
-/// patient-driven walk is the Eq. (5) loop, not the support leg's balance
-/// against the push).
+/// hip at each lift-off and the walk falls in its second step, at 3.7 s.
+/// What is fragile in the patient-driven walk is the Eq. (5) loop, not the
+/// support leg's balance against the push (docs/controller.md, "Known
+/// limits").
 #[test]
 fn a_bounded_patient_pushing_against_the_schedule_does_not_unbalance_the_walk() {
     let (model, gait) = model_and_gait();
