@@ -134,6 +134,8 @@ pub fn replay(path: &std::path::Path) -> Result<ReplayReport, String> {
             let plan = rehab_hal::walk_law::WalkPlan {
                 steps: cfg.steps,
                 strategy: cfg.strategy,
+                rate_bounds: cfg.controller.rate_bounds,
+                reading_filter_s: cfg.controller.reading_filter_s,
                 ..Default::default()
             };
             rehab_hal::walk_law::walk_controller(&gait, &plan).map_err(|e| e.to_string())?

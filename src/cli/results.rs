@@ -99,6 +99,7 @@ fn spec_on(plant: PlantKind, strategy: StrategyArg, profile: &str) -> WalkSpec {
         profile: profile.to_string(),
         loss_m: 0.0,
         planner_aware: false,
+        reading: super::walk::ReadingArg::Eq5,
     }
 }
 

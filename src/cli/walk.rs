@@ -59,9 +59,11 @@ pub fn full_body() -> Result<(rehab_core::kinematics::Model, rehab_hal::NominalG
     Ok((model, gait))
 }
 
-/// Runs the walk of `cfg` on `plant`, with an observer per tick.
+/// Runs the walk of `cfg` on `plant`, reading the patient as `reading`
+/// says, with an observer per tick.
 pub fn run_on(
     plant: PlantKind,
+    reading: ReadingArg,
     cfg: &WalkConfig,
     on_tick: &mut dyn FnMut(&TickData<'_>),
 ) -> Result<WalkReport, String> {
@@ -69,7 +71,39 @@ pub fn run_on(
         PlantKind::Lip => run_walk_with(cfg, on_tick),
         PlantKind::Rapier => {
             let (model, gait) = full_body()?;
-            rehab_sim::rapier::run_full_body_walk_with(cfg, &model, &gait, on_tick)
+            let gains = rehab_core::walking::WalkGains {
+                read_swing_inertia: reading == ReadingArg::Dynamic,
+                ..Default::default()
+            };
+            rehab_sim::rapier::run_full_body_walk_with_gains(cfg, &model, &gait, gains, on_tick)
+        }
+    }
+}
+
+/// How the full body reads the patient's rate (Eq. 5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ReadingArg {
+    /// The seed's Eq. (5) on the swing leg, less the drives' sag under the
+    /// leg's weight.
+    Eq5,
+    /// Eq. (5) less, also, the torque that moves the leg's mass with the
+    /// robot (Newton-Euler on the swing leg, floating base) and the drives'
+    /// saturation, through a filter of [`DYNAMIC_READING_FILTER_S`]
+    /// (`docs/controller.md`, "Reading the patient").
+    Dynamic,
+}
+
+/// The filter of `--reading dynamic` (s): a virtual inertia for the path
+/// coordinate, without which the clean reading oscillates with a stiff
+/// patient.
+pub const DYNAMIC_READING_FILTER_S: f64 = 0.05;
+
+impl ReadingArg {
+    /// `eq5` or `dynamic`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ReadingArg::Eq5 => "eq5",
+            ReadingArg::Dynamic => "dynamic",
         }
     }
 }
@@ -121,6 +155,10 @@ pub struct WalkArgs {
     /// Shrink the controller's polygon by the loss too (the planner knows it).
     #[arg(long)]
     pub planner_aware: bool,
+    /// How the full body reads a torque patient: `eq5` (the seed's) or
+    /// `dynamic` (clean of the leg's and the robot's own motion).
+    #[arg(long, value_enum, default_value_t = ReadingArg::Eq5)]
+    pub reading: ReadingArg,
     /// Print one JSON summary on stdout.
     #[arg(long)]
     pub json: bool,
@@ -144,6 +182,8 @@ pub struct WalkSpec {
     pub loss_m: f64,
     /// Whether the controller's polygon is shrunk by the loss.
     pub planner_aware: bool,
+    /// How the full body reads the patient.
+    pub reading: ReadingArg,
 }
 
 /// Most steps of a walk.
@@ -159,6 +199,7 @@ impl WalkSpec {
             profile: a.profile.clone(),
             loss_m: a.loss,
             planner_aware: a.planner_aware,
+            reading: a.reading,
         }
     }
 
@@ -170,6 +211,12 @@ impl WalkSpec {
         if self.plant == PlantKind::Rapier && (self.loss_m != 0.0 || self.planner_aware) {
             return Err(
                 "--plant rapier: the full body's feet are its own; --loss and --planner-aware are reduced-plant settings"
+                    .to_string(),
+            );
+        }
+        if self.plant == PlantKind::Lip && self.reading != ReadingArg::Eq5 {
+            return Err(
+                "--reading dynamic reads the full body's swing leg: it needs --plant rapier"
                     .to_string(),
             );
         }
@@ -200,11 +247,16 @@ impl WalkSpec {
         } else {
             gait
         };
+        let mut controller = WalkConfig::default().controller;
+        if self.reading == ReadingArg::Dynamic {
+            controller.reading_filter_s = DYNAMIC_READING_FILTER_S;
+        }
         Ok(WalkConfig {
             steps: self.steps,
             strategy: self.strategy.strategy(),
             patient,
             gait,
+            controller,
             reachable_loss_m: self.loss_m,
             ..WalkConfig::default()
         })
@@ -219,6 +271,7 @@ impl WalkSpec {
         m.insert("profile".into(), self.profile.clone());
         m.insert("loss_m".into(), format!("{:?}", self.loss_m));
         m.insert("planner_aware".into(), self.planner_aware.to_string());
+        m.insert("reading".into(), self.reading.name().into());
         m.insert("rehab_version".into(), env!("CARGO_PKG_VERSION").into());
         m.insert("dt_s".into(), "0.001".into());
         m
@@ -248,6 +301,12 @@ impl WalkSpec {
                 .parse()
                 .map_err(|_| "log metadata: bad loss_m")?,
             planner_aware: get("planner_aware")? == "true",
+            // Logs written before `--reading` read Eq. (5).
+            reading: match m.get("reading").map(String::as_str) {
+                None | Some("eq5") => ReadingArg::Eq5,
+                Some("dynamic") => ReadingArg::Dynamic,
+                Some(r) => return Err(format!("log metadata: unknown reading '{r}'")),
+            },
         })
     }
 }
@@ -437,7 +496,7 @@ pub fn walk(
         None => None,
     };
     let nominal = cfg.gait.single_support_s;
-    let report = run_on(spec.plant, &cfg, &mut |d| {
+    let report = run_on(spec.plant, spec.reading, &cfg, &mut |d| {
         if let Some(s) = sink.as_mut() {
             s.tick(d);
         }
@@ -466,6 +525,7 @@ pub fn summary_json(spec: &WalkSpec, r: &WalkReport) -> serde_json::Value {
         "profile": spec.profile,
         "loss_m": spec.loss_m,
         "planner_aware": spec.planner_aware,
+        "reading": spec.reading.name(),
         "steps_requested": spec.steps,
         "steps_completed": r.steps_completed,
         "fell": r.fell(),

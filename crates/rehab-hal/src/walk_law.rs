@@ -75,6 +75,12 @@ pub struct WalkPlan {
     pub strategy: Strategy,
     /// Injected target rate, or `None` to read Eq. (5).
     pub rate: Option<InjectedRate>,
+    /// Saturation of the rate read by Eq. (5)
+    /// ([`ControllerParams::rate_bounds`]).
+    pub rate_bounds: [f64; 2],
+    /// Filter on the rate read by Eq. (5), s
+    /// ([`ControllerParams::reading_filter_s`]).
+    pub reading_filter_s: f64,
     /// Standing time after the schedule (s).
     pub hold_s: f64,
 }
@@ -85,6 +91,8 @@ impl Default for WalkPlan {
             steps: 10,
             strategy: Strategy::OnlinePlanning,
             rate: Some(InjectedRate::NOMINAL),
+            rate_bounds: ControllerParams::default().rate_bounds,
+            reading_filter_s: 0.0,
             hold_s: 1.0,
         }
     }
@@ -268,6 +276,8 @@ pub fn walk_controller(gait: &NominalGait, plan: &WalkPlan) -> Result<Controller
         strategy: plan.strategy,
         stance: Stance::Staggered,
         double_support_cop: DoubleSupportCop::Continuous,
+        rate_bounds: plan.rate_bounds,
+        reading_filter_s: plan.reading_filter_s,
         ..ControllerParams::default()
     };
     let path = left_path(gait);

@@ -25,6 +25,7 @@ fn run(steps: usize) -> (Vec<Telemetry>, LipState, [f64; 2]) {
         strategy: Strategy::OnlinePlanning,
         rate: Some(InjectedRate::NOMINAL),
         hold_s: 0.0,
+        ..WalkPlan::default()
     };
     let mut ctrl = walk_controller(&gait(), &plan).unwrap();
     let dt = ctrl.params().dt_s;

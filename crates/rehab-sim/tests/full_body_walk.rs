@@ -638,6 +638,7 @@ fn nominal_plan(steps: usize) -> WalkPlan {
         strategy: Strategy::OnlinePlanning,
         rate: Some(InjectedRate::NOMINAL),
         hold_s: env.and_then(|v| v.parse().ok()).unwrap_or(STAND_S),
+        ..WalkPlan::default()
     }
 }
 

@@ -7,6 +7,7 @@
 //! | `dt_s` | s | 0.001 | tick period |
 //! | `guide.kp`, `guide.kd` | N m/rad, N m s/rad | device PD gains | stiffness across the swing path (Eq. 3); higher keeps the leg closer to the path and makes Eq. (5) more sensitive to the patient's push |
 //! | `rate_bounds` | 1 | [0.3, 2.0] | saturation of the patient's normalised velocity (Eq. 11 needs > 0) |
+//! | `reading_filter_s` | s | 0 | first-order filter on the rate Eq. (5) reads, before it is saturated: a virtual inertia of the path coordinate. Needed when the reading is taken clean of the leg's own dynamics (`walking::WalkGains::read_swing_inertia`); 0 passes Eq. (5) through |
 //! | `admittance` | | kp 3 /s, ki 1 /s^2, kd 0 | DCM feedback (Eq. 7), see `admittance` |
 //! | `double_support_bounds` | 1 | [0.5, 3.0] | range of a double support's duration, times its nominal |
 //! | `stance` | | side by side | how the feet stand at the start and the end of the walk (`gait::Stance`) |
@@ -37,6 +38,9 @@ pub struct ControllerParams {
     pub guide: VirtualGuide,
     /// Saturation `[min, max]` of the patient's normalised velocity.
     pub rate_bounds: [f64; 2],
+    /// Time constant (s) of a first-order filter on the rate Eq. (5) reads
+    /// (0: none): `r += dt / (T + dt) (r_read - r)`.
+    pub reading_filter_s: f64,
     /// DCM admittance gains (Eq. 7).
     pub admittance: AdmittanceGains,
     /// Allowed double-support durations, as multiples of the nominal.
@@ -81,6 +85,7 @@ impl Default for ControllerParams {
                 velocity_max: 1e6,
             },
             rate_bounds: [0.3, 2.0],
+            reading_filter_s: 0.0,
             admittance: AdmittanceGains {
                 kp: [3.0; 2],
                 ki: [1.0; 2],
@@ -103,6 +108,8 @@ pub enum ControllerError {
     InvalidTimeStep,
     /// `rate_bounds` not finite or not `0 < min <= max`.
     InvalidRateBounds,
+    /// `reading_filter_s` not finite or negative.
+    InvalidReadingFilter,
     /// `double_support_bounds` not finite or not `0 < min <= 1 <= max`.
     InvalidDoubleSupportBounds,
     /// `blend_window_fraction` not in `(0, 1]` or `blend_lead_s` not finite
@@ -130,6 +137,9 @@ impl core::fmt::Display for ControllerError {
         match self {
             Self::InvalidTimeStep => write!(f, "dt_s must be finite and > 0"),
             Self::InvalidRateBounds => write!(f, "rate_bounds must satisfy 0 < min <= max"),
+            Self::InvalidReadingFilter => {
+                write!(f, "reading_filter_s must be finite and >= 0")
+            }
             Self::InvalidDoubleSupportBounds => {
                 write!(f, "double_support_bounds must satisfy 0 < min <= 1 <= max")
             }
@@ -163,6 +173,9 @@ impl ControllerParams {
         let [a, b] = self.rate_bounds;
         if !(a.is_finite() && b.is_finite() && a > 0.0 && a <= b) {
             return Err(ControllerError::InvalidRateBounds);
+        }
+        if !(self.reading_filter_s.is_finite() && self.reading_filter_s >= 0.0) {
+            return Err(ControllerError::InvalidReadingFilter);
         }
         let [c, d] = self.double_support_bounds;
         if !(c.is_finite() && d.is_finite() && c > 0.0 && c <= 1.0 && d >= 1.0) {

@@ -326,7 +326,12 @@ impl Controller {
             {
                 Ok(v) => {
                     t.target_velocity = v;
-                    v / speed
+                    let f = self.params.reading_filter_s;
+                    if f > 0.0 {
+                        self.rate + dt / (f + dt) * (v / speed - self.rate)
+                    } else {
+                        v / speed
+                    }
                 }
                 Err(_) => {
                     t.flags |= flags::GUIDE_FAULT;

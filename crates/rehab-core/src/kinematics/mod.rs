@@ -35,6 +35,7 @@
 
 mod forward;
 mod ik;
+mod inertia;
 mod model;
 mod standing;
 mod statics;
@@ -48,6 +49,7 @@ pub use forward::{Kinematics, KinematicsError};
 pub use ik::{
     IkError, IkSolution, IK_DAMPING, IK_MAX_ITERATIONS, IK_TOLERANCE_M, IK_TOLERANCE_RAD,
 };
+pub use inertia::{BodyJacobian, LegInertia};
 pub use model::{BodyInertia, JointModel, Model, ModelValidationError};
 pub use standing::{PostureError, STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M};
 pub use statics::FootLoad;

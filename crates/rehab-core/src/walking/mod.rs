@@ -114,6 +114,7 @@
 //! controller's ([`crate::controller::ControllerParams`]).
 
 mod damping;
+mod inertia;
 mod landing;
 mod posture;
 #[cfg(test)]
@@ -122,6 +123,8 @@ mod tests;
 pub use damping::{FootDamping, FootDampingGains};
 pub use landing::{LandingCorrection, LandingCorrectionGains};
 pub use posture::{PostureError, PostureSchedule, MAX_POSTURE_SAMPLES};
+
+use inertia::SwingMomentum;
 
 use core::fmt;
 
@@ -250,6 +253,16 @@ pub struct WalkGains {
     /// the first 10 % of the path the swing sole leaves the ground and the
     /// lift-off blend fades, and the reading sat on its bounds (0.3 or 2).
     pub read_from_fraction: f64,
+    /// When Eq. (5) is read, the torque that accelerates the swing leg
+    /// (`d(M_leg q')/dt`, [`Model::leg_inertia`], filtered) is taken off
+    /// the guide's resistance before it is read as the patient's effort,
+    /// as the leg's weight is.
+    pub read_swing_inertia: bool,
+    /// Time constant (s) of the filter on that torque.
+    pub swing_inertia_filter_s: f64,
+    /// The drives' armature (kg m^2, rotor inertia reflected on each
+    /// joint) added to `M_leg`: the URDF does not carry it.
+    pub swing_armature_kg_m2: f64,
     /// Landing correction of the swing leg onto the footstep
     /// ([`LandingCorrection`]).
     pub landing_correction: LandingCorrectionGains,
@@ -307,6 +320,9 @@ impl Default for WalkGains {
             anchor_at_handover: true,
             drive_swing_on_path: true,
             read_from_fraction: 0.15,
+            read_swing_inertia: false,
+            swing_inertia_filter_s: 0.003,
+            swing_armature_kg_m2: 0.08,
             handover_share: 0.6,
             landing_correction: LandingCorrectionGains::default(),
             wbc: WbcGains {
@@ -487,6 +503,8 @@ pub struct WholeBodyWalk {
     /// The rate planned at the last single-support tick (1 = nominal):
     /// what the next lift-off holds until Eq. (5) is read.
     pace_rate: f64,
+    /// The swing leg's momentum and the torque accelerating it.
+    swing_momentum: SwingMomentum,
 }
 
 fn other(side: Side) -> Side {
@@ -683,6 +701,8 @@ impl WholeBodyWalk {
             gains.landing_correction.forward_share,
             gains.landing_correction.min_rate,
             gains.read_from_fraction,
+            gains.swing_inertia_filter_s,
+            gains.swing_armature_kg_m2,
         ]
         .iter()
         .all(|g| g.is_finite() && *g >= 0.0)
@@ -717,6 +737,7 @@ impl WholeBodyWalk {
             drive_q_rad: initial_targets_rad,
             drive_qd_rad_s: [0.0; JOINT_COUNT],
             pace_rate: 1.0,
+            swing_momentum: SwingMomentum::default(),
             sensors: Sensors::default(),
         })
     }
@@ -734,6 +755,13 @@ impl WholeBodyWalk {
     }
 
     /// The controller's inputs of the last tick.
+    pub fn xinertia(&self) -> [f64; LEG_JOINTS] {
+        self.swing
+            .map(|s| self.swing_momentum.torque(s))
+            .unwrap_or_default()
+    }
+
+    /// x
     pub fn sensors(&self) -> &Sensors {
         &self.sensors
     }
@@ -853,6 +881,7 @@ impl WholeBodyWalk {
         self.drive_q_rad = self.target_q_rad;
         self.drive_qd_rad_s = [0.0; JOINT_COUNT];
         self.pace_rate = 1.0;
+        self.swing_momentum = SwingMomentum::default();
         self.swing_offset_rad = [0.0; LEG_JOINTS];
         self.foot_damping = FootDamping::default();
         self.landing = None;
@@ -957,6 +986,9 @@ impl WholeBodyWalk {
         if self.swing.is_some() && last.planned_rate > 0.0 {
             self.pace_rate = last.planned_rate;
         }
+        // The leg's momentum is followed from the lift-off when the patient
+        // is read, so that its filter has settled when the reading starts.
+        let reading = !injected_rate.is_finite() && self.gains.read_swing_inertia;
         let lifting = self.swing.is_none()
             || (last.path_length > 0.0
                 && last.sigma < self.gains.read_from_fraction * last.path_length);
@@ -965,6 +997,18 @@ impl WholeBodyWalk {
         } else {
             injected_rate
         };
+        let twist: [f64; 6] = core::array::from_fn(|i| e.nu.get(i).copied().unwrap_or(0.0));
+        self.swing_momentum.update(
+            model,
+            self.swing.filter(|_| reading),
+            &e.pelvis,
+            &twist,
+            &m.q_rad,
+            &m.qd_rad_s,
+            self.controller.params().dt_s,
+            self.gains.swing_inertia_filter_s,
+            self.gains.swing_armature_kg_m2,
+        );
         let (q, q_dot) = if injected_rate.is_finite() {
             (m.q_rad, m.qd_rad_s)
         } else {
@@ -1339,13 +1383,28 @@ impl WholeBodyWalk {
         let Some(s) = self.swing else {
             return (q, q_dot);
         };
+        let dynamic = self.gains.read_swing_inertia;
+        let dt = self.controller.params().dt_s;
+        let [w, x, y, z] = m.imu_quaternion_wxyz;
+        let measured = Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z)),
+        );
+        let (pelvis, posture) = if dynamic {
+            (&measured, &m.q_rad)
+        } else {
+            (&self.reference_pelvis, &self.target_q_rad)
+        };
         let weight = model
-            .forward(&self.reference_pelvis, &self.target_q_rad)
+            .forward(pelvis, posture)
             .map(|kin| model.static_torques(&kin, &[FootLoad::NONE; 2]))
             .ok()
             .filter(|t| t.iter().all(|x| x.is_finite()))
             .unwrap_or([0.0; JOINT_COUNT]);
-        let kp = self.controller.params().guide.kp;
+        let (kp, kd) = (
+            self.controller.params().guide.kp,
+            self.controller.params().guide.kd,
+        );
         let t = self.controller.telemetry();
         let path = self.controller.path();
         let (p, v) = (path.point(t.sigma), path.tangent(t.sigma));
@@ -1356,6 +1415,7 @@ impl WholeBodyWalk {
         } else {
             (p, v)
         };
+        let inertia = self.swing_momentum.torque(s);
         let o = s.first_joint();
         for j in 0..LEG_JOINTS {
             let (Some(qj), Some(vj), Some(tq), Some(tv), Some(pj), Some(pv)) = (
@@ -1368,11 +1428,28 @@ impl WholeBodyWalk {
             ) else {
                 continue;
             };
+            // What the drive gives: its PD clamped at the joint's effort.
+            let k = kp.get(j).copied().unwrap_or(0.0);
+            let d = kd.get(j).copied().unwrap_or(0.0);
+            let pd = k * (tq - *qj) + d * (tv - *vj);
+            let effort = model
+                .joints()
+                .get(o + j)
+                .map_or(f64::INFINITY, |jm| jm.effort_nm);
+            let clipped = if dynamic && effort > 0.0 {
+                pd - pd.clamp(-effort, effort)
+            } else {
+                0.0
+            };
             *qj -= tq - pj;
             *vj -= tv - pv;
-            let k = kp.get(j).copied().unwrap_or(0.0);
+            if dynamic {
+                *qj -= 0.5 * dt * pv;
+            }
             if k > 0.0 {
+                *qj += clipped / k;
                 *qj += weight.get(o + j).copied().unwrap_or(0.0) / k;
+                *qj += inertia.get(j).copied().unwrap_or(0.0) / k;
             }
         }
         (q, q_dot)

@@ -68,6 +68,8 @@ fn plan_of(cfg: &WalkConfig) -> WalkPlan {
             }),
             Patient::Torque { .. } => None,
         },
+        rate_bounds: cfg.controller.rate_bounds,
+        reading_filter_s: cfg.controller.reading_filter_s,
         hold_s: STAND_AFTER_S,
     }
 }
