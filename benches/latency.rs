@@ -5,12 +5,17 @@
 //! planner_cold: n=1000000 min=… median=… p99=… p999=… max=…
 //! sot: n=100000 min=… median=… p99=… p999=… max=…
 //! walk_tick: n=100000 min=… median=… p99=… p999=… max=…
+//! walk_tick_read_eq5: n=100000 min=… median=… p99=… p999=… max=…
+//! walk_tick_read_dynamic: n=100000 min=… median=… p99=… p999=… max=…
 //! ```
 //!
 //! `walk_tick` is the whole-body tick of the executive's walk law: the
 //! floating-base estimate, `Controller::tick` (planner, guides, Eq. 7),
 //! the reference model and SoT1/SoT2, on a measurement standing in the
-//! staggered stance while the schedule runs through its phases.
+//! staggered stance while the schedule runs through its phases. The
+//! `walk_tick_read_*` lines read the rate from the patient instead of
+//! injecting it: by Eq. (5) (`eq5`), or clean of the swing leg's dynamics
+//! (`dynamic`: Newton-Euler on the swing leg every tick).
 //!
 //! Each sample is one call timed with `Instant` (about 20 ns of overhead
 //! included). The machine is named at the top: compare figures only across
@@ -330,6 +335,17 @@ fn bench_sot(n: usize) -> Stats {
 }
 
 fn bench_walk_tick(n: usize) -> Stats {
+    bench_walk_tick_with(n, None)
+}
+
+/// The walk law's tick with the rate read from the patient (Eq. 5) rather
+/// than injected: `dynamic` reads it clean of the swing leg's dynamics
+/// (`WalkGains::read_swing_inertia`, `rehab walk --reading dynamic`).
+fn bench_walk_tick_read(n: usize, dynamic: bool) -> Stats {
+    bench_walk_tick_with(n, Some(dynamic))
+}
+
+fn bench_walk_tick_with(n: usize, read: Option<bool>) -> Stats {
     use rehab_hal::exec::{ControlLaw, LawStep};
     use rehab_hal::msg::{JointCommand, JointState};
     use rehab_hal::walk_law::{WalkLaw, WalkPlan};
@@ -342,8 +358,19 @@ fn bench_walk_tick(n: usize) -> Stats {
     let mut samples = Vec::with_capacity(n);
     let mut command = JointCommand::default();
     while samples.len() < n {
-        let mut law =
-            WalkLaw::new(&model, &gait, WalkPlan::default(), Default::default()).expect("walk law");
+        let plan = match read {
+            None => WalkPlan::default(),
+            Some(dynamic) => WalkPlan {
+                rate: None,
+                reading_filter_s: if dynamic { 0.05 } else { 0.0 },
+                ..WalkPlan::default()
+            },
+        };
+        let gains = rehab_core::walking::WalkGains {
+            read_swing_inertia: read == Some(true),
+            ..Default::default()
+        };
+        let mut law = WalkLaw::new(&model, &gait, plan, gains).expect("walk law");
         let pitch = nalgebra::UnitQuaternion::from_axis_angle(
             &nalgebra::Vector3::y_axis(),
             law.stance().pelvis_pitch_rad,
@@ -388,6 +415,13 @@ fn main() {
     }
     if on("walk_tick") {
         report("walk_tick", &bench_walk_tick(100_000));
+    }
+    if on("walk_tick_read") {
+        report("walk_tick_read_eq5", &bench_walk_tick_read(100_000, false));
+        report(
+            "walk_tick_read_dynamic",
+            &bench_walk_tick_read(100_000, true),
+        );
     }
     if on("planner_warm") || on("planner_clarabel") {
         let (warm, problems) = bench_warm(1_000_000, 2_000);

@@ -192,3 +192,34 @@ impl ControllerParams {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::string::ToString;
+
+    #[test]
+    fn the_reading_filter_must_be_finite_and_not_negative() {
+        for bad in [f64::NAN, f64::INFINITY, -1e-3] {
+            let p = ControllerParams {
+                reading_filter_s: bad,
+                ..ControllerParams::default()
+            };
+            assert_eq!(
+                p.validate(),
+                Err(ControllerError::InvalidReadingFilter),
+                "{bad}"
+            );
+        }
+        for good in [0.0, 0.05] {
+            let p = ControllerParams {
+                reading_filter_s: good,
+                ..ControllerParams::default()
+            };
+            assert_eq!(p.validate(), Ok(()));
+        }
+        assert!(ControllerError::InvalidReadingFilter
+            .to_string()
+            .contains("reading_filter_s"));
+    }
+}

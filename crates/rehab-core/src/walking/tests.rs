@@ -25,10 +25,18 @@ fn walk(m: &Model) -> (WholeBodyWalk, BalanceMeasurement) {
 }
 
 fn walk_with(m: &Model, gains: WalkGains) -> (WholeBodyWalk, BalanceMeasurement) {
+    walk_with_params(m, gains, ControllerParams::default())
+}
+
+fn walk_with_params(
+    m: &Model,
+    gains: WalkGains,
+    params: ControllerParams,
+) -> (WholeBodyWalk, BalanceMeasurement) {
     let cycle = periodic_cycle(&GaitParams::default()).unwrap();
     let samples = swing();
     let dt = cycle.params.single_support_s / 95.0;
-    let controller = Controller::new(&cycle, 2, &samples, dt, ControllerParams::default()).unwrap();
+    let controller = Controller::new(&cycle, 2, &samples, dt, params).unwrap();
     let q = m.standing_posture(0.01, 0.04).unwrap();
     let w = WholeBodyWalk::new(gains, controller, q).unwrap();
     let meas = BalanceMeasurement {
@@ -632,4 +640,67 @@ fn the_final_com_drop_ramps_over_the_final_transfer_and_holds() {
     assert!((w.final_com_drop(&at(final_double, 0.25, 0.75)) - 0.25 * drop).abs() < 1e-15);
     assert_eq!(w.final_com_drop(&at(final_double, 1.0, 0.0)), drop);
     assert_eq!(w.final_com_drop(&at(None, 0.0, 0.0)), drop);
+}
+
+/// The rates a patient-driven walk reads on a leg that tracks its drive
+/// targets exactly (the measurement is the last output's targets), from
+/// the first tick Eq. (5) is read: `(raw reading, target rate, the rate
+/// planned at the tick before)`, the raw reading normalised by the nominal
+/// path speed.
+fn rates_read_on_a_perfect_tracker(params: ControllerParams) -> std::vec::Vec<(f64, f64, f64)> {
+    let m = model();
+    let (mut w, mut meas) = walk_with_params(&m, WalkGains::default(), params);
+    w.start(&m, &meas, 0.0).unwrap();
+    let mut read = std::vec::Vec::new();
+    let mut before = 1.0;
+    for _ in 0..3000 {
+        let out = w.step(&m, &meas, f64::NAN, 1e-3);
+        assert_eq!(out.fault, None);
+        meas.q_rad = out.joint_position_target_rad;
+        meas.qd_rad_s = out.joint_velocity_target_rad_s;
+        let t = out.telemetry;
+        if t.phase == Some(PhaseKind::Single)
+            && t.sigma >= w.gains.read_from_fraction * t.path_length
+        {
+            let v = w.controller().path().nominal_velocity(t.tau_s);
+            let speed = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            read.push((t.target_velocity / speed, t.target_rate, before));
+            if read.len() == 200 {
+                break;
+            }
+        }
+        if t.phase == Some(PhaseKind::Single) {
+            before = t.planned_rate;
+        }
+    }
+    read
+}
+
+/// `reading_filter_s` moves the target rate by `dt / (T + dt)` of the
+/// distance from the last planned rate to Eq. (5)'s reading at each tick
+/// (T = 50 ms, dt = 1 ms: 1/51); 0 passes the reading through.
+#[test]
+fn a_filtered_reading_moves_the_rate_by_dt_over_t_plus_dt_of_its_error() {
+    let unfiltered = rates_read_on_a_perfect_tracker(ControllerParams::default());
+    assert_eq!(unfiltered.len(), 200);
+    for (raw, target, _) in &unfiltered {
+        assert!(
+            (target - raw.clamp(0.3, 2.0)).abs() < 1e-9,
+            "{raw} {target}"
+        );
+    }
+    let params = ControllerParams {
+        reading_filter_s: 0.05,
+        ..ControllerParams::default()
+    };
+    let filtered = rates_read_on_a_perfect_tracker(params);
+    assert_eq!(filtered.len(), 200);
+    let alpha = 1e-3 / (0.05 + 1e-3);
+    let mut moved = 0;
+    for (raw, target, before) in &filtered {
+        let expected = (before + alpha * (raw - before)).clamp(0.3, 2.0);
+        assert!((target - expected).abs() < 1e-9, "{raw} {target} {before}");
+        moved += usize::from((target - raw).abs() > 1e-3 && target.abs() < 2.0 && *target > 0.3);
+    }
+    assert!(moved > 100, "{moved}");
 }
