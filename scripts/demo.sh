@@ -67,7 +67,10 @@ kill -INT "$plant"; wait "$plant" || true
 # pushing with a gain of 350, who walks the ten steps and stands (at 300,
 # the results' main row, the same wish falls in the tenth single support:
 # docs/results.md, section 6, has the gains that walk), and a patient who
-# wants 70 % in every step, who walks the ten steps too.
+# wants 70 % in every step, who walks the ten steps too. Last, a patient
+# who slows from the nominal pace to 60 % and back (+67 %), read clean of
+# the swing leg's own dynamics (--reading dynamic, docs/controller.md,
+# "Reading the patient"): each step lasts what the patient wishes.
 mkdir -p out/rapier
 $bin walk --plant rapier --strategy op --steps 10 --log out/rapier/op_nominal.mcap --json \
   > out/rapier/op_nominal.json
@@ -77,7 +80,10 @@ $bin walk --plant rapier --strategy op --steps 10 \
 $bin walk --plant rapier --strategy op --steps 10 \
   --profile torque:rates=0.7,gain=300 \
   --log out/rapier/op_patient_steady.mcap --json > out/rapier/op_patient_steady.json
-echo "summaries: out/rapier/op_nominal.json, out/rapier/op_patient.json, out/rapier/op_patient_steady.json"
+$bin walk --plant rapier --strategy op --steps 10 --reading dynamic \
+  --profile torque:rates=1.0,0.9,0.8,0.7,0.6,0.6,0.7,0.8,0.9,1.0,gain=350 \
+  --log out/rapier/op_patient_dynamic.mcap --json > out/rapier/op_patient_dynamic.json
+echo "summaries: out/rapier/op_nominal.json, out/rapier/op_patient.json, out/rapier/op_patient_steady.json, out/rapier/op_patient_dynamic.json"
 
 echo
 echo "== 6. Figures"

@@ -616,5 +616,34 @@ mod tests {
         assert!(spec(&["--profile", "torque:rates="])
             .unwrap_err()
             .contains("not a number"));
+        assert!(spec(&["--reading", "dynamic"])
+            .unwrap_err()
+            .contains("needs --plant rapier"));
+        assert!(spec(&["--reading", "clean"]).is_err());
+    }
+
+    /// `--reading dynamic` turns the reading filter on and is kept in the
+    /// log's metadata; a log from before the option reads Eq. (5).
+    #[test]
+    fn the_dynamic_reading_filters_and_is_logged() {
+        let s = spec(&["--plant", "rapier", "--reading", "dynamic"]).unwrap();
+        assert_eq!(s.reading, ReadingArg::Dynamic);
+        assert_eq!(
+            s.config().unwrap().controller.reading_filter_s,
+            DYNAMIC_READING_FILTER_S
+        );
+        let mut m = s.metadata();
+        assert_eq!(WalkSpec::from_metadata(&m).unwrap(), s);
+        let eq5 = spec(&["--plant", "rapier"]).unwrap();
+        assert_eq!(eq5.config().unwrap().controller.reading_filter_s, 0.0);
+        m.remove("reading");
+        assert_eq!(
+            WalkSpec::from_metadata(&m).unwrap().reading,
+            ReadingArg::Eq5
+        );
+        m.insert("reading".into(), "clean".into());
+        assert!(WalkSpec::from_metadata(&m)
+            .unwrap_err()
+            .contains("unknown reading"));
     }
 }

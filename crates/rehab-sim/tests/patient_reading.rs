@@ -4,35 +4,22 @@
 //! --reading dynamic`), and how faithfully a pushing patient's wish then
 //! sets the step durations (docs/controller.md, "Reading the patient").
 
+mod common;
+
 use rehab_core::controller::ControllerParams;
 use rehab_core::gait::PhaseKind;
-use rehab_core::reference::Strategy;
 use rehab_core::walking::WalkGains;
-use rehab_hal::NominalGait;
-use rehab_sim::lip::{Patient, WalkConfig, WalkReport};
-use rehab_sim::rapier::run_full_body_walk_with_gains;
+use rehab_sim::lip::{Patient, WalkReport};
 
 /// The filter `rehab walk --reading dynamic` reads through (s).
 const READING_FILTER_S: f64 = 0.05;
 
 fn walk(patient: Patient, controller: ControllerParams, dynamic: bool, record: bool) -> WalkReport {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets");
-    let model = rehab_hal::load_model_file(format!("{dir}/atalante.urdf")).expect("model");
-    let gait = NominalGait::read_csv(std::path::Path::new(&format!("{dir}/gait/nominal.csv")))
-        .expect("gait");
-    let cfg = WalkConfig {
-        steps: 10,
-        strategy: Strategy::OnlinePlanning,
-        patient,
-        controller,
-        record,
-        ..WalkConfig::default()
-    };
     let gains = WalkGains {
         read_swing_inertia: dynamic,
         ..WalkGains::default()
     };
-    run_full_body_walk_with_gains(&cfg, &model, &gait, gains, &mut |_| {}).expect("walk")
+    common::ten_steps(patient, controller, gains, record)
 }
 
 /// Eq. (5)'s reading (normalised by the nominal path speed) on every

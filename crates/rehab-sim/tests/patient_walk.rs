@@ -6,11 +6,11 @@
 //! (docs/controller.md, known limits); these tests hold what reading the
 //! whole robot's swing leg takes, and what the walk's report measures.
 
-use rehab_core::reference::Strategy;
+mod common;
+
+use rehab_core::controller::ControllerParams;
 use rehab_core::walking::WalkGains;
-use rehab_hal::NominalGait;
-use rehab_sim::lip::{Patient, WalkConfig, WalkReport};
-use rehab_sim::rapier::run_full_body_walk_with_gains;
+use rehab_sim::lip::{Patient, WalkReport};
 
 /// A patient who wants the nominal rate, then 60 %, back to nominal, 70 %,
 /// ... (variations of 40-67 %), with the gain that Eq. (5)'s reading keeps
@@ -27,17 +27,7 @@ fn walk(gains: WalkGains) -> WalkReport {
 }
 
 fn walk_of(patient: Patient, gains: WalkGains) -> WalkReport {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets");
-    let model = rehab_hal::load_model_file(format!("{dir}/atalante.urdf")).expect("model");
-    let gait = NominalGait::read_csv(std::path::Path::new(&format!("{dir}/gait/nominal.csv")))
-        .expect("gait");
-    let cfg = WalkConfig {
-        steps: 10,
-        strategy: Strategy::OnlinePlanning,
-        patient,
-        ..WalkConfig::default()
-    };
-    run_full_body_walk_with_gains(&cfg, &model, &gait, gains, &mut |_| {}).expect("walk")
+    common::ten_steps(patient, ControllerParams::default(), gains, false)
 }
 
 /// With the swing leg driven by Eq. (3) itself, Eq. (5) read past the

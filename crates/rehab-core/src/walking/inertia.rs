@@ -188,30 +188,21 @@ mod tests {
         }
         assert!(expected.norm() > 0.1);
         assert_eq!(s.torque(Side::Right), [0.0; LEG_JOINTS]);
-        s.update(
-            &m,
-            Some(Side::Right),
-            &held,
-            &[0.0; 6],
-            &q,
-            &[1.0; JOINT_COUNT],
-            dt,
-            0.01,
-            armature,
-        );
-        assert_eq!(s.torque(Side::Right), [0.0; LEG_JOINTS]);
-        s.update(
-            &m,
-            None,
-            &held,
-            &[0.0; 6],
-            &q,
-            &[1.0; JOINT_COUNT],
-            dt,
-            0.01,
-            armature,
-        );
-        assert_eq!(s.torque(Side::Right), [0.0; LEG_JOINTS]);
+        // A new swing, then none: nothing is carried over.
+        for swing in [Some(Side::Right), None] {
+            s.update(
+                &m,
+                swing,
+                &held,
+                &[0.0; 6],
+                &q,
+                &[1.0; JOINT_COUNT],
+                dt,
+                0.01,
+                armature,
+            );
+            assert_eq!(s.torque(Side::Right), [0.0; LEG_JOINTS]);
+        }
     }
 
     /// At constant joint velocities the torque is the Lagrangian's

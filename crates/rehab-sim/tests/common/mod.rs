@@ -13,6 +13,39 @@ pub fn model() -> Model {
     rehab_hal::load_model_file(path).expect("assets/atalante.urdf loads")
 }
 
+/// The committed nominal gait.
+pub fn nominal_gait() -> rehab_hal::NominalGait {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/gait/nominal.csv");
+    rehab_hal::NominalGait::read_csv(std::path::Path::new(path)).expect("assets/gait/nominal.csv")
+}
+
+/// Ten steps of online planning on the committed model and gait, driven
+/// by `patient`, with the controller's `controller` parameters and the
+/// walk's `gains`; `record` keeps every tick's telemetry.
+pub fn ten_steps(
+    patient: rehab_sim::lip::Patient,
+    controller: rehab_core::controller::ControllerParams,
+    gains: rehab_core::walking::WalkGains,
+    record: bool,
+) -> rehab_sim::lip::WalkReport {
+    let cfg = rehab_sim::lip::WalkConfig {
+        steps: 10,
+        strategy: rehab_core::reference::Strategy::OnlinePlanning,
+        patient,
+        controller,
+        record,
+        ..rehab_sim::lip::WalkConfig::default()
+    };
+    rehab_sim::rapier::run_full_body_walk_with_gains(
+        &cfg,
+        &model(),
+        &nominal_gait(),
+        gains,
+        &mut |_| {},
+    )
+    .expect("walk")
+}
+
 /// The default flat-foot standing posture (rad).
 pub fn standing_q(model: &Model) -> [f64; JOINT_COUNT] {
     standing_posture(model, STANDING_PELVIS_LOWERING_M, STANDING_PELVIS_FORWARD_M)
