@@ -52,7 +52,7 @@ fn passive_reading(dynamic: bool) -> (f64, f64) {
 
 /// Read by the seed's Eq. (5), a swing leg that nobody pushes looks pushed:
 /// the guide's resistance also moves the leg's mass with the swaying
-/// robot. Measured: mean 1.165, RMS 0.39 (per tick 0.005 to 3.3). Taken off
+/// robot. Measured: mean 1.16, RMS 0.38 (per tick 0.005 to 3.3). Taken off
 /// by Newton-Euler on the swing leg (floating base, the drives'
 /// saturation), the reading is the schedule's rate: mean 0.993, RMS 0.041.
 #[test]
