@@ -92,7 +92,7 @@ impl Default for WalkPlan {
             strategy: Strategy::OnlinePlanning,
             rate: Some(InjectedRate::NOMINAL),
             rate_bounds: ControllerParams::default().rate_bounds,
-            reading_filter_s: 0.0,
+            reading_filter_s: ControllerParams::default().reading_filter_s,
             hold_s: 1.0,
         }
     }

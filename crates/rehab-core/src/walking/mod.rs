@@ -254,10 +254,11 @@ pub struct WalkGains {
     /// the first 10 % of the path the swing sole leaves the ground and the
     /// lift-off blend fades, and the reading sat on its bounds (0.3 or 2).
     pub read_from_fraction: f64,
-    /// When Eq. (5) is read, the torque that accelerates the swing leg
-    /// (`d(M_leg q')/dt`, [`Model::leg_inertia`], filtered) is taken off
-    /// the guide's resistance before it is read as the patient's effort,
-    /// as the leg's weight is.
+    /// When Eq. (5) is read, the torque that moves the swing leg's mass
+    /// with the robot (Newton-Euler on its bodies with the floating base,
+    /// `walking::inertia`) and the part of the drives' PD their effort
+    /// clips are taken off the guide's resistance before it is read as the
+    /// patient's effort, as the leg's weight is.
     pub read_swing_inertia: bool,
     /// Time constant (s) of the filter on that torque.
     pub swing_inertia_filter_s: f64,
@@ -756,13 +757,6 @@ impl WholeBodyWalk {
     }
 
     /// The controller's inputs of the last tick.
-    pub fn xinertia(&self) -> [f64; LEG_JOINTS] {
-        self.swing
-            .map(|s| self.swing_momentum.torque(s))
-            .unwrap_or_default()
-    }
-
-    /// x
     pub fn sensors(&self) -> &Sensors {
         &self.sensors
     }
@@ -1386,18 +1380,19 @@ impl WholeBodyWalk {
         };
         let dynamic = self.gains.read_swing_inertia;
         let dt = self.controller.params().dt_s;
-        let [w, x, y, z] = m.imu_quaternion_wxyz;
-        let measured = Isometry3::from_parts(
-            Translation3::identity(),
-            UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z)),
-        );
-        let (pelvis, posture) = if dynamic {
-            (&measured, &m.q_rad)
+        // The weight at the measured posture for the dynamic reading, at
+        // the targets for Eq. (5) as it was tuned.
+        let kin = if dynamic {
+            let [w, x, y, z] = m.imu_quaternion_wxyz;
+            let attitude = Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z)),
+            );
+            model.forward(&attitude, &m.q_rad)
         } else {
-            (&self.reference_pelvis, &self.target_q_rad)
+            model.forward(&self.reference_pelvis, &self.target_q_rad)
         };
-        let weight = model
-            .forward(pelvis, posture)
+        let weight = kin
             .map(|kin| model.static_torques(&kin, &[FootLoad::NONE; 2]))
             .ok()
             .filter(|t| t.iter().all(|x| x.is_finite()))
