@@ -19,6 +19,7 @@ pub mod log;
 pub mod model;
 pub mod msg;
 pub mod plant_side;
+pub mod step_rates;
 pub mod urdf_gen;
 pub mod walk_law;
 

@@ -32,12 +32,14 @@ use crate::device::{DEVICE_KD, DEVICE_KP};
 use crate::exec::{ControlLaw, LawStep};
 use crate::gait_gen::{GaitPhase, NominalGait, StaggeredStance};
 use crate::msg::{JointCommand, JointState};
+use crate::step_rates::StepRates;
 
 /// Sample period of the swing path handed to the controller (s).
 pub const PATH_SAMPLE_S: f64 = 0.01;
 
 /// The seed's injected target rate: `level` from `start_s` for
-/// `length_s` into every single support, 1 elsewhere.
+/// `length_s` into every single support, 1 elsewhere; with `per_step`, the
+/// level of step `k` is its `k`-th rate (a pre-recorded protocol per step).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InjectedRate {
     /// Rate during the drop (1 = nominal velocity).
@@ -46,6 +48,9 @@ pub struct InjectedRate {
     pub start_s: f64,
     /// Length of the drop (s).
     pub length_s: f64,
+    /// The drop's level per step, in place of `level` (empty: `level` in
+    /// every step).
+    pub per_step: StepRates,
 }
 
 impl InjectedRate {
@@ -54,12 +59,24 @@ impl InjectedRate {
         level: 1.0,
         start_s: 0.0,
         length_s: 0.0,
+        per_step: StepRates::EMPTY,
     };
 
-    /// The rate at `phase_time_s` into a single support.
-    pub fn rate(&self, phase_time_s: f64) -> f64 {
+    /// A rate per step (the last repeating) over each whole single support.
+    pub fn per_step(rates: StepRates) -> Self {
+        Self {
+            level: 1.0,
+            start_s: 0.0,
+            length_s: f64::INFINITY,
+            per_step: rates,
+        }
+    }
+
+    /// The rate at `phase_time_s` into the single support of step `step`
+    /// (1-based).
+    pub fn rate(&self, step: usize, phase_time_s: f64) -> f64 {
         if phase_time_s >= self.start_s && phase_time_s < self.start_s + self.length_s {
-            self.level
+            self.per_step.at(step).unwrap_or(self.level)
         } else {
             1.0
         }
@@ -517,7 +534,7 @@ impl ControlLaw for WalkLaw {
             Some(r) => {
                 let t = self.walk.controller().telemetry();
                 if t.phase == Some(PhaseKind::Single) {
-                    r.rate(t.phase_time_s + dt)
+                    r.rate(t.step, t.phase_time_s + dt)
                 } else {
                     1.0
                 }

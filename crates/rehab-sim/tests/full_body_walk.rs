@@ -29,10 +29,12 @@
 //! names in [`WalkGains`] (see `run`); `WALK_SWING_SCALE=k` tracks the
 //! swing leg with `k` times the device gains; `WALK_RATE=level` (with
 //! `WALK_RATE_START`, `WALK_RATE_LENGTH`) injects a slower target rate in
-//! every single support, `WALK_TORQUE=r1,r2,...[,gain=G][,limit=L]` walks the torque
+//! every single support, `WALK_STEP_RATES=r1,r2,...` one rate per whole
+//! single support (`--profile steps:rates=...`),
+//! `WALK_TORQUE=r1,r2,...[,gain=G][,limit=L]` walks the torque
 //! patient of `rehab walk --profile torque:...` instead (Eq. (5) reads
-//! it; with `WALK_RATE` too the patient pushes against the injected
-//! schedule), and `WALK_STRATEGY=tr` walks time rescaling. For
+//! it; with `WALK_RATE` or `WALK_STEP_RATES` too the patient pushes against
+//! the injected schedule), and `WALK_STRATEGY=tr` walks time rescaling. For
 //! diagnosis:
 //! `WALK_GAIT=file.csv` walks another gait (`rehab gait --out`),
 //! `WALK_PATIENT=height,mass,step` another patient on its own gait, and
@@ -53,6 +55,7 @@ use rehab_hal::gait_gen::patient_gait;
 use rehab_hal::msg::{JointCommand, JointState};
 use rehab_hal::plant_side::Actuated;
 use rehab_hal::urdf_gen::{generate_urdf, Patient};
+use rehab_hal::step_rates::StepRates;
 use rehab_hal::walk_law::{InjectedRate, Landing, LandingCompliance, WalkLaw, WalkPlan};
 use rehab_hal::NominalGait;
 use rehab_sim::lip::{patient_torque, Patient as Pusher};
@@ -150,7 +153,18 @@ fn run_on(
             level,
             start_s: env("WALK_RATE_START").unwrap_or(0.0),
             length_s: env("WALK_RATE_LENGTH").unwrap_or(10.0),
+            ..InjectedRate::NOMINAL
         });
+    }
+    // A schedule per step (`WALK_STEP_RATES=r1,r2,...`, as `rehab walk
+    // --profile steps:rates=...`), whole single supports.
+    if let Ok(v) = std::env::var("WALK_STEP_RATES") {
+        let rates: Vec<f64> = v
+            .split(',')
+            .map(|r| r.trim().parse().expect("WALK_STEP_RATES rate"))
+            .collect();
+        let per_step = StepRates::new(&rates).expect("WALK_STEP_RATES");
+        plan.rate = Some(InjectedRate::per_step(per_step));
     }
     // A torque patient (`WALK_TORQUE=r1,r2,...[,gain=G][,limit=L]`, as
     // `rehab walk --profile torque:rates=...`): Eq. (5) reads their push.
@@ -174,7 +188,8 @@ fn run_on(
     });
     // With `WALK_RATE` as well the patient pushes but the schedule stays
     // injected: what the patient's torque alone does to the walk.
-    if from_env.is_some() && env("WALK_RATE").is_none() {
+    let scheduled = env("WALK_RATE").is_some() || std::env::var("WALK_STEP_RATES").is_ok();
+    if from_env.is_some() && !scheduled {
         plan.rate = None;
     }
     let patient = pusher.or(from_env);
@@ -826,6 +841,7 @@ fn after_slowed_steps_the_estimate_stays_on_the_robot_and_the_walk_ends_standing
             level: 0.8,
             start_s: 0.0,
             length_s: 10.0,
+            ..InjectedRate::NOMINAL
         }),
         ..nominal_plan(10)
     };
@@ -863,6 +879,7 @@ fn at_seventy_percent_online_planning_walks_ten_steps_and_time_rescaling_falls()
         level: 0.7,
         start_s: 0.0,
         length_s: 10.0,
+        ..InjectedRate::NOMINAL
     };
     let plan = |strategy| WalkPlan {
         strategy,
@@ -947,6 +964,7 @@ fn a_measured_touchdown_lands_slowed_steps_when_the_sole_lands() {
             level: 0.6,
             start_s: 0.0,
             length_s: 10.0,
+            ..InjectedRate::NOMINAL
         }),
         ..nominal_plan(10)
     };
@@ -985,6 +1003,7 @@ fn without_the_yaw_row_in_every_phase_the_walk_falls() {
             level: 0.8,
             start_s: 0.0,
             length_s: 10.0,
+            ..InjectedRate::NOMINAL
         }),
         ..nominal_plan(10)
     };

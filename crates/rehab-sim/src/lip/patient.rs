@@ -4,6 +4,9 @@
 //!   pre-recorded target rate, `level` during `[start, start + length)` of
 //!   every single support and nominal (1) elsewhere, injected in place of
 //!   Eq. (5).
+//! - [`Patient::Steps`]: a pre-recorded target rate per whole single
+//!   support, injected in place of Eq. (5): a torque patient's wishes
+//!   without its push.
 //! - [`Patient::Torque`]: a patient who pushes the swing leg along its path
 //!   towards an intended rate, `tau_p = b T (r_i ds/dtau - T^T q_dot)`, so
 //!   that Eq. (5) is exercised for real. The patient reads the path tangent
@@ -79,6 +82,13 @@ pub enum Patient {
     Nominal,
     /// The seed's protocol: an injected square wave of the target rate.
     Injected(SquareWave),
+    /// A pre-recorded target rate per step, injected over each whole single
+    /// support (the last value repeats): the wishes of a
+    /// [`Patient::Torque`] without its push.
+    Steps {
+        /// Rate of each step, in order.
+        rates: Vec<f64>,
+    },
     /// A patient pushing along the path towards an intended rate per step
     /// (the last value repeats), with a gain `b` (N m s/rad).
     Torque {
@@ -102,19 +112,22 @@ impl Patient {
         }
     }
 
-    /// The injected rate `t` s into step `step` (NaN: none, Eq. 5 is used).
-    pub fn injected_rate(&self, t: f64) -> f64 {
+    /// The injected rate `t` s into the single support of step `step`
+    /// (1-based; NaN: none, Eq. 5 is used).
+    pub fn injected_rate(&self, step: usize, t: f64) -> f64 {
         match self {
             Patient::Nominal => 1.0,
             Patient::Injected(w) => w.rate(t),
+            Patient::Steps { .. } => self.intended_rate(step),
             Patient::Torque { .. } => f64::NAN,
         }
     }
 
-    /// Intended rate at step `step` (1-based), for the torque model.
+    /// Intended rate at step `step` (1-based), for the torque model and the
+    /// schedule per step (the last value repeats; 1 for the others).
     pub fn intended_rate(&self, step: usize) -> f64 {
         match self {
-            Patient::Torque { rates, .. } => rates
+            Patient::Torque { rates, .. } | Patient::Steps { rates } => rates
                 .get(step.saturating_sub(1))
                 .or(rates.last())
                 .copied()

@@ -232,7 +232,9 @@ pub fn run_walk_with(
             sensors.q[o..o + 6].copy_from_slice(&q);
             sensors.q_dot[o..o + 6].copy_from_slice(&qd);
         }
-        sensors.injected_rate = cfg.patient.injected_rate(ss_time);
+        sensors.injected_rate = cfg
+            .patient
+            .injected_rate(report.steps_completed + 1, ss_time);
         let t0 = Instant::now();
         ctrl.tick(&sensors, &mut cmd);
         times.push(t0.elapsed().as_nanos() as u64);

@@ -25,6 +25,7 @@ use rehab_hal::device::DEVICE_EFFORT_NM;
 use rehab_hal::exec::{ControlLaw, LawStep};
 use rehab_hal::msg::{JointCommand, JointState};
 use rehab_hal::plant_side::Actuated;
+use rehab_hal::step_rates::StepRates;
 use rehab_hal::walk_law::{InjectedRate, WalkLaw, WalkPlan};
 use rehab_hal::NominalGait;
 
@@ -55,8 +56,11 @@ pub fn command_torque(command: &JointCommand, measured: &PlantState) -> [f64; JO
 pub const STAND_AFTER_S: f64 = 3.0;
 
 /// The walk plan of `cfg` for the walk law.
-fn plan_of(cfg: &WalkConfig) -> WalkPlan {
-    WalkPlan {
+///
+/// # Errors
+/// A schedule per step the walk law cannot hold, as text.
+fn plan_of(cfg: &WalkConfig) -> Result<WalkPlan, String> {
+    Ok(WalkPlan {
         steps: cfg.steps,
         strategy: cfg.strategy,
         rate: match &cfg.patient {
@@ -65,13 +69,17 @@ fn plan_of(cfg: &WalkConfig) -> WalkPlan {
                 level: w.level,
                 start_s: w.start_s,
                 length_s: w.length_s,
+                ..InjectedRate::NOMINAL
             }),
+            Patient::Steps { rates } => Some(InjectedRate::per_step(
+                StepRates::new(rates).map_err(|e| e.to_string())?,
+            )),
             Patient::Torque { .. } => None,
         },
         rate_bounds: cfg.controller.rate_bounds,
         reading_filter_s: cfg.controller.reading_filter_s,
         hold_s: STAND_AFTER_S,
-    }
+    })
 }
 
 /// Bounding box `[min_x, min_y, max_x, max_y]` of the soles in contact
@@ -139,7 +147,7 @@ pub fn run_full_body_walk_with_gains(
     if cfg.reachable_loss_m != 0.0 {
         return Err("the full-body plant takes no reachable-CoP loss".into());
     }
-    let mut law = WalkLaw::new(model, gait, plan_of(cfg), gains).map_err(|e| e.to_string())?;
+    let mut law = WalkLaw::new(model, gait, plan_of(cfg)?, gains).map_err(|e| e.to_string())?;
     let plant =
         FullBodyPlant::new(model, &stance_config(law.stance())).map_err(|e| e.to_string())?;
     let dt = plant.config().dt_s;
