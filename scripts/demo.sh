@@ -9,7 +9,8 @@
 # rest and standing) and its
 # patient-driven walks (a patient who wants 70 % throughout walks the ten
 # steps, and one who alternates slow and nominal steps walks ten steps at a
-# push gain of 350, docs/controller.md), with their figures.
+# push gain of 350, docs/controller.md), and TR against OP on a schedule of
+# one rate per step, with their figures.
 # Installs what it needs: a release build, and a .venv with the Python side.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -84,6 +85,17 @@ $bin walk --plant rapier --strategy op --steps 10 --reading dynamic \
   --profile torque:rates=1.0,0.9,0.8,0.7,0.6,0.6,0.7,0.8,0.9,1.0,gain=350 \
   --log out/rapier/op_patient_dynamic.mcap --json > out/rapier/op_patient_dynamic.json
 echo "summaries: out/rapier/op_nominal.json, out/rapier/op_patient.json, out/rapier/op_patient_steady.json, out/rapier/op_patient_dynamic.json"
+# The alternating patient's wishes as a pre-recorded schedule, one rate per
+# step and no push (--profile steps:...): online planning walks the ten
+# steps, each lasting 0.95 s over its rate, and stands; time rescaling
+# falls after three steps (the seed's contrast for the changes of pace).
+mkdir -p out/rapier/steps
+for s in tr op; do
+  $bin walk --plant rapier --strategy $s --steps 10 \
+    --profile steps:rates=1.0,0.6,1.0,0.7,1.0,0.6,0.9,0.7,1.0,1.0 \
+    --log out/rapier/steps/$s.mcap --json > out/rapier/steps/$s.json
+done
+echo "summaries: out/rapier/steps/tr.json, out/rapier/steps/op.json"
 
 echo
 echo "== 6. Figures"
@@ -94,4 +106,5 @@ fi
 .venv/bin/pip install --quiet --disable-pip-version-check --force-reinstall --no-deps .
 .venv/bin/python -m rehab.figures out --out out/figures
 .venv/bin/python -m rehab.figures out/rapier --out out/figures/rapier
-echo "figures in out/figures (reduced plant) and out/figures/rapier (full body)"
+.venv/bin/python -m rehab.figures out/rapier/steps --out out/figures/rapier_steps
+echo "figures in out/figures (reduced plant), out/figures/rapier (full body) and out/figures/rapier_steps (TR vs OP, a rate per step)"

@@ -31,6 +31,10 @@ fn profile_and_plant_errors_exit_2_with_a_message() {
             "torque needs rates",
         ),
         (
+            &["walk", "--profile", "steps:rates=1.0,0.6,gain=2"][..],
+            "unknown steps field",
+        ),
+        (
             &["walk", "--plant", "rapier", "--loss", "0.01"][..],
             "feet are its own",
         ),

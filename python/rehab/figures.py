@@ -246,6 +246,19 @@ def _level(profile: str) -> float:
     return 1.0
 
 
+def tr_op_pair(walks: List[Walk]) -> Dict[str, Walk]:
+    """The walks compared in Figs. 3, 5 and 8, by strategy: a TR/OP pair of
+    the same injected profile (a square wave, level 0.6 preferred, or a rate
+    per step), else the walks of the first profile."""
+    by_profile: Dict[str, Dict[str, Walk]] = {}
+    for w in walks:
+        p = w["params"]
+        by_profile.setdefault(p.get("profile", ""), {})[p.get("strategy", "")] = w
+    injected = [k for k in by_profile if k.startswith(("square", "steps"))]
+    injected.sort(key=lambda k: (len(by_profile[k]) < 2, abs(_level(k) - 0.6)))
+    return by_profile[injected[0]] if injected else by_profile[next(iter(by_profile))]
+
+
 def plot_log_figures(source: Path, out: Path) -> List[Path]:
     """Every figure the log(s) at ``source`` (a file or a directory) allow."""
     files = sorted(source.glob("*.mcap")) if source.is_dir() else [source]
@@ -254,14 +267,7 @@ def plot_log_figures(source: Path, out: Path) -> List[Path]:
     walks = [load_walk(f) for f in files]
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    # TR/OP pair with the same square profile, level 0.6 preferred.
-    by_profile: Dict[str, Dict[str, Walk]] = {}
-    for w in walks:
-        p = w["params"]
-        by_profile.setdefault(p.get("profile", ""), {})[p.get("strategy", "")] = w
-    squares = [k for k in by_profile if k.startswith("square")]
-    squares.sort(key=lambda k: (len(by_profile[k]) < 2, abs(_level(k) - 0.6)))
-    pair = by_profile[squares[0]] if squares else by_profile[next(iter(by_profile))]
+    pair = tr_op_pair(walks)
     written.append(fig_cop_com_y(pair, out))
     written.append(fig_com_xy(pair, out))
     ops = [w for w in walks if w["params"].get("strategy") == "op"]

@@ -71,6 +71,25 @@ def test_walk_figures_from_a_directory(logs: Path, tmp_path: Path) -> None:
         assert _is_png(p), p
 
 
+def test_a_schedule_per_step_is_compared_tr_against_op(tmp_path: Path) -> None:
+    exe = _binary()
+    steps = "steps:rates=1.0,0.6,1.0"
+    _walk(exe, tmp_path / "tr.mcap", "tr", steps, 3)
+    _walk(exe, tmp_path / "op.mcap", "op", steps, 3)
+    _walk(exe, tmp_path / "patient.mcap", "op", "torque:rates=1.0,0.6,1.4", 3)
+    walks = [figures.load_walk(p) for p in sorted(tmp_path.glob("*.mcap"))]
+    pair = figures.tr_op_pair(walks)
+    assert sorted(pair) == ["op", "tr"]
+    assert all(w["params"]["profile"] == steps for w in pair.values())
+    # The OP walk's second step is the slow one: 0.95 s / 0.6.
+    op = pair["op"]["t"]
+    single = op["phase"] == "single"
+    step2 = single & (op["step"] == 2)
+    assert abs(step2.sum() * 1e-3 - 0.95 / 0.6) < 0.02
+    written = figures.plot_log_figures(tmp_path, tmp_path / "fig")
+    assert all(_is_png(p) for p in written)
+
+
 def test_walk_figures_from_one_log(logs: Path, tmp_path: Path) -> None:
     assert figures.main([str(logs / "op_patient.mcap"), "--out", str(tmp_path)]) == 0
     for name in ("fig7_rates.png", "fig9_planned_rate.png", "fig3_5_cop_com_y.png"):

@@ -191,7 +191,10 @@ mod tests {
             ("torque:rates=0.5,x", "not a number"),
             ("torque:rates=0", "must be finite and > 0"),
             ("torque:rates=1,gain=2,3", "outside 'rates"),
-            ("torque:rates=1,stiff=2", "unknown torque field 'stiff' (rates, gain, limit)"),
+            (
+                "torque:rates=1,stiff=2",
+                "unknown torque field 'stiff' (rates, gain, limit)",
+            ),
             ("torque:rates=1,limit=0", "must be finite and > 0"),
             ("torque:rates=1,limit=inf", "must be finite and > 0"),
             ("torque:rates=1,limit=50,2", "outside 'rates"),

@@ -715,6 +715,10 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
     let pat = on(StrategyArg::Op, &a.rapier_patient, "op_patient")?;
     let pat_once = on(StrategyArg::Op, RAPIER_PATIENT_ONCE, "op_patient_once")?;
     let pat_steady = on(StrategyArg::Op, RAPIER_PATIENT_STEADY, "op_patient_steady")?;
+    // The patient's wishes as a schedule per step, without the push.
+    let scheduled = format!("steps:rates={RAPIER_PATIENT_RATES}");
+    let op_steps = on(StrategyArg::Op, &scheduled, "op_steps")?;
+    let tr_steps = on(StrategyArg::Tr, &scheduled, "tr_steps")?;
     eprintln!("== full body: stability map");
     let levels = stability::parse_range(&a.rapier_levels, "rapier-levels")?;
     let lengths = stability::parse_range(&a.rapier_lengths, "rapier-lengths")?;
@@ -759,7 +763,9 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
          traced fall the DCM overshoots sideways in the double supports before steps, the eighth and \
          ninth landings miss their footsteps by 3.8 cm outwards and 4.7 cm inwards, and the support \
          polygon stays on the footsteps: in the last single support `u_d` sits on an edge 4.6 cm \
-         outside the real sole, which rolls over. \
+         outside the real sole, which rolls over. The same wishes injected as a schedule, one rate \
+         per whole single support and no push (`{scheduled}`), are the last two rows: what the planner \
+         does with the changes of pace alone. \
          `docs/controller.md` (\"Whole-body walk\") has the measurements and the known limits. These \
          rows are what the plant shows, not a tuning of it. The end-state error is the true CoM state \
          against the LIP's nominal end state of each single support (about 1-2 cm at the nominal rate: \
@@ -783,6 +789,16 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
     md.push_str(&walk_row(
         "OP, patient torque, slowing once",
         &pat_once,
+        true,
+    ));
+    md.push_str(&walk_row(
+        "OP, the patient's wishes injected per step",
+        &op_steps,
+        true,
+    ));
+    md.push_str(&walk_row(
+        "TR, the patient's wishes injected per step",
+        &tr_steps,
         true,
     ));
     eprintln!("== full body: the patient's push gains");
@@ -821,8 +837,13 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
             walked.push(format!("{g}"));
         }
     }
+    let outcome = |r: &WalkReport| {
+        let fell = super::walk::fall_reason(&r.fall).map_or("no fall", |_| "fell");
+        format!("{} of 10 steps, {fell}", r.steps_completed)
+    };
     let gains_note = format!(
-        "; pushing at gains of {}: {} of {} walk the ten steps and stand{}",
+        "; pushing at gains of {}: {} of {} walk the ten steps and stand{}; the same wishes injected \
+         per step, no push: OP {}, TR {}",
         RAPIER_PATIENT_GAINS
             .iter()
             .map(|g| format!("{g}"))
@@ -834,7 +855,9 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
             String::new()
         } else {
             format!(" (at {})", walked.join(", "))
-        }
+        },
+        outcome(&op_steps),
+        outcome(&tr_steps)
     );
     let _ = writeln!(
         md,

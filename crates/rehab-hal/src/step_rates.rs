@@ -33,7 +33,11 @@ impl core::fmt::Display for StepRatesError {
                 write!(f, "{given} step rates, at most {MAX_STEP_RATES}")
             }
             StepRatesError::NotPositive { index, value } => {
-                write!(f, "step rate {} is {value}: it must be finite and > 0", index + 1)
+                write!(
+                    f,
+                    "step rate {} is {value}: it must be finite and > 0",
+                    index + 1
+                )
             }
         }
     }
@@ -135,7 +139,10 @@ mod tests {
                 given: MAX_STEP_RATES + 1
             })
         );
-        assert_eq!(StepRates::new(&many[1..]).unwrap().as_slice().len(), MAX_STEP_RATES);
+        assert_eq!(
+            StepRates::new(&many[1..]).unwrap().as_slice().len(),
+            MAX_STEP_RATES
+        );
         let e = StepRates::new(&[1.0, -2.0]).unwrap_err().to_string();
         assert!(e.contains("step rate 2") && e.contains("> 0"), "{e}");
     }

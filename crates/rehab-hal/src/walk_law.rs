@@ -562,7 +562,38 @@ impl ControlLaw for WalkLaw {
 
 #[cfg(test)]
 mod tests {
-    use super::{LandingCompliance, LandingComplianceError};
+    use super::{InjectedRate, LandingCompliance, LandingComplianceError};
+    use crate::step_rates::StepRates;
+
+    #[test]
+    fn an_injected_rate_per_step_gives_each_step_its_level_inside_the_window() {
+        // The seed's square wave: the same level in every step.
+        let wave = InjectedRate {
+            level: 0.6,
+            start_s: 0.2,
+            length_s: 0.3,
+            ..InjectedRate::NOMINAL
+        };
+        assert_eq!(wave.rate(1, 0.1), 1.0);
+        assert_eq!(wave.rate(1, 0.2), 0.6);
+        assert_eq!(wave.rate(7, 0.49), 0.6);
+        assert_eq!(wave.rate(7, 0.5), 1.0);
+        // One level a step, the last repeating, over whole single supports.
+        let steps = InjectedRate::per_step(StepRates::new(&[1.0, 0.6, 0.8]).unwrap());
+        for (step, want) in [(1, 1.0), (2, 0.6), (3, 0.8), (4, 0.8), (10, 0.8)] {
+            assert_eq!(steps.rate(step, 0.0), want, "step {step}");
+            assert_eq!(steps.rate(step, 1.9), want, "step {step}");
+        }
+        // Per-step levels inside a window: outside it, nominal.
+        let windowed = InjectedRate {
+            start_s: 0.3,
+            length_s: 0.2,
+            ..steps
+        };
+        assert_eq!(windowed.rate(2, 0.1), 1.0);
+        assert_eq!(windowed.rate(2, 0.35), 0.6);
+        assert_eq!(InjectedRate::NOMINAL.rate(3, 0.5), 1.0);
+    }
 
     #[test]
     fn the_swing_gains_fall_over_the_end_of_the_path_and_recover_after_the_touchdown() {

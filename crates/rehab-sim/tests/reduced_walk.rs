@@ -153,3 +153,39 @@ fn eq5_reads_the_nominal_rate_from_the_first_tick_of_a_single_support() {
         );
     }
 }
+
+/// A schedule of one rate per step (`--profile steps:rates=...`) on the
+/// reduced plant: each step lasts its nominal duration over its rate, under
+/// both strategies, and OP ends every step on its nominal state while TR's
+/// slow steps end away from it.
+#[test]
+fn a_rate_per_step_sets_each_step_duration() {
+    let rates = vec![1.0, 0.6, 1.0, 0.7, 1.0];
+    let patient = Patient::Steps {
+        rates: rates.clone(),
+    };
+    let op = walk(Strategy::OnlinePlanning, patient.clone());
+    let tr = walk(Strategy::TimeRescaling, patient);
+    for r in [&op, &tr] {
+        assert!(!r.fell(), "{:?}", r.fall);
+        assert_eq!(r.steps_completed, 10);
+        for s in &r.steps {
+            let rate = rates.get(s.step - 1).or(rates.last()).copied().unwrap();
+            let want = 0.95 / rate;
+            assert!(
+                (s.duration_s - want).abs() < 0.01 * want,
+                "step {}: {} s, want {want}",
+                s.step,
+                s.duration_s
+            );
+        }
+    }
+    let worst = |r: &rehab_sim::lip::WalkReport| {
+        r.steps
+            .iter()
+            .map(|s| s.end_state_error)
+            .fold(0.0_f64, f64::max)
+    };
+    assert!(worst(&op) < 1e-3, "OP: {}", worst(&op));
+    assert!(worst(&tr) > 0.02, "TR: {}", worst(&tr));
+}

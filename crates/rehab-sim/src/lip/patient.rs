@@ -189,6 +189,24 @@ mod tests {
     }
 
     #[test]
+    fn a_schedule_per_step_is_injected_and_does_not_push() {
+        let p = Patient::Steps {
+            rates: vec![1.0, 0.6, 0.8],
+        };
+        assert_eq!(p.injected_rate(1, 0.5), 1.0);
+        assert_eq!(p.injected_rate(2, 0.0), 0.6);
+        assert_eq!(p.injected_rate(2, 1.5), 0.6);
+        assert_eq!(p.injected_rate(9, 0.5), 0.8);
+        assert_eq!(p.intended_rate(3), 0.8);
+        let t = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        assert_eq!(p.torque(2, &t, 1.0, &[0.0; 6]), [0.0; 6]);
+        // The torque patient's rates are not injected.
+        assert!(Patient::pushing(vec![0.6], 10.0)
+            .injected_rate(1, 0.0)
+            .is_nan());
+    }
+
+    #[test]
     fn torque_pushes_along_the_tangent() {
         let p = Patient::Torque {
             rates: vec![0.5, 1.5],

@@ -1,0 +1,61 @@
+//! A rate per step injected on the full-body rapier plant (`rehab walk
+//! --plant rapier --profile steps:rates=...`): the alternating patient's
+//! wishes (nominal, 60 %, nominal, 70 %, ...: changes of pace of 40-67 %)
+//! as a pre-recorded schedule, without the patient's push. Online planning
+//! walks them ten steps and stands, each step lasting its nominal duration
+//! over its rate; time rescaling falls after three steps: the seed's
+//! contrast, on the whole robot, for the changes of pace of its 10-step
+//! walk (docs/controller.md, "A rate per step").
+
+mod common;
+
+use rehab_core::controller::ControllerParams;
+use rehab_core::reference::Strategy;
+use rehab_core::walking::WalkGains;
+use rehab_sim::lip::{Patient, WalkConfig, WalkReport};
+
+const ALTERNATING: [f64; 10] = [1.0, 0.6, 1.0, 0.7, 1.0, 0.6, 0.9, 0.7, 1.0, 1.0];
+
+fn walk(strategy: Strategy) -> WalkReport {
+    let cfg = WalkConfig {
+        steps: 10,
+        strategy,
+        patient: Patient::Steps {
+            rates: ALTERNATING.to_vec(),
+        },
+        controller: ControllerParams::default(),
+        ..WalkConfig::default()
+    };
+    rehab_sim::rapier::run_full_body_walk_with_gains(
+        &cfg,
+        &common::model(),
+        &common::nominal_gait(),
+        WalkGains::default(),
+        &mut |_| {},
+    )
+    .expect("walk")
+}
+
+/// Measured: OP 0.95, 1.58, 0.95, 1.36, 0.95, 1.58, 1.06, 1.36, 0.95,
+/// 0.95 s, ten steps and standing, end states within 2.8 cm; TR falls
+/// after three steps.
+#[test]
+fn a_schedule_per_step_walks_ten_steps_with_online_planning_and_falls_with_time_rescaling() {
+    let op = walk(Strategy::OnlinePlanning);
+    let durations: Vec<f64> = op.steps.iter().map(|s| s.duration_s).collect();
+    assert!(op.fall.is_none(), "OP fell: {durations:?}");
+    assert_eq!(op.steps_completed, 10, "{durations:?}");
+    for (s, rate) in op.steps.iter().zip(ALTERNATING) {
+        let want = 0.95 / rate;
+        assert!(
+            (s.duration_s - want).abs() < 0.01 * want,
+            "step {}: {} s, want {want}",
+            s.step,
+            s.duration_s
+        );
+        assert!(s.end_state_error < 0.05, "{:?}", op.steps);
+    }
+    let tr = walk(Strategy::TimeRescaling);
+    assert!(tr.fall.is_some(), "TR walked: {:?}", tr.steps);
+    assert!(tr.steps_completed < 10, "{:?}", tr.steps);
+}
