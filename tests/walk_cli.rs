@@ -242,6 +242,38 @@ fn the_full_body_plant_walks_one_step_logged_and_its_map_tells_nominal_from_half
     }
 }
 
+/// A full-body walk whose slowed step lands before the end of its path
+/// (a measured touchdown, an event rather than a sensor) replays exactly:
+/// the replay releases the swing leg on the tick the log flags. Before,
+/// every such walk replayed with differences of 300 N m.
+#[test]
+fn a_full_body_walk_with_a_measured_touchdown_replays_exactly() {
+    let d = scratch("touchdown");
+    let log = d.join("slow.mcap");
+    let o = rehab(&[
+        "walk",
+        "--plant",
+        "rapier",
+        "--steps",
+        "2",
+        "--profile",
+        "steps:rates=1.0,0.6",
+        "--log",
+        log.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = rehab(&["replay", log.to_str().unwrap(), "--json"]);
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(
+        o.status.success(),
+        "{r} {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(r["max_abs_diff"], 0.0, "{r}");
+    assert_eq!(r["text_mismatches"], 0, "{r}");
+    assert!(r["touchdowns"].as_u64().unwrap() >= 1, "{r}");
+}
+
 /// `rehab gait` for another patient: a checked gait whose header carries
 /// the patient's LIP, and a typed refusal where none exists.
 #[test]

@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use clap::Args;
-use rehab_core::controller::Commands;
+use rehab_core::controller::{flags, Commands};
 use rehab_hal::log::PARAMETERS_METADATA;
 use rehab_sim::lip::{build_controller, PlantSample};
 use serde_json::Value;
@@ -37,6 +37,9 @@ pub struct ReplayReport {
     pub worst: Option<(String, usize)>,
     /// Text fields (phase, mode, swing, ...) that differ.
     pub text_mismatches: usize,
+    /// Measured touchdowns replayed (full-body walks: the swing leg released
+    /// before the end of its path, `Controller::touch_down`).
+    pub touchdowns: usize,
 }
 
 fn compare(a: &Value, b: &Value, path: &str, tick: usize, r: &mut ReplayReport) {
@@ -150,6 +153,12 @@ pub fn replay(path: &std::path::Path) -> Result<ReplayReport, String> {
     };
     for (i, (s, logged)) in sensors.iter().zip(&ticks).enumerate() {
         let input = SensorsRecord::from_json(s)?;
+        // A measured touchdown (the full body's walk) is an event, not a
+        // sensor: the tick it released the swing leg carries its flag.
+        let flags = logged.get("flags").and_then(|f| f.as_u64()).unwrap_or(0);
+        if flags & u64::from(flags::EARLY_TOUCHDOWN) != 0 && ctrl.touch_down() {
+            report.touchdowns += 1;
+        }
         ctrl.tick(&input, &mut out);
         let again = serde_json::to_value(TickRecord::new(ctrl.telemetry(), &out, &plant))
             .map_err(|e| e.to_string())?;
@@ -167,13 +176,14 @@ pub fn run(a: &ReplayArgs) -> Result<(), String> {
         .map(|(f, t)| format!(" (field {f}, tick {t})"))
         .unwrap_or_default();
     eprintln!(
-        "replayed {} ticks: largest difference {:e}{worst}, {} text mismatches",
-        r.ticks, r.max_abs_diff, r.text_mismatches
+        "replayed {} ticks ({} measured touchdowns): largest difference {:e}{worst}, {} text mismatches",
+        r.ticks, r.touchdowns, r.max_abs_diff, r.text_mismatches
     );
     if a.json {
         println!(
             "{}",
             serde_json::json!({"ticks": r.ticks, "max_abs_diff": r.max_abs_diff, "text_mismatches": r.text_mismatches,
+                               "touchdowns": r.touchdowns,
                                "worst_field": r.worst.as_ref().map(|w| w.0.clone()), "worst_tick": r.worst.as_ref().map(|w| w.1)})
         );
     }

@@ -145,8 +145,9 @@ pub struct WalkArgs {
     /// Number of steps.
     #[arg(long, default_value_t = 10)]
     pub steps: usize,
-    /// `nominal`, `square:level=0.6,start=0.3,length=0.5` or
-    /// `torque:rates=0.6,1.3,0.9[,gain=G][,limit=L]`.
+    /// `nominal`, `square:level=0.6,start=0.3,length=0.5` (the seed's
+    /// protocol), `steps:rates=1.0,0.6,1.0` (one injected rate per step) or
+    /// `torque:rates=0.6,1.3,0.9[,gain=G][,limit=L]` (a patient read by Eq. 5).
     #[arg(long, default_value = "nominal")]
     pub profile: String,
     /// Loss of reachable CoP per side of the plant's feet (m; negative: more reach).
