@@ -372,6 +372,58 @@ mod multi_process {
         assert_standing(plant);
     }
 
+    /// A schedule per step over two processes (`rehab-exec --step-rates`):
+    /// the nominal step, then one at 60 %, whose single support lasts
+    /// 0.95 s / 0.6 = 1.58 s of plant time (the phase events' times), and
+    /// the robot stands after it. A rate that is not > 0 is refused before
+    /// anything connects.
+    #[test]
+    fn the_walk_law_over_iceoryx2_walks_a_rate_per_step() {
+        let _serial = serial();
+        let ns = namespace("steps");
+        let plant = ready_plant(&[
+            "--namespace",
+            &ns,
+            "--stance",
+            "staggered",
+            "--deadline-ms",
+            "50",
+        ]);
+        let exec = executive(
+            &ns,
+            "1",
+            "50",
+            &["--law", "walk", "--steps", "2", "--step-rates", "1.0,0.6"],
+        );
+        let (summary, lines) = finished_run(exec);
+        assert_eq!(summary["outcome"], "finished", "{summary}");
+        let phases: Vec<(String, f64)> = lines
+            .iter()
+            .filter(|v| v["event"] == "phase")
+            .map(|v| {
+                let name = v["phase"].as_str().unwrap_or("").to_string();
+                (name, f(v, "plant_time_s"))
+            })
+            .collect();
+        let singles: Vec<f64> = phases
+            .windows(2)
+            .filter(|w| w[0].0 == "Single")
+            .map(|w| w[1].1 - w[0].1)
+            .collect();
+        assert_eq!(singles.len(), 2, "{phases:?}");
+        assert!((singles[0] - 0.95).abs() < 0.01, "{singles:?}");
+        assert!((singles[1] - 0.95 / 0.6).abs() < 0.02, "{singles:?}");
+        assert_standing(plant);
+
+        let o = std::process::Command::new(common::procs::bin("rehab-exec"))
+            .args(["--namespace", &namespace("bad-steps"), "--law", "walk"])
+            .args(["--step-rates", "1.0,0"])
+            .output()
+            .expect("rehab-exec runs");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains("--step-rates"), "{err}");
+    }
+
     /// The nominal walk over two processes: ten steps, each foot
     /// within 1 cm of its footstep (measured 0.2-0.8 cm, the in-process
     /// walk's landings), back to rest, and 3 s of standing balance before the

@@ -71,6 +71,11 @@ struct Args {
     /// Strategy of `--law walk`.
     #[arg(long, value_enum, default_value = "op")]
     strategy: StrategyArg,
+    /// Target rate of each step of `--law walk` (comma-separated, 1 =
+    /// nominal, the last repeating), injected over each whole single
+    /// support in place of Eq. (5); default: the nominal rate.
+    #[arg(long, value_delimiter = ',')]
+    step_rates: Vec<f64>,
 }
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -105,7 +110,15 @@ fn main() -> ExitCode {
         LawKind::Walk => rehab_hal::NominalGait::read_csv(&args.gait)
             .map_err(|e| format!("{}: {e}", args.gait.display()))
             .and_then(|gait| {
+                let rate = if args.step_rates.is_empty() {
+                    rehab_hal::walk_law::InjectedRate::NOMINAL
+                } else {
+                    let rates = rehab_hal::step_rates::StepRates::new(&args.step_rates)
+                        .map_err(|e| format!("--step-rates: {e}"))?;
+                    rehab_hal::walk_law::InjectedRate::per_step(rates)
+                };
                 let plan = rehab_hal::walk_law::WalkPlan {
+                    rate: Some(rate),
                     steps: args.steps,
                     strategy: match args.strategy {
                         StrategyArg::Op => rehab_core::reference::Strategy::OnlinePlanning,
