@@ -1,4 +1,6 @@
 //! Closed loop on the reduced plant: the checks of the controller's issue.
+mod common;
+
 use rehab_core::reference::Strategy;
 use rehab_sim::lip::{run_walk, Patient, SquareWave, WalkConfig};
 
@@ -169,16 +171,7 @@ fn a_rate_per_step_sets_each_step_duration() {
     for r in [&op, &tr] {
         assert!(!r.fell(), "{:?}", r.fall);
         assert_eq!(r.steps_completed, 10);
-        for s in &r.steps {
-            let rate = rates.get(s.step - 1).or(rates.last()).copied().unwrap();
-            let want = 0.95 / rate;
-            assert!(
-                (s.duration_s - want).abs() < 0.01 * want,
-                "step {}: {} s, want {want}",
-                s.step,
-                s.duration_s
-            );
-        }
+        common::assert_each_step_lasts_its_rate(r, &rates);
     }
     let worst = |r: &rehab_sim::lip::WalkReport| {
         r.steps

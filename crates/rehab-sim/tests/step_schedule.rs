@@ -45,14 +45,8 @@ fn a_schedule_per_step_walks_ten_steps_with_online_planning_and_falls_with_time_
     let durations: Vec<f64> = op.steps.iter().map(|s| s.duration_s).collect();
     assert!(op.fall.is_none(), "OP fell: {durations:?}");
     assert_eq!(op.steps_completed, 10, "{durations:?}");
-    for (s, rate) in op.steps.iter().zip(ALTERNATING) {
-        let want = 0.95 / rate;
-        assert!(
-            (s.duration_s - want).abs() < 0.01 * want,
-            "step {}: {} s, want {want}",
-            s.step,
-            s.duration_s
-        );
+    common::assert_each_step_lasts_its_rate(&op, &ALTERNATING);
+    for s in &op.steps {
         assert!(s.end_state_error < 0.05, "{:?}", op.steps);
     }
     let tr = walk(Strategy::TimeRescaling);

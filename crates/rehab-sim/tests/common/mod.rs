@@ -46,6 +46,26 @@ pub fn ten_steps(
     .expect("walk")
 }
 
+/// Every completed step of `r` lasted the nominal single support (0.95 s)
+/// over its rate in `rates` (step `k` the `k`-th, the last repeating),
+/// within 1 %.
+pub fn assert_each_step_lasts_its_rate(r: &rehab_sim::lip::WalkReport, rates: &[f64]) {
+    for s in &r.steps {
+        let rate = rates
+            .get(s.step - 1)
+            .or(rates.last())
+            .copied()
+            .unwrap_or(1.0);
+        let want = 0.95 / rate;
+        assert!(
+            (s.duration_s - want).abs() < 0.01 * want,
+            "step {}: {} s, want {want}",
+            s.step,
+            s.duration_s
+        );
+    }
+}
+
 /// The default flat-foot standing posture (rad).
 pub fn standing_q(model: &Model) -> [f64; JOINT_COUNT] {
     standing_posture(model, STANDING_PELVIS_LOWERING_M, STANDING_PELVIS_FORWARD_M)
