@@ -6,8 +6,9 @@ and the map of ``rehab stability``, written as PNG (matplotlib, Agg).
 
 - ``fig3_5_cop_com_y.png`` (seed Figs. 3 and 5): reference CoP ``u_y``,
   reference CoM ``c_y`` and measured CoM ``c_y`` over one single support,
-  with the support-foot limits, TR left and OP right (logs with a square
-  profile, the same for both strategies; level 0.6 preferred); a second
+  with the support-foot limits, TR left and OP right (logs with the same
+  injected profile for both strategies, a square wave or a rate per step;
+  a square wave at level 0.6 preferred); a second
   row shows X, where the reduced plant's TR reference leaves the sole;
 - ``fig7_rates.png`` (Fig. 7): planned and target rate over one single
   support with the feasible rate bounds (an OP log, torque profile
