@@ -1,15 +1,11 @@
 """rehab.figures on real logs of the `rehab` binary (short walks) and on a
 small stability CSV: every figure is written, as a non-empty PNG.
 
-The binary is ``$REHAB_BIN``, else ``$CARGO_TARGET_DIR`` or ``./target``
-``/{debug,release}/rehab`` (the newer; ``cargo test`` builds the debug one), else it is
-built with ``cargo build --bin rehab``.
+The binary is the ``rehab_bin`` fixture (conftest.py).
 """
 
 from __future__ import annotations
 
-import os
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -23,19 +19,6 @@ from rehab.log import read_metadata  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-
-
-def _binary() -> Path:
-    if os.environ.get("REHAB_BIN"):
-        return Path(os.environ["REHAB_BIN"])
-    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
-    built = [target / p / "rehab" for p in ("release", "debug") if (target / p / "rehab").is_file()]
-    if built:
-        return max(built, key=lambda p: p.stat().st_mtime)
-    if shutil.which("cargo") is None:
-        pytest.skip("no rehab binary and no cargo")
-    subprocess.run(["cargo", "build", "-q", "--bin", "rehab"], cwd=ROOT, check=True)
-    return target / "debug" / "rehab"
 
 
 def _walk(exe: Path, out: Path, strategy: str, profile: str, steps: int) -> Path:
@@ -52,8 +35,8 @@ def _is_png(path: Path) -> bool:
 
 
 @pytest.fixture(scope="module")
-def logs(tmp_path_factory) -> Path:
-    exe = _binary()
+def logs(tmp_path_factory, rehab_bin: Path) -> Path:
+    exe = rehab_bin
     d = tmp_path_factory.mktemp("logs")
     sixty = "square:level=0.6,start=0,length=10"
     _walk(exe, d / "tr_60.mcap", "tr", sixty, 3)
@@ -71,8 +54,8 @@ def test_walk_figures_from_a_directory(logs: Path, tmp_path: Path) -> None:
         assert _is_png(p), p
 
 
-def test_a_schedule_per_step_is_compared_tr_against_op(tmp_path: Path) -> None:
-    exe = _binary()
+def test_a_schedule_per_step_is_compared_tr_against_op(tmp_path: Path, rehab_bin: Path) -> None:
+    exe = rehab_bin
     steps = "steps:rates=1.0,0.6,1.0"
     _walk(exe, tmp_path / "tr.mcap", "tr", steps, 3)
     _walk(exe, tmp_path / "op.mcap", "op", steps, 3)
@@ -135,13 +118,13 @@ def test_figure_functions_are_exported_lazily() -> None:
         rehab.no_such_figure  # noqa: B018
 
 
-def test_the_executive_log_of_a_full_body_run_reads_as_arrays(tmp_path: Path) -> None:
+def test_the_executive_log_of_a_full_body_run_reads_as_arrays(tmp_path: Path, rehab_bin: Path) -> None:
     """`rehab exec --plant rapier` (executive + rapier plant in one process)
     logs /joint_state and /joint_command; they read back as (n, 12) arrays,
     one command per state, the robot standing."""
     import rehab
 
-    exe = _binary()
+    exe = rehab_bin
     log = tmp_path / "exec.mcap"
     subprocess.run(
         [str(exe), "exec", "--plant", "rapier", "--duration-s", "0.5", "--log", str(log),

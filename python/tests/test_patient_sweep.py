@@ -1,0 +1,65 @@
+"""scripts/patient_sweep.py on the reduced plant (short walks of the real
+`rehab` binary): every walk of a set is run and tabled, the JSON lines hold
+each summary, and a walk the binary refuses is reported with exit 2."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+SCRIPT = ROOT / "scripts" / "patient_sweep.py"
+
+
+def _sweep(rehab_bin: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, str(SCRIPT), *args[:1], "--plant", "lip", "--rehab", str(rehab_bin), *args[1:]],
+        capture_output=True,
+        text=True,
+    )
+
+
+def test_a_set_of_schedules_is_walked_and_tabled(tmp_path: Path, rehab_bin: Path) -> None:
+    out = tmp_path / "steps.jsonl"
+    p = _sweep(rehab_bin, "steps", "--out", str(out), "--", "--steps", "2")
+    assert p.returncode == 0, p.stderr
+    rows = [line for line in p.stdout.splitlines() if line.startswith("| ") and not line.startswith("| patient")]
+    assert len(rows) == 6, p.stdout
+    assert "no fall 6 of 6" in p.stdout
+    lines = [json.loads(line) for line in out.read_text().splitlines()]
+    assert [line["name"] for line in lines] == ["A", "G", "D", "C", "F", "E"]
+    for line in lines:
+        assert line["profile"].startswith("steps:rates=")
+        assert line["summary"]["steps_completed"] == 2
+    # Schedule A's second step is the slow one: 0.95 s / 0.6.
+    a = lines[0]["summary"]["step_durations_s"]
+    assert abs(a[1] - 0.95 / 0.6) < 0.02, a
+    # Progress on stderr, one line per walk.
+    assert p.stderr.count("[") >= 6
+
+
+def test_the_weak_set_carries_its_gain_and_bound(tmp_path: Path, rehab_bin: Path) -> None:
+    out = tmp_path / "weak.jsonl"
+    p = _sweep(rehab_bin, "weak", "--gain", "150", "--limit", "30", "--out", str(out), "--", "--steps", "1")
+    assert p.returncode == 0, p.stderr
+    profiles = [json.loads(line)["profile"] for line in out.read_text().splitlines()]
+    assert len(profiles) == 8
+    assert all(pr.startswith("torque:rates=") and pr.endswith(",gain=150,limit=30") for pr in profiles)
+
+
+def test_a_refused_walk_is_reported_and_fails_the_sweep(rehab_bin: Path) -> None:
+    # The dynamic reading is refused on the reduced plant.
+    p = _sweep(rehab_bin, "steps", "--", "--steps", "1", "--reading", "dynamic")
+    assert p.returncode == 2
+    assert "dynamic" in p.stdout
+
+
+def test_no_binary_is_an_error(tmp_path: Path) -> None:
+    p = subprocess.run(
+        [sys.executable, str(SCRIPT), "steps", "--rehab", str(tmp_path / "none")],
+        capture_output=True,
+        text=True,
+    )
+    assert p.returncode == 2 and "no rehab binary" in p.stderr

@@ -1,0 +1,137 @@
+#!/usr/bin/env python3
+"""How many patients walk: a set of `rehab walk --profile ...` runs, each
+ten steps (and standing, on the rapier plant), summarised as a table.
+
+The sets are the ones docs/controller.md measures the patient-driven walk
+with ("Reading the patient", "A rate per step"):
+
+- ``stiff``: the 18 torque patients of session 14 (the alternating wish A
+  at push gains 200-400, C, D, G at 250 and 350, one pace throughout at
+  300, A bounded at 50 N m), unbounded stiff velocity servos;
+- ``weak``: eight wishes (A, G, D, C, 0.6 then 1.0, 1.0, 0.8 and 0.6
+  throughout) of a patient at ``--gain`` bounded at ``--limit`` N m;
+- ``steps``: six schedules of one injected rate per step (``steps:``), no
+  push: the planner alone.
+
+Examples (the binary is ``target/debug/rehab`` unless ``--rehab`` says)::
+
+    python3 scripts/patient_sweep.py stiff
+    python3 scripts/patient_sweep.py weak --gain 300 --limit 25 -- --reading dynamic
+    python3 scripts/patient_sweep.py steps -- --strategy tr
+
+Arguments after ``--`` go to every ``rehab walk``. ``--jobs`` walks run at
+a time (2 by default: a rapier walk takes 2-4 s of one core in the dev
+profile). ``--out FILE`` also writes one JSON line per walk (its name,
+profile and the ``--json`` summary). The exit status is 0 when every walk
+ran, whatever they did; 2 when a walk could not run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence, Tuple
+
+ROOT = Path(__file__).resolve().parents[1]
+
+A = "1.0,0.6,1.0,0.7,1.0,0.6,0.9,0.7,1.0,1.0"
+G = "1.0,0.9,0.8,0.7,0.6,0.6,0.7,0.8,0.9,1.0"
+D = "1.0,0.8,0.6,0.8,1.0"
+
+
+def patients(name: str, gain: float, limit: float) -> List[Tuple[str, str]]:
+    """The (name, profile) pairs of set ``name``."""
+    if name == "stiff":
+        out = [(f"A{g}", f"torque:rates={A},gain={g}") for g in (200, 250, 300, 325, 350, 375, 400)]
+        for g in (250, 350):
+            out += [
+                (f"C{g}", f"torque:rates=0.65,1.0,gain={g}"),
+                (f"D{g}", f"torque:rates={D},gain={g}"),
+                (f"G{g}", f"torque:rates={G},gain={g}"),
+            ]
+        out += [(f"K{r}", f"torque:rates={r},gain=300") for r in ("1.0", "0.8", "0.7", "0.6")]
+        out.append(("AL50", f"torque:rates={A},gain=300,limit=50"))
+        return out
+    if name == "weak":
+        wishes = [("A", A), ("G", G), ("D", D), ("C", "0.65,1.0"), ("F", "0.6,1.0"),
+                  ("K10", "1.0"), ("K08", "0.8"), ("K06", "0.6")]
+        return [(n, f"torque:rates={r},gain={gain:g},limit={limit:g}") for n, r in wishes]
+    if name == "steps":
+        schedules = [("A", A), ("G", G), ("D", D), ("C", "0.65,1.0"),
+                     ("F", "0.6,1.0,0.6,1.0,0.6,1.0"), ("E", "1.0,0.5,1.0,0.5,1.0")]
+        return [(n, f"steps:rates={r}") for n, r in schedules]
+    raise ValueError(f"unknown set '{name}' (stiff, weak, steps)")
+
+
+def walk(rehab: Path, plant: str, profile: str, extra: Sequence[str]) -> Dict:
+    """One ``rehab walk --json``; its summary, or ``{"error": ...}``."""
+    cmd = [str(rehab), "walk", "--plant", plant, "--json", "--profile", profile, *extra]
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode != 0:
+        return {"error": p.stderr.strip().splitlines()[-1] if p.stderr.strip() else f"exit {p.returncode}"}
+    return json.loads(p.stdout)
+
+
+def stood(summary: Dict) -> bool:
+    """Every step walked and no fall (the rapier walk stands 3 s after)."""
+    return not summary.get("fell", True) and summary.get("steps_completed") == summary.get("steps_requested")
+
+
+def row(name: str, summary: Dict) -> str:
+    if "error" in summary:
+        return f"| {name} | - | - | {summary['error']} |"
+    durations = ", ".join(f"{d:.2f}" for d in summary["step_durations_s"])
+    done = "stands" if summary.get("plant") == "rapier" else "no fall"
+    verdict = done if stood(summary) else f"falls after {summary['steps_completed']}"
+    return f"| {name} | {summary['steps_completed']} | {verdict} | {durations} |"
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    extra: List[str] = []
+    if "--" in argv:
+        k = argv.index("--")
+        argv, extra = argv[:k], argv[k + 1:]
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("set", choices=["stiff", "weak", "steps"])
+    p.add_argument("--plant", default="rapier", choices=["rapier", "lip"])
+    p.add_argument("--gain", type=float, default=300.0, help="push gain of the weak set (N m s/rad)")
+    p.add_argument("--limit", type=float, default=20.0, help="push bound of the weak set (N m)")
+    p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--rehab", type=Path, default=ROOT / "target" / "debug" / "rehab")
+    p.add_argument("--out", type=Path, help="one JSON line per walk")
+    a = p.parse_args(argv)
+    if not a.rehab.is_file():
+        print(f"{a.rehab}: no rehab binary (cargo build --bin rehab)", file=sys.stderr)
+        return 2
+    todo = patients(a.set, a.gain, a.limit)
+    done: Dict[str, Dict] = {}
+
+    def one(item: Tuple[str, str]) -> Tuple[str, Dict]:
+        name, profile = item
+        s = walk(a.rehab, a.plant, profile, extra)
+        done[name] = s
+        print(f"[{len(done)}/{len(todo)}] {name}: {row(name, s)}", file=sys.stderr, flush=True)
+        return name, s
+
+    with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
+        results = list(pool.map(one, todo))
+    print(f"{a.set} on {a.plant} {' '.join(extra)}".rstrip())
+    print("| patient | steps | outcome | single-support durations (s) |\n|---|---|---|---|")
+    for name, s in results:
+        print(row(name, s))
+    standing = sum(stood(s) for _, s in results if "error" not in s)
+    print(f"\n{'stand' if a.plant == 'rapier' else 'no fall'} {standing} of {len(results)}")
+    if a.out:
+        with a.out.open("w") as f:
+            for (name, s), (_, profile) in zip(results, todo):
+                f.write(json.dumps({"name": name, "profile": profile, "summary": s}) + "\n")
+    return 2 if any("error" in s for _, s in results) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
