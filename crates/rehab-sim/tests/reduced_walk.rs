@@ -182,3 +182,29 @@ fn a_rate_per_step_sets_each_step_duration() {
     assert!(worst(&op) < 1e-3, "OP: {}", worst(&op));
     assert!(worst(&tr) > 0.02, "TR: {}", worst(&tr));
 }
+
+/// A schedule with a rate that is not > 0 is refused with its value, on
+/// both plants, before anything walks.
+#[test]
+fn a_schedule_with_a_bad_rate_is_refused() {
+    for bad in [0.0, -0.5, f64::NAN] {
+        let cfg = WalkConfig {
+            steps: 3,
+            patient: Patient::Steps {
+                rates: vec![1.0, bad],
+            },
+            ..WalkConfig::default()
+        };
+        let err = run_walk(&cfg).unwrap_err();
+        assert!(err.contains("must be finite and > 0"), "{bad}: {err}");
+        let err = rehab_sim::rapier::run_full_body_walk_with_gains(
+            &cfg,
+            &common::model(),
+            &common::nominal_gait(),
+            rehab_core::walking::WalkGains::default(),
+            &mut |_| {},
+        )
+        .unwrap_err();
+        assert!(err.contains("must be finite and > 0"), "{bad}: {err}");
+    }
+}
