@@ -40,14 +40,13 @@ pub fn parse_profile(spec: &str) -> Result<Patient, String> {
     }
 }
 
+/// The rates of a profile and its other fields, by key.
+type Fields<'a> = (Vec<f64>, Vec<(&'a str, f64)>);
+
 /// `rates=0.6,1.3,0.9,gain=40,limit=50`: values without a key continue
 /// `rates`. Returns the rates and the other fields, each one of `keys`
 /// (`kind` names the profile in the errors).
-fn parse_fields<'a>(
-    rest: &str,
-    kind: &str,
-    keys: &[&'a str],
-) -> Result<(Vec<f64>, Vec<(&'a str, f64)>), String> {
+fn parse_fields<'a>(rest: &str, kind: &str, keys: &[&'a str]) -> Result<Fields<'a>, String> {
     let mut rates = Vec::new();
     let mut fields = Vec::new();
     let mut in_rates = false;
