@@ -329,6 +329,17 @@ mod multi_process {
 
     /// [`one_step_walk`] with `steps` steps, then `stand_s` standing.
     fn walk(ns: &str, deadline_ms: &str, steps: &str, stand_s: &str) -> (Proc, Proc) {
+        walk_with(ns, deadline_ms, steps, stand_s, &[])
+    }
+
+    /// [`walk`] with `extra` arguments for the executive.
+    fn walk_with(
+        ns: &str,
+        deadline_ms: &str,
+        steps: &str,
+        stand_s: &str,
+        extra: &[&str],
+    ) -> (Proc, Proc) {
         let plant = ready_plant(&[
             "--namespace",
             ns,
@@ -337,7 +348,9 @@ mod multi_process {
             "--deadline-ms",
             deadline_ms,
         ]);
-        let exec = executive(ns, stand_s, "50", &["--law", "walk", "--steps", steps]);
+        let mut args = vec!["--law", "walk", "--steps", steps];
+        args.extend_from_slice(extra);
+        let exec = executive(ns, stand_s, "50", &args);
         (plant, exec)
     }
 
@@ -381,20 +394,7 @@ mod multi_process {
     fn the_walk_law_over_iceoryx2_walks_a_rate_per_step() {
         let _serial = serial();
         let ns = namespace("steps");
-        let plant = ready_plant(&[
-            "--namespace",
-            &ns,
-            "--stance",
-            "staggered",
-            "--deadline-ms",
-            "50",
-        ]);
-        let exec = executive(
-            &ns,
-            "1",
-            "50",
-            &["--law", "walk", "--steps", "2", "--step-rates", "1.0,0.6"],
-        );
+        let (plant, exec) = walk_with(&ns, "50", "2", "1", &["--step-rates", "1.0,0.6"]);
         let (summary, lines) = finished_run(exec);
         assert_eq!(summary["outcome"], "finished", "{summary}");
         let phases: Vec<(String, f64)> = lines

@@ -1,7 +1,7 @@
 //! The `rehab walk`, `rehab replay` and `rehab stability` commands, run as
 //! a user would (the built binary): argument errors, log determinism,
 //! replay, and a small stability grid.
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn rehab(args: &[&str]) -> Output {
@@ -9,6 +9,29 @@ fn rehab(args: &[&str]) -> Output {
         .args(args)
         .output()
         .expect("run rehab")
+}
+
+/// `rehab walk --plant rapier ... --log log` with `args`; must succeed.
+fn rapier_walk_logged(log: &Path, args: &[&str]) -> Output {
+    let mut all = vec!["walk", "--plant", "rapier", "--log", log.to_str().unwrap()];
+    all.extend_from_slice(args);
+    let o = rehab(&all);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+/// `rehab replay log --json`: its summary; the replay must find no difference.
+fn replayed_exactly(log: &Path) -> serde_json::Value {
+    let o = rehab(&["replay", log.to_str().unwrap(), "--json"]);
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(
+        o.status.success(),
+        "{r} {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(r["max_abs_diff"], 0.0, "{r}");
+    assert_eq!(r["text_mismatches"], 0, "{r}");
+    r
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -186,17 +209,7 @@ fn the_full_body_plant_walks_one_step_logged_and_its_map_tells_nominal_from_half
     // plant, logged like a reduced-plant walk.
     let d = scratch("rapier");
     let log = d.join("one.mcap");
-    let o = rehab(&[
-        "walk",
-        "--plant",
-        "rapier",
-        "--steps",
-        "1",
-        "--json",
-        "--log",
-        log.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = rapier_walk_logged(&log, &["--steps", "1", "--json"]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["plant"], "rapier", "{v}");
     assert_eq!(v["steps_completed"], 1, "{v}");
@@ -208,10 +221,7 @@ fn the_full_body_plant_walks_one_step_logged_and_its_map_tells_nominal_from_half
         bytes.len()
     );
     // The controller re-run on the logged sensors gives the logged outputs.
-    let o = rehab(&["replay", log.to_str().unwrap(), "--json"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(r["max_abs_diff"], 0.0, "{r}");
+    let r = replayed_exactly(&log);
     assert!(r["ticks"].as_u64().unwrap() > 3000, "{r}");
     // The stability protocol on the full body: three steps at the nominal
     // rate hold; with the rate at half of it for the first 0.5 s of every
@@ -248,29 +258,9 @@ fn the_full_body_plant_walks_one_step_logged_and_its_map_tells_nominal_from_half
 /// every such walk replayed with differences of 300 N m.
 #[test]
 fn a_full_body_walk_with_a_measured_touchdown_replays_exactly() {
-    let d = scratch("touchdown");
-    let log = d.join("slow.mcap");
-    let o = rehab(&[
-        "walk",
-        "--plant",
-        "rapier",
-        "--steps",
-        "2",
-        "--profile",
-        "steps:rates=1.0,0.6",
-        "--log",
-        log.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = rehab(&["replay", log.to_str().unwrap(), "--json"]);
-    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert!(
-        o.status.success(),
-        "{r} {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    assert_eq!(r["max_abs_diff"], 0.0, "{r}");
-    assert_eq!(r["text_mismatches"], 0, "{r}");
+    let log = scratch("touchdown").join("slow.mcap");
+    rapier_walk_logged(&log, &["--steps", "2", "--profile", "steps:rates=1.0,0.6"]);
+    let r = replayed_exactly(&log);
     assert!(r["touchdowns"].as_u64().unwrap() >= 1, "{r}");
 }
 
