@@ -13,7 +13,7 @@
 //!   largest the plant's explicit swing-leg integration takes at 1 kHz),
 //!   through Eq. (5); `L` bounds the push (N m on every joint, default
 //!   none): a weaker patient.
-use rehab_hal::step_rates::MAX_STEP_RATES;
+use rehab_hal::step_rates::StepRates;
 use rehab_sim::lip::{Patient, SquareWave};
 
 /// Default gain of the torque patient (N m s/rad).
@@ -110,22 +110,18 @@ fn parse_torque(rest: &str) -> Result<Patient, String> {
     })
 }
 
-/// `rates=1.0,0.6,1.0`, at most [`MAX_STEP_RATES`] (the walk law's
-/// capacity).
+/// `rates=1.0,0.6,1.0`, as many and as valid as a [`StepRates`] holds (the
+/// walk law's capacity).
 fn parse_steps(rest: &str) -> Result<Patient, String> {
     let (rates, _) = parse_fields(rest, "steps", &[])?;
-    if rates.len() > MAX_STEP_RATES {
-        return Err(format!(
-            "{} step rates, at most {MAX_STEP_RATES}",
-            rates.len()
-        ));
-    }
+    StepRates::new(&rates).map_err(|e| e.to_string())?;
     Ok(Patient::Steps { rates })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rehab_hal::step_rates::MAX_STEP_RATES;
 
     #[test]
     fn good_profiles() {

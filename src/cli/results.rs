@@ -628,15 +628,14 @@ fn level_text(b: Option<f64>) -> String {
     })
 }
 
+/// `N of 10 steps, no fall` or `..., fell`.
+fn walk_outcome(r: &WalkReport) -> String {
+    let fell = super::walk::fall_reason(&r.fall).map_or("no fall", |_| "fell");
+    format!("{} of 10 steps, {fell}", r.steps_completed)
+}
+
 /// One column of the claims table.
 fn claim_cells(c: &Claims<'_>) -> [String; 5] {
-    let walk_text = |r: &WalkReport| {
-        format!(
-            "{} of 10 steps, {}",
-            r.steps_completed,
-            super::walk::fall_reason(&r.fall).map_or("no fall".into(), |_| "fell".to_string())
-        )
-    };
     let durs: Vec<f64> = c.pat.steps.iter().map(|s| s.duration_s).collect();
     let span = if durs.is_empty() {
         "no step completed".to_string()
@@ -670,9 +669,9 @@ fn claim_cells(c: &Claims<'_>) -> [String; 5] {
                 .iter()
                 .map(|s| s.end_state_error)
                 .fold(0.0, f64::max)),
-            walk_text(c.tr60)
+            walk_outcome(c.tr60)
         ),
-        format!("{}{}", walk_text(c.pat), c.pat_note),
+        format!("{}{}", walk_outcome(c.pat), c.pat_note),
         span,
     ]
 }
@@ -837,10 +836,6 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
             walked.push(format!("{g}"));
         }
     }
-    let outcome = |r: &WalkReport| {
-        let fell = super::walk::fall_reason(&r.fall).map_or("no fall", |_| "fell");
-        format!("{} of 10 steps, {fell}", r.steps_completed)
-    };
     let gains_note = format!(
         "; pushing at gains of {}: {} of {} walk the ten steps and stand{}; the same wishes injected \
          per step, no push: OP {}, TR {}",
@@ -856,8 +851,8 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
         } else {
             format!(" (at {})", walked.join(", "))
         },
-        outcome(&op_steps),
-        outcome(&tr_steps)
+        walk_outcome(&op_steps),
+        walk_outcome(&tr_steps)
     );
     let _ = writeln!(
         md,

@@ -183,9 +183,7 @@ pub fn run_walk_with(
     on_tick: &mut dyn FnMut(&TickData<'_>),
 ) -> Result<WalkReport, String> {
     if let Patient::Steps { rates } = &cfg.patient {
-        if let Some(bad) = rates.iter().find(|r| !(r.is_finite() && **r > 0.0)) {
-            return Err(format!("step rate {bad}: it must be finite and > 0"));
-        }
+        rehab_hal::step_rates::StepRates::new(rates).map_err(|e| e.to_string())?;
     }
     let mut ctrl = build_controller(cfg)?;
     let cycle = *ctrl.cycle();
