@@ -24,6 +24,11 @@ a time (2 by default: a rapier walk takes 2-4 s of one core in the dev
 profile). ``--out FILE`` also writes one JSON line per walk (its name,
 profile and the ``--json`` summary). The exit status is 0 when every walk
 ran, whatever they did; 2 when a walk could not run.
+
+The table's drag column is the step whose swing sole carried load longest
+between 30 % and 85 % of its path (``swing_drag_s`` in the summary; always
+zero on the reduced plant). On the rapier plant the walks that fall drag a
+sole there for 0.13-0.25 s one or two steps before they fall.
 """
 
 from __future__ import annotations
@@ -81,13 +86,23 @@ def stood(summary: Dict) -> bool:
     return not summary.get("fell", True) and summary.get("steps_completed") == summary.get("steps_requested")
 
 
+def longest_drag(summary: Dict) -> str:
+    """The step whose swing sole was longest on the ground mid-swing (the
+    summary's ``swing_drag_s``), as ``0.17 s (step 7)``; ``-`` when none."""
+    drags = summary.get("swing_drag_s") or []
+    if not drags or max(drags) <= 0.0:
+        return "-"
+    k = max(range(len(drags)), key=lambda i: drags[i])
+    return f"{drags[k]:.2f} s (step {k + 1})"
+
+
 def row(name: str, summary: Dict) -> str:
     if "error" in summary:
-        return f"| {name} | - | - | {summary['error']} |"
+        return f"| {name} | - | - | - | {summary['error']} |"
     durations = ", ".join(f"{d:.2f}" for d in summary["step_durations_s"])
     done = "stands" if summary.get("plant") == "rapier" else "no fall"
     verdict = done if stood(summary) else f"falls after {summary['steps_completed']}"
-    return f"| {name} | {summary['steps_completed']} | {verdict} | {durations} |"
+    return f"| {name} | {summary['steps_completed']} | {verdict} | {longest_drag(summary)} | {durations} |"
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
@@ -121,7 +136,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
         results = list(pool.map(one, todo))
     print(f"{a.set} on {a.plant} {' '.join(extra)}".rstrip())
-    print("| patient | steps | outcome | single-support durations (s) |\n|---|---|---|---|")
+    print("| patient | steps | outcome | longest mid-swing drag | single-support durations (s) |")
+    print("|---|---|---|---|---|")
     for name, s in results:
         print(row(name, s))
     standing = sum(stood(s) for _, s in results if "error" not in s)

@@ -22,7 +22,7 @@ enum Command {
     Gait(cli::gait::GaitArgs),
     /// Write the URDF of the exoskeleton with a patient (height, mass).
     Model(cli::model::ModelArgs),
-    /// Walk N steps with the controller on a plant (reduced LIP plant for now).
+    /// Walk N steps with the controller on a plant (the reduced LIP plant or the full-body rapier one).
     Walk(cli::walk::WalkArgs),
     /// Re-run the controller on the logged sensors of a walk log and compare.
     Replay(cli::replay::ReplayArgs),

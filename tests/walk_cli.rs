@@ -214,6 +214,10 @@ fn the_full_body_plant_walks_one_step_logged_and_its_map_tells_nominal_from_half
     assert_eq!(v["plant"], "rapier", "{v}");
     assert_eq!(v["steps_completed"], 1, "{v}");
     assert_eq!(v["fell"], false, "{v}");
+    // The swing sole's drag mid-swing, one value per step: the nominal
+    // step swings clear.
+    assert_eq!(v["swing_drag_s"], serde_json::json!([0.0]), "{v}");
+    assert_eq!(v["swing_drag_peak_n"], serde_json::json!([0.0]), "{v}");
     let bytes = std::fs::read(&log).unwrap();
     assert!(
         bytes.len() > 10_000 && bytes.starts_with(b"\x89MCAP"),

@@ -63,3 +63,19 @@ def test_no_binary_is_an_error(tmp_path: Path) -> None:
         text=True,
     )
     assert p.returncode == 2 and "no rehab binary" in p.stderr
+
+
+def test_the_longest_drag_names_its_step() -> None:
+    sys.path.insert(0, str(SCRIPT.parent))
+    try:
+        import patient_sweep
+    finally:
+        sys.path.pop(0)
+    assert patient_sweep.longest_drag({"swing_drag_s": [0.0, 0.17, 0.03]}) == "0.17 s (step 2)"
+    assert patient_sweep.longest_drag({"swing_drag_s": [0.0, 0.0]}) == "-"
+    # A summary of an older binary, without the field.
+    assert patient_sweep.longest_drag({}) == "-"
+    row = patient_sweep.row("X", {"plant": "rapier", "fell": True, "steps_completed": 2,
+                                  "steps_requested": 10, "step_durations_s": [0.9, 1.0],
+                                  "swing_drag_s": [0.0, 0.2]})
+    assert row == "| X | 2 | falls after 2 | 0.20 s (step 2) | 0.90, 1.00 |"

@@ -62,7 +62,7 @@ pub enum StrategyChoice {
 
 #[derive(Args, Clone, Debug)]
 pub struct StabilityArgs {
-    /// Plant (only `lip` for now).
+    /// Plant: `lip` (reduced) or `rapier` (full body, about 2-4 s of a core per walk in the dev profile).
     #[arg(long, value_enum, default_value_t = PlantKind::Lip)]
     pub plant: PlantKind,
     /// Strategies.

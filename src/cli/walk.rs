@@ -1,5 +1,8 @@
-//! `rehab walk`: one walk of the controller on a plant (for now the reduced
-//! LIP plant of `rehab_sim::lip`), a progress line per step on stderr, an
+//! `rehab walk`: one walk of the controller on a plant (the reduced LIP
+//! plant of `rehab_sim::lip`, or the full-body rapier plant of
+//! `rehab_sim::rapier` with the executive's walk law), a progress line per
+//! step on stderr (on the full body with the swing sole's drag, see
+//! `rehab_sim::lip::SwingDrag`), an
 //! optional JSON summary on stdout and an optional MCAP log (`--log`) of
 //! every tick (`/telemetry`, `/sensors`, `/events`, see `records`) with
 //! the run's parameters as metadata. The same command gives the same log
@@ -502,8 +505,16 @@ pub fn walk(
             s.tick(d);
         }
         if let (Some(s), true) = (d.step_done, progress) {
+            let drag = if s.swing_drag.seconds > 0.0 {
+                format!(
+                    ", swing sole on the ground {:.3} s mid-swing (up to {:.0} N)",
+                    s.swing_drag.seconds, s.swing_drag.peak_n
+                )
+            } else {
+                String::new()
+            };
             eprintln!(
-                "step {:>3}/{}: {:.3} s ({:+.0} % of nominal), end-state error {:.4}",
+                "step {:>3}/{}: {:.3} s ({:+.0} % of nominal), end-state error {:.4}{drag}",
                 s.step,
                 cfg.steps,
                 s.duration_s,
@@ -535,6 +546,8 @@ pub fn summary_json(spec: &WalkSpec, r: &WalkReport) -> serde_json::Value {
         "end_state_errors_m": r.steps.iter().map(|s| s.end_state_error).collect::<Vec<_>>(),
         "step_durations_s": r.steps.iter().map(|s| s.duration_s).collect::<Vec<_>>(),
         "step_cop_excess_m": r.steps.iter().map(|s| s.max_cop_excess_m).collect::<Vec<_>>(),
+        "swing_drag_s": r.steps.iter().map(|s| s.swing_drag.seconds).collect::<Vec<_>>(),
+        "swing_drag_peak_n": r.steps.iter().map(|s| s.swing_drag.peak_n).collect::<Vec<_>>(),
         "ticks": r.ticks,
         "fallback_ticks": r.fallback_ticks,
         "tick_max_ns": r.tick_max_ns,

@@ -10,7 +10,7 @@ mod common;
 
 use rehab_core::controller::ControllerParams;
 use rehab_core::walking::WalkGains;
-use rehab_sim::lip::{Patient, WalkReport};
+use rehab_sim::lip::{Patient, SwingDrag, WalkReport};
 
 /// A patient who wants the nominal rate, then 60 %, back to nominal, 70 %,
 /// ... (variations of 40-67 %), with the gain that Eq. (5)'s reading keeps
@@ -91,7 +91,10 @@ fn a_patient_who_wants_seventy_percent_walks_ten_steps_at_that_pace() {
 /// the robot's CoM against the LIP's). The report used to take the phase
 /// after the tick, the double support that had just begun: it read
 /// 4.5-4.9 cm for every step and 21 cm for the last, compared with the
-/// rest state of the final transfer.
+/// rest state of the final transfer. The same walk swings every foot
+/// clear of the ground from 30 % to 85 % of its path (the report's
+/// `swing_drag`): the patient walks that fall drag a sole mid-swing for
+/// 0.13-0.25 s one or two steps before (docs/controller.md, session 16).
 #[test]
 fn each_step_is_compared_with_its_own_nominal_end_state() {
     let r = walk_of(Patient::Nominal, WalkGains::default());
@@ -99,6 +102,7 @@ fn each_step_is_compared_with_its_own_nominal_end_state() {
     assert_eq!(r.steps.len(), 10);
     for s in &r.steps {
         assert!(s.end_state_error < 0.03, "{:?}", r.steps);
+        assert_eq!(s.swing_drag, SwingDrag::default(), "{:?}", r.steps);
     }
 }
 

@@ -5,12 +5,14 @@
 //!
 //! Units: m, m/s, rad, N m, s.
 
+mod drag;
 mod hull;
 mod patient;
 mod plant;
 mod swing;
 mod walk;
 
+pub use drag::SwingDrag;
 pub use hull::ConvexPolygon;
 pub use patient::{Patient, SquareWave};
 pub use plant::{FallReason, LipPlant, LipPlantConfig};

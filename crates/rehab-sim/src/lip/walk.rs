@@ -8,6 +8,7 @@ use rehab_core::gait::{periodic_cycle, GaitParams, PhaseKind};
 use rehab_core::kinematics::{mirror_leg, Side};
 use rehab_core::reference::Strategy;
 
+use super::drag::SwingDrag;
 use super::patient::Patient;
 use super::plant::{FallReason, LipPlant, LipPlantConfig};
 use super::swing::synthetic_swing;
@@ -59,6 +60,9 @@ pub struct StepRecord {
     pub end_state_error: f64,
     /// Largest excess of the reference CoP beyond the polygon during it (m).
     pub max_cop_excess_m: f64,
+    /// The swing sole on the ground mid-swing (zero on the reduced plant,
+    /// whose swing foot never touches the ground).
+    pub swing_drag: SwingDrag,
 }
 
 /// The plant's side of one tick, for figures.
@@ -282,7 +286,13 @@ pub fn run_walk_with(
         // End of a single support: compare with the nominal end state.
         if in_single && ctrl.current_phase().map(|p| p.kind) != Some(PhaseKind::Single) {
             if let Some(p) = phase {
-                let record = step_record(&p, &plant.state.to_array(), ss_time, ss_excess);
+                let record = step_record(
+                    &p,
+                    &plant.state.to_array(),
+                    ss_time,
+                    ss_excess,
+                    SwingDrag::default(),
+                );
                 report.steps.push(record);
                 report.steps_completed += 1;
                 step_done = Some(record);
@@ -316,6 +326,7 @@ pub fn step_record(
     com: &[f64; 4],
     duration_s: f64,
     max_cop_excess_m: f64,
+    swing_drag: SwingDrag,
 ) -> StepRecord {
     let nominal = p.terminal.to_array();
     let pos = p.to_world([nominal[0], nominal[1]]);
@@ -330,6 +341,7 @@ pub fn step_record(
         duration_s,
         end_state_error: err,
         max_cop_excess_m,
+        swing_drag,
     }
 }
 

@@ -31,7 +31,8 @@ use rehab_hal::NominalGait;
 
 use super::{joint_pd, stance_config, FullBodyPlant, PlantState, ServedPlant};
 use crate::lip::{
-    patient_torque, step_record, FallReason, Patient, PlantSample, TickData, WalkConfig, WalkReport,
+    patient_torque, step_record, FallReason, Patient, PlantSample, SwingDrag, TickData, WalkConfig,
+    WalkReport,
 };
 
 /// What the plant server applies for a `Run` PD command on the measured
@@ -158,6 +159,7 @@ pub fn run_full_body_walk_with_gains(
     let limit = 4.0 * law.walk().controller().schedule().duration() + 10.0;
     let mut times = Vec::with_capacity((limit / dt) as usize + 2);
     let (mut ss_time, mut ss_excess) = (0.0_f64, 0.0_f64);
+    let mut ss_drag = SwingDrag::default();
     let mut support_box = [0.0; 4];
     let mut in_single_before = false;
     let mut phase_before = None;
@@ -223,19 +225,24 @@ pub fn run_full_body_walk_with_gains(
         if in_single {
             ss_time += dt;
             ss_excess = ss_excess.max(tel.reference_cop_excess_m);
+            if let Some(side) = commands.swing {
+                let fraction = tel.sigma / tel.path_length;
+                ss_drag.observe(fraction, truth.feet[side.index()].normal_force_n, dt);
+            }
         }
         // End of a single support: the true CoM state against the nominal
         // end state of the phase that ended.
         let mut step_done = None;
         if in_single_before && !in_single {
             if let Some(p) = phase_before {
-                let record = step_record(&p, &sample.com, ss_time, ss_excess);
+                let record = step_record(&p, &sample.com, ss_time, ss_excess, ss_drag);
                 report.steps.push(record);
                 report.steps_completed += 1;
                 step_done = Some(record);
             }
             ss_time = 0.0;
             ss_excess = 0.0;
+            ss_drag = SwingDrag::default();
         }
         in_single_before = in_single;
         if in_single {
