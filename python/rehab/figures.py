@@ -16,7 +16,12 @@ and the map of ``rehab stability``, written as PNG (matplotlib, Agg).
 - ``fig8_com_xy.png`` (Fig. 8): measured and reference CoM along X and Y,
   TR and OP, around one step, double supports shaded;
 - ``fig9_planned_rate.png`` (Fig. 9): planned (and target) rate over the
-  whole walk of an OP log, double supports shaded.
+  whole walk of an OP log, double supports shaded;
+- ``feet_loads.png`` (full-body logs only, ours): each sole's normal force
+  and the lateral desired, measured CoP with the DCM and its reference
+  over the whole walk, the swing sole's drag mid-swing in red: the weight
+  transfer that decides a full-body walk (``docs/controller.md``, "Where
+  the falls come from").
 
 ``python -m rehab.figures stability DIR [--out FILE]`` draws
 ``DIR/stability.csv`` as ``DIR/stability.png`` in the layout of the seed's
@@ -237,6 +242,71 @@ def fig_planned_rate_walk(w: Walk, out: Path) -> Path:
     return path
 
 
+def has_foot_forces(w: Walk) -> bool:
+    """The log carries the soles' normal forces (the rapier plant's; the
+    reduced plant logs none)."""
+    f = w["t"].get("plant_foot_force")
+    return f is not None and bool(np.isfinite(f).any())
+
+
+def swing_drag_mask(t: Dict[str, np.ndarray], start: float = 0.3, end: float = 0.85) -> np.ndarray:
+    """Ticks where the swinging sole carries load between ``start`` and
+    ``end`` of its path: the report's ``swing_drag`` (``rehab_sim::lip::SwingDrag``)."""
+    force = t["plant_foot_force"]
+    swing = t["swing"]
+    length = np.where(t["path_length"] > 0, t["path_length"], np.nan)
+    fraction = t["sigma"] / length
+    inside = (fraction >= start) & (fraction <= end) & (t["phase"] == "single")
+    on_swing = np.where(swing == "left", force[:, 0], np.where(swing == "right", force[:, 1], 0.0))
+    return inside & (np.nan_to_num(on_swing) > 0.0)
+
+
+def fig_foot_loads(w: Walk, out: Path) -> Path:
+    """The full body's weight transfer: each sole's normal force, and the
+    lateral CoP the controller asks for (``u_d``) against the measured one,
+    with the DCM against its reference; red: the swing sole on the ground
+    mid-swing. Needs a log with the soles' forces (``has_foot_forces``)."""
+    plt = _plt()
+    t = w["t"]
+    time = t["time_s"]
+    force = t["plant_foot_force"]
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(12, 7), sharex=True)
+    for ax in (top, bottom):
+        _shade_double(ax, t)
+        ax.grid(True, alpha=0.3)
+    top.plot(time, force[:, 0] / 1000, color="tab:blue", lw=0.9, label="left sole")
+    top.plot(time, force[:, 1] / 1000, color="tab:orange", lw=0.9, label="right sole")
+    drag = swing_drag_mask(t)
+    if drag.any():
+        swing_force = np.where(t["swing"] == "left", force[:, 0], force[:, 1])
+        top.plot(time[drag], swing_force[drag] / 1000, "r.", ms=2, label="swing sole on the ground mid-swing")
+    for step, a, b in _single_supports(t):
+        top.text(0.5 * (time[a] + time[b - 1]), 0.95, str(step), ha="center", fontsize=8,
+                 transform=top.get_xaxis_transform())
+    # Impacts and a fall reach 10-17 kN: the axis shows the weight's range.
+    finite = force[np.isfinite(force)]
+    top.set_ylim(0, max(2.5, 1.3 * float(np.percentile(finite, 99)) / 1000) if finite.size else 2.5)
+    top.set_ylabel("normal force (kN; peaks clipped)")
+    top.legend(loc="upper right", fontsize=8)
+    top.set_title(f"Feet loads and the lateral CoP: {_title(w)} (grey: double support)")
+    bottom.plot(time, 100 * t["desired_cop"][:, 1], color="tab:green", lw=1.2, label="desired CoP $u_d$")
+    bottom.plot(time, 100 * t["plant_cop"][:, 1], color="k", lw=0.8, alpha=0.8, label="measured CoP")
+    bottom.plot(time, 100 * t["dcm"][:, 1], color="tab:purple", lw=1.0, label="DCM (estimated)")
+    bottom.plot(time, 100 * t["reference_dcm"][:, 1], color="tab:purple", lw=1.0, ls="--", label="reference DCM")
+    ud = 100 * t["desired_cop"][:, 1]
+    ud = ud[np.isfinite(ud)]
+    if ud.size:
+        bottom.set_ylim(float(ud.min()) - 10, float(ud.max()) + 10)
+    bottom.set_ylabel("y (cm)")
+    bottom.set_xlabel("time (s)")
+    bottom.legend(loc="upper right", fontsize=8, ncol=2)
+    fig.tight_layout()
+    path = out / "feet_loads.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def _level(profile: str) -> float:
     for part in profile.split(":", 1)[-1].split(","):
         if part.startswith("level="):
@@ -276,6 +346,9 @@ def plot_log_figures(source: Path, out: Path) -> List[Path]:
     if ops:
         written.append(fig_rates_one_step(ops[0], out))
         written.append(fig_planned_rate_walk(ops[0], out))
+    full_body = [w for w in ops or walks if has_foot_forces(w)]
+    if full_body:
+        written.append(fig_foot_loads(full_body[0], out))
     return written
 
 

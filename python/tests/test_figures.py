@@ -142,3 +142,42 @@ def test_the_executive_log_of_a_full_body_run_reads_as_arrays(tmp_path: Path, re
     total = state["foot_force_n"].sum(axis=1)[-100:]
     assert np.all(np.abs(total / (150.0 * 9.81) - 1.0) < 0.1)
     assert np.all(np.abs(state["imu_quaternion_wxyz"][-100:, 0]) > 0.99)
+
+
+def test_a_full_body_log_draws_the_feet_loads(tmp_path: Path, rehab_bin: Path) -> None:
+    """A rapier walk logs each sole's normal force (`plant_foot_force`); the
+    figures then include the weight transfer. The reduced plant logs none
+    (null), and draws no such figure (the directory test above)."""
+    log = tmp_path / "rapier.mcap"
+    subprocess.run(
+        [str(rehab_bin), "walk", "--plant", "rapier", "--steps", "1", "--log", str(log)],
+        check=True,
+        capture_output=True,
+    )
+    w = figures.load_walk(log)
+    force = w["t"]["plant_foot_force"]
+    assert force.shape[1] == 2 and np.isfinite(force).all()
+    # Standing at the start, the soles carry the robot's weight (about
+    # 150 kg); in the single support the swinging sole leaves the ground.
+    assert 1200 < force[:500].sum(axis=1).mean() < 1800
+    single = w["t"]["phase"] == "single"
+    assert (force[single].min(axis=1) == 0).mean() > 0.8
+    # The nominal step swings clear of the ground mid-swing.
+    assert not figures.swing_drag_mask(w["t"]).any()
+    written = figures.plot_log_figures(log, tmp_path / "fig")
+    assert "feet_loads.png" in [p.name for p in written]
+    assert all(_is_png(p) for p in written)
+
+
+def test_the_drag_mask_is_the_reports_window() -> None:
+    n = 6
+    t = {
+        "plant_foot_force": np.array([[0.0, 900.0]] * 3 + [[50.0, 900.0]] * 3),
+        "swing": np.array(["left"] * n),
+        "phase": np.array(["single"] * 5 + ["double"]),
+        "sigma": np.array([0.1, 0.5, 0.9, 0.2, 0.5, 0.5]),
+        "path_length": np.ones(n),
+    }
+    # Loaded mid-swing only at the fifth tick: the fourth is the lift-off
+    # (20 % of the path), the sixth a double support.
+    assert figures.swing_drag_mask(t).tolist() == [False, False, False, False, True, False]

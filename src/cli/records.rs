@@ -108,6 +108,9 @@ pub struct TickRecord {
     /// Plant: bounding box `[min_x, min_y, max_x, max_y]` of the reachable
     /// CoP of the feet on the ground (m, world).
     pub plant_support_box: [f64; 4],
+    /// Plant: normal force on the left and the right sole (N; null on the
+    /// reduced plant, which has no contact forces).
+    pub plant_foot_force: [f64; 2],
 }
 
 impl TickRecord {
@@ -143,6 +146,7 @@ impl TickRecord {
             plant_com: plant.com,
             plant_cop: plant.cop,
             plant_support_box: plant.support_box,
+            plant_foot_force: plant.foot_force_n,
         }
     }
 }
@@ -263,6 +267,7 @@ fn tick_schema() -> String {
             ("plant_com", arr(4)),
             ("plant_cop", arr(2)),
             ("plant_support_box", arr(4)),
+            ("plant_foot_force", arr(2)),
         ],
     )
 }
@@ -319,11 +324,7 @@ mod tests {
         let rec = TickRecord::new(
             &Telemetry::default(),
             &Commands::default(),
-            &PlantSample {
-                com: [0.0; 4],
-                cop: [0.0; 2],
-                support_box: [0.0; 4],
-            },
+            &PlantSample::default(),
         );
         let value = serde_json::to_value(rec).unwrap();
         let schema: serde_json::Value = serde_json::from_str(TickRecord::schema()).unwrap();

@@ -1,7 +1,7 @@
 //! `rehab replay run.mcap`: builds the controller the log's `parameters`
 //! describe, feeds it the logged `/sensors` tick by tick and compares its
 //! outputs (commands and telemetry, every field of `/telemetry` except the
-//! plant's `plant_com` and `plant_cop`) with the logged ones. The largest
+//! plant's, `plant_*`) with the logged ones. The largest
 //! absolute difference is expected to be 0: the controller is a
 //! deterministic function of its inputs, and JSON carries `f64` exactly.
 use std::collections::BTreeMap;
@@ -146,11 +146,7 @@ pub fn replay(path: &std::path::Path) -> Result<ReplayReport, String> {
     };
     let mut out = Commands::default();
     let mut report = ReplayReport::default();
-    let plant = PlantSample {
-        com: [0.0; 4],
-        cop: [0.0; 2],
-        support_box: [0.0; 4],
-    };
+    let plant = PlantSample::default();
     for (i, (s, logged)) in sensors.iter().zip(&ticks).enumerate() {
         let input = SensorsRecord::from_json(s)?;
         // A measured touchdown (the full body's walk) is an event, not a

@@ -66,7 +66,7 @@ pub struct StepRecord {
 }
 
 /// The plant's side of one tick, for figures.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PlantSample {
     /// CoM state (m, m/s, world).
     pub com: [f64; 4],
@@ -76,6 +76,10 @@ pub struct PlantSample {
     /// region of the feet on the ground (m, world): the stance foot's
     /// rectangle in single support.
     pub support_box: [f64; 4],
+    /// Normal force on the left and the right sole (N): the rapier
+    /// plant's measured contacts; NaN on the reduced plant, which has no
+    /// contact forces.
+    pub foot_force_n: [f64; 2],
 }
 
 /// The outcome of a walk.
@@ -274,6 +278,7 @@ pub fn run_walk_with(
             com: plant.state.to_array(),
             cop: plant.cop,
             support_box: support_box(&plant),
+            foot_force_n: [f64::NAN; 2],
         };
         if cfg.record {
             report.telemetry.push((tel, sample));

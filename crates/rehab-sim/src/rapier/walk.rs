@@ -217,6 +217,10 @@ pub fn run_full_body_walk_with_gains(
             ],
             cop,
             support_box,
+            foot_force_n: [
+                truth.feet[Side::Left.index()].normal_force_n,
+                truth.feet[Side::Right.index()].normal_force_n,
+            ],
         };
         if cfg.record {
             report.telemetry.push((tel, sample));
