@@ -88,12 +88,12 @@ def stood(summary: Dict) -> bool:
 
 def longest_drag(summary: Dict) -> str:
     """The step whose swing sole was longest on the ground mid-swing (the
-    summary's ``swing_drag_s``), as ``0.17 s (step 7)``; ``-`` when none."""
+    summary's ``swing_drag_s``), as ``0.170 s (step 7)``; ``-`` when none."""
     drags = summary.get("swing_drag_s") or []
     if not drags or max(drags) <= 0.0:
         return "-"
     k = max(range(len(drags)), key=lambda i: drags[i])
-    return f"{drags[k]:.2f} s (step {k + 1})"
+    return f"{drags[k]:.3f} s (step {k + 1})"
 
 
 def row(name: str, summary: Dict) -> str:

@@ -71,11 +71,13 @@ def test_the_longest_drag_names_its_step() -> None:
         import patient_sweep
     finally:
         sys.path.pop(0)
-    assert patient_sweep.longest_drag({"swing_drag_s": [0.0, 0.17, 0.03]}) == "0.17 s (step 2)"
+    assert patient_sweep.longest_drag({"swing_drag_s": [0.0, 0.17, 0.03]}) == "0.170 s (step 2)"
     assert patient_sweep.longest_drag({"swing_drag_s": [0.0, 0.0]}) == "-"
     # A summary of an older binary, without the field.
     assert patient_sweep.longest_drag({}) == "-"
     row = patient_sweep.row("X", {"plant": "rapier", "fell": True, "steps_completed": 2,
                                   "steps_requested": 10, "step_durations_s": [0.9, 1.0],
                                   "swing_drag_s": [0.0, 0.2]})
-    assert row == "| X | 2 | falls after 2 | 0.20 s (step 2) | 0.90, 1.00 |"
+    assert row == "| X | 2 | falls after 2 | 0.200 s (step 2) | 0.90, 1.00 |"
+    # A touch of one tick is not rounded away.
+    assert patient_sweep.longest_drag({"swing_drag_s": [0.001]}) == "0.001 s (step 1)"
