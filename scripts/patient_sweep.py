@@ -18,12 +18,17 @@ Examples (the binary is ``target/debug/rehab`` unless ``--rehab`` says)::
     python3 scripts/patient_sweep.py stiff
     python3 scripts/patient_sweep.py weak --gain 300 --limit 25 -- --reading dynamic
     python3 scripts/patient_sweep.py steps -- --strategy tr
+    python3 scripts/patient_sweep.py steps --seeds 3
 
 Arguments after ``--`` go to every ``rehab walk``. ``--jobs`` walks run at
 a time (2 by default: a rapier walk takes 2-4 s of one core in the dev
 profile). ``--out FILE`` also writes one JSON line per walk (its name,
 profile and the ``--json`` summary). The exit status is 0 when every walk
 ran, whatever they did; 2 when a walk could not run.
+
+``--seeds N`` walks every patient N times with the device's sensor noise
+(``rehab walk --noise-seed 1`` to ``N``) and tables how many of the N
+stood: on this chaotic plant a single noiseless walk says little.
 
 The table's drag column is the step whose swing sole carried load longest
 between 30 % and 85 % of its path (``swing_drag_s`` in the summary; always
@@ -105,6 +110,21 @@ def row(name: str, summary: Dict) -> str:
     return f"| {name} | {summary['steps_completed']} | {verdict} | {longest_drag(summary)} | {durations} |"
 
 
+def outcome(summary: Dict) -> str:
+    """One walk in a few words: ``stands``, ``falls after 7`` or its error."""
+    if "error" in summary:
+        return summary["error"]
+    if stood(summary):
+        return "stands" if summary.get("plant") == "rapier" else "no fall"
+    return f"falls after {summary['steps_completed']}"
+
+
+def seeded_row(name: str, runs: List[Dict]) -> str:
+    """A patient walked once per noise seed: how many stood, and each walk."""
+    ok = sum(stood(s) for s in runs if "error" not in s)
+    return f"| {name} | {ok} of {len(runs)} | {'; '.join(outcome(s) for s in runs)} |"
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     extra: List[str] = []
@@ -119,10 +139,17 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--rehab", type=Path, default=ROOT / "target" / "debug" / "rehab")
     p.add_argument("--out", type=Path, help="one JSON line per walk")
+    p.add_argument("--seeds", type=int, default=0,
+                   help="walk each patient with the device's sensor noise, seeds 1..N (rehab walk --noise-seed)")
     a = p.parse_args(argv)
     if not a.rehab.is_file():
         print(f"{a.rehab}: no rehab binary (cargo build --bin rehab)", file=sys.stderr)
         return 2
+    if a.seeds < 0:
+        print("--seeds must be >= 0", file=sys.stderr)
+        return 2
+    if a.seeds:
+        return seeded(a, extra)
     todo = patients(a.set, a.gain, a.limit)
     done: Dict[str, Dict] = {}
 
@@ -147,6 +174,39 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             for (name, s), (_, profile) in zip(results, todo):
                 f.write(json.dumps({"name": name, "profile": profile, "summary": s}) + "\n")
     return 2 if any("error" in s for _, s in results) else 0
+
+
+def seeded(a: argparse.Namespace, extra: Sequence[str]) -> int:
+    """Every patient of the set once per noise seed 1..``a.seeds``."""
+    todo = [(name, profile, seed) for name, profile in patients(a.set, a.gain, a.limit)
+            for seed in range(1, a.seeds + 1)]
+    count = [0]
+
+    def one(item: Tuple[str, str, int]) -> Tuple[str, str, int, Dict]:
+        name, profile, seed = item
+        s = walk(a.rehab, a.plant, profile, [*extra, "--noise-seed", str(seed)])
+        count[0] += 1
+        print(f"[{count[0]}/{len(todo)}] {name} seed {seed}: {outcome(s)}", file=sys.stderr, flush=True)
+        return name, profile, seed, s
+
+    with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
+        results = list(pool.map(one, todo))
+    by_name: Dict[str, List[Dict]] = {}
+    for name, _, _, s in results:
+        by_name.setdefault(name, []).append(s)
+    print(f"{a.set} on {a.plant}, sensor noise seeds 1-{a.seeds} {' '.join(extra)}".rstrip())
+    print("| patient | stand | each seed |\n|---|---|---|")
+    for name, runs in by_name.items():
+        print(seeded_row(name, runs))
+    walks = [s for _, _, _, s in results if "error" not in s]
+    every = sum(all(stood(s) for s in runs) for runs in by_name.values())
+    print(f"\nstand {sum(stood(s) for s in walks)} of {len(results)} walks; "
+          f"{every} of {len(by_name)} patients in every seed")
+    if a.out:
+        with a.out.open("w") as f:
+            for name, profile, seed, s in results:
+                f.write(json.dumps({"name": name, "profile": profile, "seed": seed, "summary": s}) + "\n")
+    return 2 if any("error" in s for _, _, _, s in results) else 0
 
 
 if __name__ == "__main__":

@@ -61,6 +61,7 @@ fn profile_and_plant_errors_exit_2_with_a_message() {
             &["walk", "--plant", "rapier", "--loss", "0.01"][..],
             "feet are its own",
         ),
+        (&["walk", "--noise-seed", "1"][..], "needs --plant rapier"),
         (
             &[
                 "stability",
@@ -266,6 +267,29 @@ fn a_full_body_walk_with_a_measured_touchdown_replays_exactly() {
     rapier_walk_logged(&log, &["--steps", "2", "--profile", "steps:rates=1.0,0.6"]);
     let r = replayed_exactly(&log);
     assert!(r["touchdowns"].as_u64().unwrap() >= 1, "{r}");
+}
+
+/// A full-body walk with noisy sensors (`--noise-seed`): the seed is in the
+/// summary and the log, the logged sensors are the noisy ones, and the
+/// controller re-run on them gives the logged outputs exactly. The same
+/// seed gives the same walk.
+#[test]
+fn a_walk_with_sensor_noise_is_seeded_and_replays_exactly() {
+    let d = scratch("noise");
+    let (a, b) = (d.join("a.mcap"), d.join("b.mcap"));
+    for log in [&a, &b] {
+        let o = rapier_walk_logged(log, &["--steps", "1", "--noise-seed", "3", "--json"]);
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["noise_seed"], 3, "{v}");
+        assert_eq!(v["fell"], false, "{v}");
+    }
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    let r = replayed_exactly(&a);
+    assert!(r["ticks"].as_u64().unwrap() > 3000, "{r}");
+    // Another seed, other sensors: another log.
+    let c = d.join("c.mcap");
+    rapier_walk_logged(&c, &["--steps", "1", "--noise-seed", "4"]);
+    assert_ne!(std::fs::read(&a).unwrap(), std::fs::read(&c).unwrap());
 }
 
 /// `rehab gait` for another patient: a checked gait whose header carries

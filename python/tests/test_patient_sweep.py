@@ -81,3 +81,25 @@ def test_the_longest_drag_names_its_step() -> None:
     assert row == "| X | 2 | falls after 2 | 0.200 s (step 2) | 0.90, 1.00 |"
     # A touch of one tick is not rounded away.
     assert patient_sweep.longest_drag({"swing_drag_s": [0.001]}) == "0.001 s (step 1)"
+
+
+def test_seeds_walk_each_patient_with_noise_and_a_refusal_fails(rehab_bin: Path) -> None:
+    # The reduced plant refuses sensor noise: every seeded walk is reported
+    # and the sweep exits 2 (the flag reached `rehab walk`).
+    p = _sweep(rehab_bin, "steps", "--seeds", "2", "--", "--steps", "1")
+    assert p.returncode == 2, p.stdout + p.stderr
+    assert "seeds 1-2" in p.stdout
+    assert p.stdout.count("needs --plant rapier") == 12, p.stdout  # 6 patients x 2 seeds
+    assert "0 of 2" in p.stdout
+    assert p.stderr.count(" seed ") == 12
+
+
+def test_a_seeded_row_counts_the_walks_that_stood() -> None:
+    sys.path.insert(0, str(SCRIPT.parent))
+    try:
+        import patient_sweep
+    finally:
+        sys.path.pop(0)
+    stood = {"plant": "rapier", "fell": False, "steps_completed": 10, "steps_requested": 10}
+    fell = {"plant": "rapier", "fell": True, "steps_completed": 6, "steps_requested": 10}
+    assert patient_sweep.seeded_row("A", [stood, fell, stood]) == "| A | 2 of 3 | stands; falls after 6; stands |"

@@ -83,6 +83,7 @@ fn run_lip(a: &ExecArgs) -> Result<(), String> {
         loss_m: 0.0,
         planner_aware: false,
         reading: super::walk::ReadingArg::Eq5,
+        noise_seed: None,
     };
     let report = walk(&spec, a.log.as_deref(), true)?;
     println!("{}", summary_json(&spec, &report));

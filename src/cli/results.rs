@@ -100,6 +100,7 @@ fn spec_on(plant: PlantKind, strategy: StrategyArg, profile: &str) -> WalkSpec {
         loss_m: 0.0,
         planner_aware: false,
         reading: super::walk::ReadingArg::Eq5,
+        noise_seed: None,
     }
 }
 

@@ -163,6 +163,12 @@ pub struct WalkArgs {
     /// `dynamic` (clean of the leg's and the robot's own motion).
     #[arg(long, value_enum, default_value_t = ReadingArg::Eq5)]
     pub reading: ReadingArg,
+    /// Full body only: the sensors carry noise of the device's order
+    /// (encoders 1e-4 rad, rates 0.01 rad/s, gyro 0.005 rad/s,
+    /// accelerometer 0.05 m/s^2, foot force 5 N, CoP 2 mm, white per tick)
+    /// drawn from this seed. Without it the sensors are exact.
+    #[arg(long)]
+    pub noise_seed: Option<u64>,
     /// Print one JSON summary on stdout.
     #[arg(long)]
     pub json: bool,
@@ -188,6 +194,8 @@ pub struct WalkSpec {
     pub planner_aware: bool,
     /// How the full body reads the patient.
     pub reading: ReadingArg,
+    /// Seed of the full body's sensor noise (`None`: exact sensors).
+    pub noise_seed: Option<u64>,
 }
 
 /// Most steps of a walk.
@@ -204,6 +212,7 @@ impl WalkSpec {
             loss_m: a.loss,
             planner_aware: a.planner_aware,
             reading: a.reading,
+            noise_seed: a.noise_seed,
         }
     }
 
@@ -215,6 +224,12 @@ impl WalkSpec {
         if self.plant == PlantKind::Rapier && (self.loss_m != 0.0 || self.planner_aware) {
             return Err(
                 "--plant rapier: the full body's feet are its own; --loss and --planner-aware are reduced-plant settings"
+                    .to_string(),
+            );
+        }
+        if self.plant == PlantKind::Lip && self.noise_seed.is_some() {
+            return Err(
+                "--noise-seed makes the full body's sensors noisy: it needs --plant rapier"
                     .to_string(),
             );
         }
@@ -262,6 +277,7 @@ impl WalkSpec {
             gait,
             controller,
             reachable_loss_m: self.loss_m,
+            sensor_noise_seed: self.noise_seed,
             ..WalkConfig::default()
         })
     }
@@ -276,6 +292,9 @@ impl WalkSpec {
         m.insert("loss_m".into(), format!("{:?}", self.loss_m));
         m.insert("planner_aware".into(), self.planner_aware.to_string());
         m.insert("reading".into(), self.reading.name().into());
+        if let Some(seed) = self.noise_seed {
+            m.insert("noise_seed".into(), seed.to_string());
+        }
         m.insert("rehab_version".into(), env!("CARGO_PKG_VERSION").into());
         m.insert("dt_s".into(), "0.001".into());
         m
@@ -310,6 +329,14 @@ impl WalkSpec {
                 None | Some("eq5") => ReadingArg::Eq5,
                 Some("dynamic") => ReadingArg::Dynamic,
                 Some(r) => return Err(format!("log metadata: unknown reading '{r}'")),
+            },
+            // Logs without it had exact sensors.
+            noise_seed: match m.get("noise_seed") {
+                None => None,
+                Some(s) => Some(
+                    s.parse()
+                        .map_err(|_| format!("log metadata: bad noise_seed '{s}'"))?,
+                ),
             },
         })
     }
@@ -538,6 +565,7 @@ pub fn summary_json(spec: &WalkSpec, r: &WalkReport) -> serde_json::Value {
         "loss_m": spec.loss_m,
         "planner_aware": spec.planner_aware,
         "reading": spec.reading.name(),
+        "noise_seed": spec.noise_seed,
         "steps_requested": spec.steps,
         "steps_completed": r.steps_completed,
         "fell": r.fell(),

@@ -286,19 +286,11 @@ fn the_smallest_and_largest_patients_stand_and_reject_a_50_n_push() {
 
 #[test]
 fn survives_50_n_pushes_with_sensor_noise_and_a_2_ms_delay() {
-    // Noise of the order of the device's sensors (per tick, white):
-    // encoders 1e-4 rad, rates 0.01 rad/s, gyro 0.005 rad/s, foot force
-    // 5 N, CoP 2 mm; every measurement 2 ticks late.
+    // Noise of the order of the device's sensors (`SensorNoise::DEVICE`,
+    // per tick, white); every measurement 2 ticks late.
     let model = common::model();
     let config = rehab_sim::rapier::PlantConfig {
-        noise: rehab_sim::rapier::SensorNoise {
-            joint_position_rad: 1e-4,
-            joint_velocity_rad_s: 0.01,
-            gyro_rad_s: 0.005,
-            accelerometer_m_s2: 0.05,
-            foot_force_n: 5.0,
-            cop_m: 0.002,
-        },
+        noise: rehab_sim::rapier::SensorNoise::DEVICE,
         noise_seed: 7,
         sensor_delay_ticks: 2,
         ..common::standing_config(&model)

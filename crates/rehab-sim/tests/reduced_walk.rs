@@ -186,6 +186,17 @@ fn a_rate_per_step_sets_each_step_duration() {
 /// A schedule with a rate that is not > 0 is refused with its value, on
 /// both plants, before anything walks.
 #[test]
+fn the_reduced_plant_refuses_sensor_noise() {
+    let cfg = WalkConfig {
+        steps: 1,
+        sensor_noise_seed: Some(1),
+        ..WalkConfig::default()
+    };
+    let err = run_walk(&cfg).unwrap_err();
+    assert!(err.contains("no sensors to make noisy"), "{err}");
+}
+
+#[test]
 fn a_schedule_with_a_bad_rate_is_refused() {
     for bad in [0.0, -0.5, f64::NAN] {
         let cfg = WalkConfig {

@@ -26,8 +26,14 @@ pub struct WalkConfig {
     pub gait: GaitParams,
     /// Controller parameters (the strategy field is overridden by `strategy`).
     pub controller: ControllerParams,
-    /// Reachable CoP loss per side of the plant's feet (m).
+    /// Reachable CoP loss per side of the plant's feet (m; the reduced
+    /// plant's: the full body refuses any but 0).
     pub reachable_loss_m: f64,
+    /// The full body's sensors noisy at the device's levels
+    /// (`rehab_sim::rapier::SensorNoise::DEVICE`) drawn from this seed;
+    /// `None`: exact sensors. The reduced plant has no sensors to make
+    /// noisy and refuses it.
+    pub sensor_noise_seed: Option<u64>,
     /// Keep every tick's telemetry and plant state in the report.
     pub record: bool,
 }
@@ -41,6 +47,7 @@ impl Default for WalkConfig {
             gait: GaitParams::default(),
             controller: ControllerParams::default(),
             reachable_loss_m: 0.0,
+            sensor_noise_seed: None,
             record: false,
         }
     }
@@ -192,6 +199,12 @@ pub fn run_walk_with(
 ) -> Result<WalkReport, String> {
     if let Patient::Steps { rates } = &cfg.patient {
         rehab_hal::step_rates::StepRates::new(rates).map_err(|e| e.to_string())?;
+    }
+    if cfg.sensor_noise_seed.is_some() {
+        return Err(
+            "the reduced plant has no sensors to make noisy (sensor noise is the full body's)"
+                .into(),
+        );
     }
     let mut ctrl = build_controller(cfg)?;
     let cycle = *ctrl.cycle();

@@ -42,6 +42,20 @@ pub struct SensorNoise {
 }
 
 impl SensorNoise {
+    /// Noise of the order of the device's sensors (white, per tick):
+    /// encoders 1e-4 rad, joint rates 0.01 rad/s, gyroscope 0.005 rad/s,
+    /// accelerometer 0.05 m/s^2, foot force 5 N, CoP 2 mm. The standing
+    /// balance survives 50 N pushes with it (`tests/balance_standing.rs`);
+    /// `rehab walk --noise-seed` walks with it.
+    pub const DEVICE: SensorNoise = SensorNoise {
+        joint_position_rad: 1e-4,
+        joint_velocity_rad_s: 0.01,
+        gyro_rad_s: 0.005,
+        accelerometer_m_s2: 0.05,
+        foot_force_n: 5.0,
+        cop_m: 0.002,
+    };
+
     fn values(&self) -> [f64; 6] {
         [
             self.joint_position_rad,

@@ -13,7 +13,9 @@
 //! A fall is the plant's own criterion ([`FallReason::Body`]: pelvis tilt
 //! above 45 deg or pelvis below 0.5 m). The reduced plant's figures of a
 //! tick: the true CoM state (m, m/s), the measured CoP (m), the bounding
-//! box of the soles in contact (m).
+//! box of the soles in contact (m), each sole's normal force (N). With
+//! [`WalkConfig::sensor_noise_seed`] the controller's sensors carry the
+//! device's noise ([`SensorNoise::DEVICE`]); the figures stay the truth.
 
 use std::time::Instant;
 
@@ -29,7 +31,7 @@ use rehab_hal::step_rates::StepRates;
 use rehab_hal::walk_law::{InjectedRate, WalkLaw, WalkPlan};
 use rehab_hal::NominalGait;
 
-use super::{joint_pd, stance_config, FullBodyPlant, PlantState, ServedPlant};
+use super::{joint_pd, stance_config, FullBodyPlant, PlantState, SensorNoise, ServedPlant};
 use crate::lip::{
     patient_torque, step_record, FallReason, Patient, PlantSample, SwingDrag, TickData, WalkConfig,
     WalkReport,
@@ -149,8 +151,12 @@ pub fn run_full_body_walk_with_gains(
         return Err("the full-body plant takes no reachable-CoP loss".into());
     }
     let mut law = WalkLaw::new(model, gait, plan_of(cfg)?, gains).map_err(|e| e.to_string())?;
-    let plant =
-        FullBodyPlant::new(model, &stance_config(law.stance())).map_err(|e| e.to_string())?;
+    let mut plant_config = stance_config(law.stance());
+    if let Some(seed) = cfg.sensor_noise_seed {
+        plant_config.noise = SensorNoise::DEVICE;
+        plant_config.noise_seed = seed;
+    }
+    let plant = FullBodyPlant::new(model, &plant_config).map_err(|e| e.to_string())?;
     let dt = plant.config().dt_s;
     let mut served = ServedPlant::new(plant, Vec::new());
     let mut state = JointState::default();
