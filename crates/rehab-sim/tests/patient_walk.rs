@@ -113,6 +113,9 @@ fn each_step_is_compared_with_its_own_nominal_end_state() {
 /// +51 % of the nominal 0.95 s), back to rest and standing. One gain of
 /// seven: at 200, 250, 300, 325, 375 and 400 the same wish falls after 3,
 /// 8, 10, 7, 8 and 7 single supports (`docs/results.md`, section 6).
+/// It is a noiseless draw: with the device's sensor noise
+/// (`--noise-seed 1` to `3`) the same patient falls after 9, 3 and 8
+/// (docs/controller.md, "Under sensor noise").
 #[test]
 fn pushing_at_350_the_alternating_patient_walks_ten_steps_and_stands() {
     let p = Patient::pushing(
