@@ -43,6 +43,11 @@ pub const RAPIER_PATIENT_STEADY: &str = "torque:rates=0.7,gain=300";
 pub const RAPIER_PATIENT_RATES: &str = "1.0,0.6,1.0,0.7,1.0,0.6,0.9,0.7,1.0,1.0";
 /// Push gains of the full-body patient's sweep (N m s/rad).
 pub const RAPIER_PATIENT_GAINS: [f64; 7] = [200.0, 250.0, 300.0, 325.0, 350.0, 375.0, 400.0];
+/// Seeds of the device's sensor noise the full-body walks are repeated
+/// with (`rehab walk --noise-seed`).
+pub const NOISE_SEEDS: [u64; 3] = [1, 2, 3];
+/// A schedule of gradual changes of pace, nominal to 60 % and back.
+pub const GRADUAL_RATES: &str = "1.0,0.9,0.8,0.7,0.6,0.6,0.7,0.8,0.9,1.0";
 
 #[derive(Args, Clone, Debug)]
 pub struct ResultsArgs {
@@ -697,6 +702,96 @@ fn claims_table(md: &mut String, reduced: &Claims<'_>, body: Option<&Claims<'_>>
     md.push('\n');
 }
 
+/// `1-3`: the noise seeds, as a range.
+fn seeds_text() -> String {
+    match (NOISE_SEEDS.first(), NOISE_SEEDS.last()) {
+        (Some(a), Some(b)) => format!("{a}-{b}"),
+        _ => "none".into(),
+    }
+}
+
+/// `stands` or `falls after N`.
+fn short_outcome(r: &WalkReport) -> String {
+    if r.fall.is_none() && r.steps_completed == 10 {
+        "stands".into()
+    } else {
+        format!("falls after {}", r.steps_completed)
+    }
+}
+
+/// The full-body walks again, under the device's sensor noise, one per
+/// seed of [`NOISE_SEEDS`]: a table, and the claims' note on the
+/// patient-driven walk (how many seeds the pushing patient and its
+/// injected wishes stand).
+fn noise_table(md: &mut String, scheduled: &str) -> Result<String, String> {
+    eprintln!("== full body: under sensor noise");
+    let pushing = format!("torque:rates={RAPIER_PATIENT_RATES},gain=350");
+    let gradual = format!("steps:rates={GRADUAL_RATES}");
+    let walks = [
+        ("OP, nominal", StrategyArg::Op, "nominal"),
+        ("TR, 60 %", StrategyArg::Tr, SIXTY),
+        ("OP, 60 %", StrategyArg::Op, SIXTY),
+        (
+            "OP, the alternating patient pushing at 350",
+            StrategyArg::Op,
+            pushing.as_str(),
+        ),
+        (
+            "OP, its wishes injected per step",
+            StrategyArg::Op,
+            scheduled,
+        ),
+        (
+            "OP, gradual changes of pace injected per step",
+            StrategyArg::Op,
+            gradual.as_str(),
+        ),
+    ];
+    let _ = writeln!(
+        md,
+        "\nThe same walks with the device's sensor noise (`rehab walk --noise-seed S`: encoders \
+         1e-4 rad, joint rates 0.01 rad/s, gyroscope 0.005 rad/s, accelerometer 0.05 m/s^2, foot \
+         force 5 N, CoP 2 mm, white per tick), seeds {}. Noiseless, each row above is one draw of a \
+         chaotic plant; this is how the draws vary. The gradual schedule is `{gradual}`.\n",
+        seeds_text()
+    );
+    let heads: Vec<String> = NOISE_SEEDS.iter().map(|s| format!("seed {s}")).collect();
+    let _ = writeln!(md, "| walk | {} | stand |", heads.join(" | "));
+    let _ = writeln!(md, "|---|{}---|", "---|".repeat(NOISE_SEEDS.len()));
+    let mut note = Vec::new();
+    for (name, strategy, profile) in walks {
+        let mut cells = Vec::new();
+        let mut stood = 0;
+        for seed in NOISE_SEEDS {
+            let spec = WalkSpec {
+                noise_seed: Some(seed),
+                ..spec_on(PlantKind::Rapier, strategy, profile)
+            };
+            let r = walk(&spec, None, false)?;
+            stood += usize::from(r.fall.is_none() && r.steps_completed == 10);
+            cells.push(short_outcome(&r));
+        }
+        let _ = writeln!(
+            md,
+            "| {name} | {} | {stood} of {} |",
+            cells.join(" | "),
+            NOISE_SEEDS.len()
+        );
+        if profile == pushing || profile == scheduled {
+            note.push(format!(
+                "{} {stood} of {}",
+                if profile == pushing {
+                    "the patient pushing at 350 stands"
+                } else {
+                    "its wishes injected"
+                },
+                NOISE_SEEDS.len()
+            ));
+        }
+    }
+    Ok(note.join(", "))
+}
+
 /// Section 6: the experiments on the full-body rapier plant.
 fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<FullBody, String> {
     let logs = a.logs.join("rapier");
@@ -837,9 +932,10 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
             walked.push(format!("{g}"));
         }
     }
+    let noise = noise_table(md, &scheduled)?;
     let gains_note = format!(
         "; pushing at gains of {}: {} of {} walk the ten steps and stand{}; the same wishes injected \
-         per step, no push: OP {}, TR {}",
+         per step, no push: OP {}, TR {}; under the device's sensor noise (seeds {}): {}",
         RAPIER_PATIENT_GAINS
             .iter()
             .map(|g| format!("{g}"))
@@ -853,7 +949,9 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
             format!(" (at {})", walked.join(", "))
         },
         walk_outcome(&op_steps),
-        walk_outcome(&tr_steps)
+        walk_outcome(&tr_steps),
+        seeds_text(),
+        noise
     );
     let _ = writeln!(
         md,
@@ -872,9 +970,11 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
     if drawn {
         let _ = writeln!(
             md,
-            "![full-body stability map]({})\n\n![full-body Figs. 3 and 5]({})\n",
+            "![full-body stability map]({})\n\n![full-body Figs. 3 and 5]({})\n\n\
+             ![feet loads and the lateral CoP of the full-body patient walk]({})\n",
             rel(&d.join("stability.png"), &a.out),
-            rel(&figs.join("fig3_5_cop_com_y.png"), &a.out)
+            rel(&figs.join("fig3_5_cop_com_y.png"), &a.out),
+            rel(&figs.join("feet_loads.png"), &a.out)
         );
     }
     Ok(FullBody {
