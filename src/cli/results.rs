@@ -710,9 +710,14 @@ fn seeds_text() -> String {
     }
 }
 
+/// Every step walked (10) and no fall: on the rapier plant, standing again.
+fn stood(r: &WalkReport) -> bool {
+    !r.fell() && r.steps_completed == 10
+}
+
 /// `stands` or `falls after N`.
 fn short_outcome(r: &WalkReport) -> String {
-    if r.fall.is_none() && r.steps_completed == 10 {
+    if stood(r) {
         "stands".into()
     } else {
         format!("falls after {}", r.steps_completed)
@@ -727,24 +732,28 @@ fn noise_table(md: &mut String, scheduled: &str) -> Result<String, String> {
     eprintln!("== full body: under sensor noise");
     let pushing = format!("torque:rates={RAPIER_PATIENT_RATES},gain=350");
     let gradual = format!("steps:rates={GRADUAL_RATES}");
+    // (row, strategy, profile, how the claims' note names it, if it does)
     let walks = [
-        ("OP, nominal", StrategyArg::Op, "nominal"),
-        ("TR, 60 %", StrategyArg::Tr, SIXTY),
-        ("OP, 60 %", StrategyArg::Op, SIXTY),
+        ("OP, nominal", StrategyArg::Op, "nominal", None),
+        ("TR, 60 %", StrategyArg::Tr, SIXTY, None),
+        ("OP, 60 %", StrategyArg::Op, SIXTY, None),
         (
             "OP, the alternating patient pushing at 350",
             StrategyArg::Op,
             pushing.as_str(),
+            Some("the patient pushing at 350 stands"),
         ),
         (
             "OP, its wishes injected per step",
             StrategyArg::Op,
             scheduled,
+            Some("its wishes injected"),
         ),
         (
             "OP, gradual changes of pace injected per step",
             StrategyArg::Op,
             gradual.as_str(),
+            None,
         ),
     ];
     let _ = writeln!(
@@ -759,34 +768,26 @@ fn noise_table(md: &mut String, scheduled: &str) -> Result<String, String> {
     let _ = writeln!(md, "| walk | {} | stand |", heads.join(" | "));
     let _ = writeln!(md, "|---|{}---|", "---|".repeat(NOISE_SEEDS.len()));
     let mut note = Vec::new();
-    for (name, strategy, profile) in walks {
+    for (name, strategy, profile, noted) in walks {
         let mut cells = Vec::new();
-        let mut stood = 0;
+        let mut count = 0;
         for seed in NOISE_SEEDS {
             let spec = WalkSpec {
                 noise_seed: Some(seed),
                 ..spec_on(PlantKind::Rapier, strategy, profile)
             };
             let r = walk(&spec, None, false)?;
-            stood += usize::from(r.fall.is_none() && r.steps_completed == 10);
+            count += usize::from(stood(&r));
             cells.push(short_outcome(&r));
         }
         let _ = writeln!(
             md,
-            "| {name} | {} | {stood} of {} |",
+            "| {name} | {} | {count} of {} |",
             cells.join(" | "),
             NOISE_SEEDS.len()
         );
-        if profile == pushing || profile == scheduled {
-            note.push(format!(
-                "{} {stood} of {}",
-                if profile == pushing {
-                    "the patient pushing at 350 stands"
-                } else {
-                    "its wishes injected"
-                },
-                NOISE_SEEDS.len()
-            ));
+        if let Some(label) = noted {
+            note.push(format!("{label} {count} of {}", NOISE_SEEDS.len()));
         }
     }
     Ok(note.join(", "))
@@ -928,7 +929,7 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
                 .fold(0.0, f64::max)),
             durs.join(", ")
         );
-        if r.fall.is_none() && r.steps_completed == 10 {
+        if stood(&r) {
             walked.push(format!("{g}"));
         }
     }
