@@ -105,9 +105,7 @@ def row(name: str, summary: Dict) -> str:
     if "error" in summary:
         return f"| {name} | - | - | - | {summary['error']} |"
     durations = ", ".join(f"{d:.2f}" for d in summary["step_durations_s"])
-    done = "stands" if summary.get("plant") == "rapier" else "no fall"
-    verdict = done if stood(summary) else f"falls after {summary['steps_completed']}"
-    return f"| {name} | {summary['steps_completed']} | {verdict} | {longest_drag(summary)} | {durations} |"
+    return f"| {name} | {summary['steps_completed']} | {outcome(summary)} | {longest_drag(summary)} | {durations} |"
 
 
 def outcome(summary: Dict) -> str:

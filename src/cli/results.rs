@@ -756,12 +756,19 @@ fn noise_table(md: &mut String, scheduled: &str) -> Result<String, String> {
             None,
         ),
     ];
+    let n = rehab_sim::rapier::SensorNoise::DEVICE;
     let _ = writeln!(
         md,
         "\nThe same walks with the device's sensor noise (`rehab walk --noise-seed S`: encoders \
-         1e-4 rad, joint rates 0.01 rad/s, gyroscope 0.005 rad/s, accelerometer 0.05 m/s^2, foot \
-         force 5 N, CoP 2 mm, white per tick), seeds {}. Noiseless, each row above is one draw of a \
+         {:e} rad, joint rates {} rad/s, gyroscope {} rad/s, accelerometer {} m/s^2, foot \
+         force {} N, CoP {} mm, white per tick), seeds {}. Noiseless, each row above is one draw of a \
          chaotic plant; this is how the draws vary. The gradual schedule is `{gradual}`.\n",
+        n.joint_position_rad,
+        n.joint_velocity_rad_s,
+        n.gyro_rad_s,
+        n.accelerometer_m_s2,
+        n.foot_force_n,
+        1e3 * n.cop_m,
         seeds_text()
     );
     let heads: Vec<String> = NOISE_SEEDS.iter().map(|s| format!("seed {s}")).collect();
