@@ -63,6 +63,40 @@ fn profile_and_plant_errors_exit_2_with_a_message() {
         ),
         (&["walk", "--noise-seed", "1"][..], "needs --plant rapier"),
         (
+            &["walk", "--gain", "foot_damping.gain_rad_per_ms=20"][..],
+            "needs --plant rapier",
+        ),
+        (
+            &["walk", "--plant", "rapier", "--gain", "no_such_gain=1"][..],
+            "the names are: com_admittance_gain",
+        ),
+        (
+            &[
+                "walk",
+                "--plant",
+                "rapier",
+                "--gain",
+                "read_swing_inertia=2",
+            ][..],
+            "0 (off) or 1 (on)",
+        ),
+        (
+            &["walk", "--plant", "rapier", "--gain", "toe_off_rad"][..],
+            "expected NAME=VALUE",
+        ),
+        (
+            &[
+                "walk",
+                "--plant",
+                "rapier",
+                "--steps",
+                "1",
+                "--gain",
+                "handover_share=0.2",
+            ][..],
+            "walk gains must be finite",
+        ),
+        (
             &[
                 "stability",
                 "--plant",
@@ -290,6 +324,45 @@ fn a_walk_with_sensor_noise_is_seeded_and_replays_exactly() {
     let c = d.join("c.mcap");
     rapier_walk_logged(&c, &["--steps", "1", "--noise-seed", "4"]);
     assert_ne!(std::fs::read(&a).unwrap(), std::fs::read(&c).unwrap());
+}
+
+/// `--gain NAME=VALUE` changes the whole-body walk, and the summary, the
+/// log's metadata and the replay keep it.
+#[test]
+fn a_gain_set_by_name_changes_the_walk_and_the_log_keeps_it() {
+    let d = scratch("gain");
+    let (plain, tuned) = (d.join("plain.mcap"), d.join("tuned.mcap"));
+    let summary = |log: &Path, extra: &[&str]| {
+        let mut args = vec!["--steps", "1", "--json"];
+        args.extend_from_slice(extra);
+        let o = rapier_walk_logged(log, &args);
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let a = summary(&plain, &[]);
+    let b = summary(
+        &tuned,
+        &[
+            "--gain",
+            "com_admittance_gain=60",
+            "--gain",
+            "toe_off_rad=0.04",
+        ],
+    );
+    assert_eq!(a["gains"], serde_json::json!({}), "{a}");
+    assert_eq!(
+        b["gains"],
+        serde_json::json!({"com_admittance_gain": 60.0, "toe_off_rad": 0.04}),
+        "{b}"
+    );
+    assert_eq!(b["fell"], false, "{b}");
+    // Other gains, another walk of the same step.
+    assert_ne!(a["end_state_errors_m"], b["end_state_errors_m"], "{a} {b}");
+    let bytes = std::fs::read(&tuned).unwrap();
+    assert!(
+        String::from_utf8_lossy(&bytes).contains("com_admittance_gain=60.0,toe_off_rad=0.04"),
+        "the log's metadata lacks the gains"
+    );
+    replayed_exactly(&tuned);
 }
 
 /// `rehab gait` for another patient: a checked gait whose header carries

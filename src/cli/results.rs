@@ -106,6 +106,7 @@ fn spec_on(plant: PlantKind, strategy: StrategyArg, profile: &str) -> WalkSpec {
         planner_aware: false,
         reading: super::walk::ReadingArg::Eq5,
         noise_seed: None,
+        gains: Vec::new(),
     }
 }
 

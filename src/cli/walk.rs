@@ -15,6 +15,7 @@ use clap::{Args, ValueEnum};
 use rehab_core::controller::flags;
 use rehab_core::gait::GaitParams;
 use rehab_core::reference::Strategy;
+use rehab_core::walking::{GainError, WalkGains};
 use rehab_hal::log::{Event, EventKind, LogConfig, Logger, Producer, Record};
 use rehab_sim::lip::{run_walk_with, FallReason, TickData, WalkConfig, WalkReport};
 
@@ -62,11 +63,12 @@ pub fn full_body() -> Result<(rehab_core::kinematics::Model, rehab_hal::NominalG
     Ok((model, gait))
 }
 
-/// Runs the walk of `cfg` on `plant`, reading the patient as `reading`
-/// says, with an observer per tick.
+/// Runs the walk of `cfg` on `plant` with an observer per tick; on the
+/// full body with the whole-body walk's `gains` (unused on the reduced
+/// plant, which has none).
 pub fn run_on(
     plant: PlantKind,
-    reading: ReadingArg,
+    gains: WalkGains,
     cfg: &WalkConfig,
     on_tick: &mut dyn FnMut(&TickData<'_>),
 ) -> Result<WalkReport, String> {
@@ -74,12 +76,56 @@ pub fn run_on(
         PlantKind::Lip => run_walk_with(cfg, on_tick),
         PlantKind::Rapier => {
             let (model, gait) = full_body()?;
-            let gains = rehab_core::walking::WalkGains {
-                read_swing_inertia: reading == ReadingArg::Dynamic,
-                ..Default::default()
-            };
             rehab_sim::rapier::run_full_body_walk_with_gains(cfg, &model, &gait, gains, on_tick)
         }
+    }
+}
+
+/// One `--gain NAME=VALUE`: a whole-body walk gain set by name
+/// ([`WalkGains::set`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GainOverride {
+    /// The gain's name (its field path in [`WalkGains`]).
+    pub name: String,
+    /// Its value, in the field's units.
+    pub value: f64,
+}
+
+impl GainOverride {
+    /// `NAME=VALUE`, the name checked against [`WalkGains::names`].
+    ///
+    /// # Errors
+    /// The text is not `NAME=VALUE`, the value is not a number, or the
+    /// gain refuses it (an unknown name lists the known ones).
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let (name, value) = text
+            .split_once('=')
+            .ok_or_else(|| format!("--gain {text}: expected NAME=VALUE"))?;
+        let (name, value) = (name.trim(), value.trim());
+        let value: f64 = value
+            .parse()
+            .map_err(|_| format!("--gain {name}: '{value}' is not a number"))?;
+        let g = Self {
+            name: name.to_string(),
+            value,
+        };
+        g.apply(&mut WalkGains::default())?;
+        Ok(g)
+    }
+
+    /// Sets the gain in `gains`.
+    ///
+    /// # Errors
+    /// The gain's refusal, in words (an unknown name lists the known ones).
+    pub fn apply(&self, gains: &mut WalkGains) -> Result<(), String> {
+        gains.set(&self.name, self.value).map_err(|e| match e {
+            GainError::UnknownName => format!(
+                "--gain {}: {e}; the names are: {}",
+                self.name,
+                WalkGains::names().collect::<Vec<_>>().join(", ")
+            ),
+            _ => format!("--gain {}={}: {e}", self.name, self.value),
+        })
     }
 }
 
@@ -175,6 +221,12 @@ pub struct WalkArgs {
     /// Write an MCAP log of every tick.
     #[arg(long)]
     pub log: Option<PathBuf>,
+    /// Full body only: set a gain of the whole-body walk, `NAME=VALUE`
+    /// (repeatable; names and units in docs/controller.md, "Gains of the
+    /// whole-body walk"; a wrong name lists them). Applied after
+    /// `--reading`. The log and the JSON summary keep them.
+    #[arg(long = "gain", value_name = "NAME=VALUE", value_parser = GainOverride::parse)]
+    pub gains: Vec<GainOverride>,
 }
 
 /// What defines a walk (what the log's `parameters` metadata holds).
@@ -196,6 +248,8 @@ pub struct WalkSpec {
     pub reading: ReadingArg,
     /// Seed of the full body's sensor noise (`None`: exact sensors).
     pub noise_seed: Option<u64>,
+    /// Whole-body walk gains set by name, in order (full body only).
+    pub gains: Vec<GainOverride>,
 }
 
 /// Most steps of a walk.
@@ -213,7 +267,24 @@ impl WalkSpec {
             planner_aware: a.planner_aware,
             reading: a.reading,
             noise_seed: a.noise_seed,
+            gains: a.gains.clone(),
         }
+    }
+
+    /// The whole-body walk's gains of this walk: the defaults, the
+    /// `--reading`'s, then the overrides in order.
+    ///
+    /// # Errors
+    /// An override the gains refuse.
+    pub fn walk_gains(&self) -> Result<WalkGains, String> {
+        let mut gains = WalkGains {
+            read_swing_inertia: self.reading == ReadingArg::Dynamic,
+            ..WalkGains::default()
+        };
+        for g in &self.gains {
+            g.apply(&mut gains)?;
+        }
+        Ok(gains)
     }
 
     /// The walk's configuration, or why not. On the full-body plant the
@@ -231,6 +302,11 @@ impl WalkSpec {
             return Err(
                 "--noise-seed makes the full body's sensors noisy: it needs --plant rapier"
                     .to_string(),
+            );
+        }
+        if self.plant == PlantKind::Lip && !self.gains.is_empty() {
+            return Err(
+                "--gain sets the whole-body walk's gains: it needs --plant rapier".to_string(),
             );
         }
         if self.plant == PlantKind::Lip && self.reading != ReadingArg::Eq5 {
@@ -295,6 +371,14 @@ impl WalkSpec {
         if let Some(seed) = self.noise_seed {
             m.insert("noise_seed".into(), seed.to_string());
         }
+        if !self.gains.is_empty() {
+            let list: Vec<String> = self
+                .gains
+                .iter()
+                .map(|g| format!("{}={:?}", g.name, g.value))
+                .collect();
+            m.insert("gains".into(), list.join(","));
+        }
         m.insert("rehab_version".into(), env!("CARGO_PKG_VERSION").into());
         m.insert("dt_s".into(), "0.001".into());
         m
@@ -337,6 +421,14 @@ impl WalkSpec {
                     s.parse()
                         .map_err(|_| format!("log metadata: bad noise_seed '{s}'"))?,
                 ),
+            },
+            // Logs without it walked the default gains.
+            gains: match m.get("gains") {
+                None => Vec::new(),
+                Some(list) => list
+                    .split(',')
+                    .map(|g| GainOverride::parse(g).map_err(|e| format!("log metadata: {e}")))
+                    .collect::<Result<_, _>>()?,
             },
         })
     }
@@ -526,8 +618,9 @@ pub fn walk(
         Some(p) => Some(WalkLog::create(p, spec)?),
         None => None,
     };
+    let gains = spec.walk_gains()?;
     let nominal = cfg.gait.single_support_s;
-    let report = run_on(spec.plant, spec.reading, &cfg, &mut |d| {
+    let report = run_on(spec.plant, gains, &cfg, &mut |d| {
         if let Some(s) = sink.as_mut() {
             s.tick(d);
         }
@@ -566,6 +659,11 @@ pub fn summary_json(spec: &WalkSpec, r: &WalkReport) -> serde_json::Value {
         "planner_aware": spec.planner_aware,
         "reading": spec.reading.name(),
         "noise_seed": spec.noise_seed,
+        "gains": spec
+            .gains
+            .iter()
+            .map(|g| (g.name.clone(), serde_json::json!(g.value)))
+            .collect::<serde_json::Map<_, _>>(),
         "steps_requested": spec.steps,
         "steps_completed": r.steps_completed,
         "fell": r.fell(),

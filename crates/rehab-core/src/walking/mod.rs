@@ -120,10 +120,12 @@ mod landing;
 mod posture;
 #[cfg(test)]
 mod tests;
+mod tuning;
 
 pub use damping::{FootDamping, FootDampingGains};
 pub use landing::{LandingCorrection, LandingCorrectionGains};
 pub use posture::{PostureError, PostureSchedule, MAX_POSTURE_SAMPLES};
+pub use tuning::GainError;
 
 use inertia::SwingMomentum;
 

@@ -353,6 +353,34 @@ fn an_estimator_threshold_that_is_not_a_force_is_refused() {
     }
 }
 
+#[test]
+fn a_gain_set_by_name_out_of_range_is_refused_by_the_walk_and_in_range_walks_start() {
+    let cycle = periodic_cycle(&GaitParams::default()).unwrap();
+    let samples = swing();
+    let dt = cycle.params.single_support_s / 95.0;
+    let q = [0.0; JOINT_COUNT];
+    let new = |gains: WalkGains| {
+        let controller =
+            Controller::new(&cycle, 2, &samples, dt, ControllerParams::default()).unwrap();
+        WholeBodyWalk::new(gains, controller, q).err()
+    };
+    for (name, bad) in [
+        ("foot_damping.gain_rad_per_ms", -1.0),
+        ("com_admittance_gain", f64::INFINITY),
+        ("handover_share", 0.3),
+    ] {
+        let mut gains = WalkGains::default();
+        gains.set(name, bad).unwrap();
+        assert_eq!(new(gains), Some(WalkError::InvalidGains), "{name} = {bad}");
+    }
+    let mut gains = WalkGains::default();
+    gains.set("foot_damping.gain_rad_per_ms", 20.0).unwrap();
+    gains
+        .set("com_admittance_limit_m_s2", f64::INFINITY)
+        .unwrap();
+    assert_eq!(new(gains), None);
+}
+
 /// The height difference the foot-force control sets on the first tick of
 /// the double support after a touchdown, with the landed sole unloaded.
 fn first_landing_tick_height_difference(gains: WalkGains) -> f64 {
