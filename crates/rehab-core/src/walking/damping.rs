@@ -23,8 +23,12 @@ use crate::kinematics::{Kinematics, Side, LEG_JOINTS};
 /// Gains of [`FootDamping`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FootDampingGains {
-    /// `k` (rad/s per m of CoP error); 0: off.
+    /// `k` (rad/s per m of CoP error) of the support sole in single
+    /// support; 0: off.
     pub gain_rad_per_ms: f64,
+    /// `k` of both soles in double support, each towards its share of
+    /// `u_d` (the sole on its toe about the roll axis only); 0: off.
+    pub double_support_gain_rad_per_ms: f64,
     /// `T_leak` (s): how fast the offset returns to zero.
     pub leak_s: f64,
     /// `dq_max` (rad).
@@ -39,6 +43,7 @@ impl Default for FootDampingGains {
     fn default() -> Self {
         Self {
             gain_rad_per_ms: 0.0,
+            double_support_gain_rad_per_ms: 0.0,
             leak_s: 0.3,
             limit_rad: 0.05,
             margin_m: 0.005,

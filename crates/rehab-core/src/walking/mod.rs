@@ -490,6 +490,8 @@ pub struct WholeBodyWalk {
     swing_offset_rad: [f64; LEG_JOINTS],
     /// The support ankle's damping offsets.
     foot_damping: FootDamping,
+    /// Both soles' foot damping in double support (left, right).
+    double_damping: [FootDamping; 2],
     /// The sole searching for the ground after its touchdown, and how far
     /// its target has sunk (m).
     landing: Option<(Side, f64)>,
@@ -569,6 +571,25 @@ fn left_share(left: &nalgebra::Point3<f64>, right: &nalgebra::Point3<f64>, cop: 
     } else {
         0.5
     }
+}
+
+/// Where each sole's own CoP must be for the soles' combined CoP to be
+/// `cop` (m, world `x`, `y`): the weight split by [`left_share`] between
+/// the sole centres `left` and `right`, and both soles' CoPs moved by the
+/// same offset from their centres (left, right; the split's share is the
+/// first value).
+fn cop_split(
+    left: &nalgebra::Point3<f64>,
+    right: &nalgebra::Point3<f64>,
+    cop: [f64; 2],
+) -> (f64, [[f64; 2]; 2]) {
+    let share = left_share(left, right, cop);
+    let dx = cop[0] - (share * left.x + (1.0 - share) * right.x);
+    let dy = cop[1] - (share * left.y + (1.0 - share) * right.y);
+    (
+        share,
+        [[left.x + dx, left.y + dy], [right.x + dx, right.y + dy]],
+    )
 }
 
 /// How far the phase of `tel` has run, 0 to 1 (its elapsed time over its
@@ -688,6 +709,7 @@ impl WholeBodyWalk {
             gains.foot_height_limit_m,
             gains.final_com_drop_m,
             gains.foot_damping.gain_rad_per_ms,
+            gains.foot_damping.double_support_gain_rad_per_ms,
             gains.foot_damping.leak_s,
             gains.foot_damping.limit_rad,
             gains.foot_damping.margin_m,
@@ -735,6 +757,7 @@ impl WholeBodyWalk {
             toe_off: None,
             swing_offset_rad: [0.0; LEG_JOINTS],
             foot_damping: FootDamping::default(),
+            double_damping: [FootDamping::default(); 2],
             landing: None,
             landing_correction: LandingCorrection::default(),
             carrier: None,
@@ -1482,6 +1505,7 @@ impl WholeBodyWalk {
         dt_s: f64,
         out: &mut WalkOutput,
     ) -> Result<(), WalkError> {
+        self.damp_double_support(model, m, e, l, swing, desired_cop, dt_s, out)?;
         let g = self.gains.foot_damping;
         if !(g.gain_rad_per_ms > 0.0) {
             return Ok(());
@@ -1496,37 +1520,118 @@ impl WholeBodyWalk {
                 let kin = model
                     .forward(&e.pelvis, &m.q_rad)
                     .map_err(|k| WalkError::Estimator(EstimatorError::Kinematics(k)))?;
-                let anchor = l
-                    .sot_anchor
-                    .get(s.index())
-                    .copied()
-                    .unwrap_or_else(Isometry3::identity);
-                let local = anchor.inverse_transform_point(&nalgebra::Point3::new(
-                    desired_cop[0],
-                    desired_cop[1],
-                    anchor.translation.z,
-                ));
-                // The right sole's rectangle is the left one's mirror.
-                let foot = match s {
-                    Side::Left => self.controller.cycle().params.foot,
-                    Side::Right => self.controller.cycle().params.foot.mirrored(),
-                };
-                let sole = foot.shrunk(g.margin_m).unwrap_or(foot);
-                let [x, y] = sole.clamp([local.x, local.y]);
-                let inside = nalgebra::Point3::new(x, y, 0.0);
-                let d = anchor.transform_point(&inside);
+                let d = self.inside_sole(l, s, desired_cop, g.margin_m);
                 let measured = m
                     .foot_cop_m
                     .get(s.index())
                     .copied()
                     .unwrap_or([f64::NAN; 2]);
-                self.foot_damping
-                    .update(&g, &kin, s, [d.x, d.y], measured, dt_s);
+                self.foot_damping.update(&g, &kin, s, d, measured, dt_s);
             }
             None => self.foot_damping.relax(&g, dt_s),
         }
         self.foot_damping.apply(&mut out.joint_position_target_rad);
         Ok(())
+    }
+
+    /// `point` (m, world `x`, `y`) clamped into the sole of `side` at its
+    /// stack anchor, `margin_m` inside its edges.
+    fn inside_sole(&self, l: &Latched, side: Side, point: [f64; 2], margin_m: f64) -> [f64; 2] {
+        let anchor = l
+            .sot_anchor
+            .get(side.index())
+            .copied()
+            .unwrap_or_else(Isometry3::identity);
+        let local = anchor.inverse_transform_point(&nalgebra::Point3::new(
+            point[0],
+            point[1],
+            anchor.translation.z,
+        ));
+        // The right sole's rectangle is the left one's mirror.
+        let foot = match side {
+            Side::Left => self.controller.cycle().params.foot,
+            Side::Right => self.controller.cycle().params.foot.mirrored(),
+        };
+        let sole = foot.shrunk(margin_m).unwrap_or(foot);
+        let [x, y] = sole.clamp([local.x, local.y]);
+        let d = anchor.transform_point(&nalgebra::Point3::new(x, y, 0.0));
+        [d.x, d.y]
+    }
+
+    /// Foot damping of both soles in double support
+    /// ([`FootDampingGains::double_support_gain_rad_per_ms`]; see
+    /// [`FootDamping`]): `u_d` split between the soles ([`cop_split`], the
+    /// sole centres at their stack anchors), and each loaded sole's ankle
+    /// targets turned so that its own measured CoP moves to its share. The
+    /// sole rising on its toe turns about the roll axis only (its CoP
+    /// stays on the toe edge, where the toe-off put it). Outside a double
+    /// support with both soles loaded the offsets leak away.
+    #[allow(clippy::too_many_arguments)]
+    fn damp_double_support(
+        &mut self,
+        model: &Model,
+        m: &BalanceMeasurement,
+        e: &FloatingBaseEstimate,
+        l: &Latched,
+        swing: Option<Side>,
+        desired_cop: [f64; 2],
+        dt_s: f64,
+        out: &mut WalkOutput,
+    ) -> Result<(), WalkError> {
+        let g = self.gains.foot_damping;
+        let gd = FootDampingGains {
+            gain_rad_per_ms: g.double_support_gain_rad_per_ms,
+            ..g
+        };
+        if !(gd.gain_rad_per_ms > 0.0) {
+            return Ok(());
+        }
+        let both = swing.is_none() && m.foot_force_n.iter().all(|f| *f > g.min_force_n);
+        if both {
+            let kin = model
+                .forward(&e.pelvis, &m.q_rad)
+                .map_err(|k| WalkError::Estimator(EstimatorError::Kinematics(k)))?;
+            let c = self.controller.cycle().params.foot.centre();
+            let centre = |side: Side| {
+                let y = if side == Side::Left { c[1] } else { -c[1] };
+                l.sot_anchor
+                    .get(side.index())
+                    .copied()
+                    .unwrap_or_else(Isometry3::identity)
+                    .transform_point(&nalgebra::Point3::new(c[0], y, 0.0))
+            };
+            let (_, shares) = cop_split(&centre(Side::Left), &centre(Side::Right), desired_cop);
+            for (side, share) in [Side::Left, Side::Right].into_iter().zip(shares) {
+                let target = self.inside_sole(l, side, share, g.margin_m);
+                let measured = m
+                    .foot_cop_m
+                    .get(side.index())
+                    .copied()
+                    .unwrap_or([f64::NAN; 2]);
+                let target = if self.toe_off == Some(side) {
+                    [measured[0], target[1]]
+                } else {
+                    target
+                };
+                if let Some(d) = self.double_damping.get_mut(side.index()) {
+                    d.update(&gd, &kin, side, target, measured, dt_s);
+                }
+            }
+        } else {
+            for d in self.double_damping.iter_mut() {
+                d.relax(&gd, dt_s);
+            }
+        }
+        for d in &self.double_damping {
+            d.apply(&mut out.joint_position_target_rad);
+        }
+        Ok(())
+    }
+
+    /// The double support's foot damping offsets (rad, flexion then
+    /// inversion), left then right sole.
+    pub fn double_support_damping_rad(&self) -> [[f64; 2]; 2] {
+        self.double_damping.map(|d| d.offset_rad())
     }
 
     /// The toe-off of this tick: the rear foot, its pitch (rad) and pitch
@@ -1679,20 +1784,20 @@ impl WholeBodyWalk {
                 }
             }
             None => {
-                let (pl, pr) = (sole_centre(Side::Left), sole_centre(Side::Right));
-                let left = left_share(&pl, &pr, desired_cop);
-                // Both feet's CoPs moved by the same offset so that the
-                // combined CoP is `u_d` (the ankles' torques depend on it).
-                let dx = desired_cop[0] - (left * pl.x + (1.0 - left) * pr.x);
-                let dy = desired_cop[1] - (left * pl.y + (1.0 - left) * pr.y);
+                // The ankles' torques depend on where each sole's CoP is.
+                let (left, [cl, cr]) = cop_split(
+                    &sole_centre(Side::Left),
+                    &sole_centre(Side::Right),
+                    desired_cop,
+                );
                 loads = [
                     FootLoad {
                         force_n: left * weight,
-                        point_m: [pl.x + dx, pl.y + dy, l.ground_z_m],
+                        point_m: [cl[0], cl[1], l.ground_z_m],
                     },
                     FootLoad {
                         force_n: (1.0 - left) * weight,
-                        point_m: [pr.x + dx, pr.y + dy, l.ground_z_m],
+                        point_m: [cr[0], cr[1], l.ground_z_m],
                     },
                 ];
             }

@@ -381,6 +381,85 @@ fn a_gain_set_by_name_out_of_range_is_refused_by_the_walk_and_in_range_walks_sta
     assert_eq!(new(gains), None);
 }
 
+#[test]
+fn the_cop_split_puts_the_combined_cop_on_u_d_moving_both_soles_alike() {
+    let (l, r) = (
+        nalgebra::Point3::new(0.3, 0.09, 0.0),
+        nalgebra::Point3::new(0.14, -0.08, 0.0),
+    );
+    for cop in [[0.22, 0.0], [0.25, 0.03], [0.2, -0.05], [0.3, 0.09]] {
+        let (share, [cl, cr]) = cop_split(&l, &r, cop);
+        assert!((0.0..=1.0).contains(&share));
+        for k in 0..2 {
+            let combined = share * cl[k] + (1.0 - share) * cr[k];
+            assert!((combined - cop[k]).abs() < 1e-12, "{cop:?}");
+        }
+        let (dl, dr) = ([cl[0] - l.x, cl[1] - l.y], [cr[0] - r.x, cr[1] - r.y]);
+        assert!((dl[0] - dr[0]).abs() < 1e-12 && (dl[1] - dr[1]).abs() < 1e-12);
+    }
+    // On a sole centre: all the weight there, no offset.
+    let (share, [cl, _]) = cop_split(&l, &r, [l.x, l.y]);
+    assert!((share - 1.0).abs() < 1e-12 && (cl[0] - l.x).abs() < 1e-12);
+}
+
+/// The double support's foot damping, through a double support with both
+/// soles' measured CoPs off their shares: both ankles turn, the sole on
+/// its toe about the world roll axis only; off (gain 0), nothing turns.
+#[test]
+fn in_double_support_both_soles_are_damped_the_toe_sole_in_roll_only() {
+    let run = |gain: f64| {
+        let gains = WalkGains {
+            foot_damping: FootDampingGains {
+                double_support_gain_rad_per_ms: gain,
+                // No leak and no bound: what a tick adds stays.
+                leak_s: 1e6,
+                limit_rad: 10.0,
+                ..WalkGains::default().foot_damping
+            },
+            // The rear sole on its toe from the double support's start.
+            toe_off_s: 10.0,
+            ..WalkGains::default()
+        };
+        // The fixture's loaded soles release the swing leg before the end
+        // of its path; the double support follows.
+        let (m, mut w, meas, landed, _) = walk_to_touchdown(gains);
+        while w.step(&m, &meas, 1.0, 1e-3).telemetry.phase != Some(PhaseKind::Double) {}
+        let start = w.double_support_damping_rad();
+        // The soles' CoPs 2 cm apart outwards, their combined CoP (equal
+        // loads) unchanged: the admittance sees the same CoP.
+        let mut off = meas;
+        off.foot_cop_m[0][1] += 0.02;
+        off.foot_cop_m[1][1] -= 0.02;
+        let mut pelvis = Isometry3::identity();
+        for _ in 0..50 {
+            let out = w.step(&m, &off, 1.0, 1e-3);
+            assert_eq!(out.fault, None);
+            assert_eq!(out.telemetry.phase, Some(PhaseKind::Double));
+            pelvis = out.estimate.unwrap().pelvis;
+        }
+        let end = w.double_support_damping_rad();
+        let added: [[f64; 2]; 2] =
+            core::array::from_fn(|s| core::array::from_fn(|j| end[s][j] - start[s][j]));
+        (m, meas, landed, added, pelvis)
+    };
+    let (_, _, _, zero, _) = run(0.0);
+    assert_eq!(zero, [[0.0; 2]; 2]);
+    let (m, meas, landed, added, pelvis) = run(5.0);
+    // The ankle axes as the walk turned them (its estimate of the pelvis).
+    let kin = m.forward(&pelvis, &meas.q_rad).unwrap();
+    let turn = |side: Side| {
+        let o = side.first_joint() + 4;
+        let [a, b] = [kin.joint_axis(o).unwrap(), kin.joint_axis(o + 1).unwrap()];
+        let d = added[side.index()];
+        a * d[0] + b * d[1]
+    };
+    // The landed sole carries the next step; the other rises on its toe.
+    let (front, toe) = (turn(landed), turn(other(landed)));
+    assert!(front.x.abs() > 1e-4 && front.y.abs() > 1e-4, "{front:?}");
+    assert!(toe.x.abs() > 1e-4, "{toe:?}");
+    assert!(toe.y.abs() < 1e-3 * toe.x.abs(), "{toe:?}");
+}
+
 /// The height difference the foot-force control sets on the first tick of
 /// the double support after a touchdown, with the landed sole unloaded.
 fn first_landing_tick_height_difference(gains: WalkGains) -> f64 {

@@ -23,7 +23,7 @@ type Number = (&'static str, fn(&mut WalkGains) -> &mut f64);
 type Switch = (&'static str, fn(&mut WalkGains) -> &mut bool);
 
 /// Every numeric gain of [`WalkGains`], by name.
-const NUMBERS: [Number; 47] = [
+const NUMBERS: [Number; 48] = [
     ("com_admittance_gain", |g| &mut g.com_admittance_gain),
     ("com_admittance_damping", |g| &mut g.com_admittance_damping),
     ("com_admittance_limit_m_s2", |g| {
@@ -47,6 +47,9 @@ const NUMBERS: [Number; 47] = [
     ("swing_start_blend", |g| &mut g.swing_start_blend),
     ("foot_damping.gain_rad_per_ms", |g| {
         &mut g.foot_damping.gain_rad_per_ms
+    }),
+    ("foot_damping.double_support_gain_rad_per_ms", |g| {
+        &mut g.foot_damping.double_support_gain_rad_per_ms
     }),
     ("foot_damping.leak_s", |g| &mut g.foot_damping.leak_s),
     ("foot_damping.limit_rad", |g| &mut g.foot_damping.limit_rad),
