@@ -9,8 +9,9 @@
 # rest and standing) and its
 # patient-driven walks (a patient who wants 70 % throughout walks the ten
 # steps, and one who alternates slow and nominal steps walks ten steps at a
-# push gain of 350, docs/controller.md), and TR against OP on a schedule of
-# one rate per step, with their figures.
+# push gain of 350, docs/controller.md; a weak one under sensor noise walks
+# with the double support's foot damping), and TR against OP on a schedule
+# of one rate per step, with their figures.
 # Installs what it needs: a release build, and a .venv with the Python side.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -84,7 +85,16 @@ $bin walk --plant rapier --strategy op --steps 10 \
 $bin walk --plant rapier --strategy op --steps 10 --reading dynamic \
   --profile torque:rates=1.0,0.9,0.8,0.7,0.6,0.6,0.7,0.8,0.9,1.0,gain=350 \
   --log out/rapier/op_patient_dynamic.mcap --json > out/rapier/op_patient_dynamic.json
-echo "summaries: out/rapier/op_nominal.json, out/rapier/op_patient.json, out/rapier/op_patient_steady.json, out/rapier/op_patient_dynamic.json"
+# A weak patient (a push of gain 300 bounded at 25 N m) who alternates
+# slow and nominal steps, with the device's sensor noise (seed 2), read
+# clean, and the double support's foot damping on (docs/controller.md,
+# "The double support's soles"): ten steps and standing. Without the
+# damping the same walk falls after five.
+$bin walk --plant rapier --strategy op --steps 10 --reading dynamic --noise-seed 2 \
+  --gain foot_damping.double_support_gain_rad_per_ms=5 \
+  --profile torque:rates=1.0,0.6,1.0,0.7,1.0,0.6,0.9,0.7,1.0,1.0,gain=300,limit=25 \
+  --log out/rapier/op_patient_weak_noisy.mcap --json > out/rapier/op_patient_weak_noisy.json
+echo "summaries: out/rapier/op_nominal.json, out/rapier/op_patient.json, out/rapier/op_patient_steady.json, out/rapier/op_patient_dynamic.json, out/rapier/op_patient_weak_noisy.json"
 # The alternating patient's wishes as a pre-recorded schedule, one rate per
 # step and no push (--profile steps:...): online planning walks the ten
 # steps, each lasting 0.95 s over its rate, and stands; time rescaling

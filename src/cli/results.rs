@@ -22,7 +22,7 @@ use rehab_sim::lip::WalkReport;
 use super::python;
 use super::replay::replay;
 use super::stability::{self, CellResult, Outcome, Protocol};
-use super::walk::{walk, PlantKind, StrategyArg, WalkSpec};
+use super::walk::{walk, GainOverride, PlantKind, StrategyArg, WalkSpec};
 
 /// The profile of the 60 % walks: the whole single support at 0.6.
 pub const SIXTY: &str = "square:level=0.6,start=0,length=10";
@@ -725,6 +725,10 @@ fn short_outcome(r: &WalkReport) -> String {
     }
 }
 
+/// The double support's foot damping of the weak patient's noisy rows
+/// (rad/(s m), `FootDampingGains::double_support_gain_rad_per_ms`).
+const DOUBLE_SUPPORT_DAMPING: f64 = 5.0;
+
 /// The full-body walks again, under the device's sensor noise, one per
 /// seed of [`NOISE_SEEDS`]: a table, and the claims' note on the
 /// patient-driven walk (how many seeds the pushing patient and its
@@ -733,28 +737,58 @@ fn noise_table(md: &mut String, scheduled: &str) -> Result<String, String> {
     eprintln!("== full body: under sensor noise");
     let pushing = format!("torque:rates={RAPIER_PATIENT_RATES},gain=350");
     let gradual = format!("steps:rates={GRADUAL_RATES}");
-    // (row, strategy, profile, how the claims' note names it, if it does)
+    let weak = format!("torque:rates={RAPIER_PATIENT_RATES},gain=300,limit=25");
+    let damped = vec![GainOverride {
+        name: "foot_damping.double_support_gain_rad_per_ms".into(),
+        value: DOUBLE_SUPPORT_DAMPING,
+    }];
+    let dynamic = super::walk::ReadingArg::Dynamic;
+    let eq5 = super::walk::ReadingArg::Eq5;
+    // (row, strategy, profile, reading, gains, how the claims' note names
+    // it, if it does)
     let walks = [
-        ("OP, nominal", StrategyArg::Op, "nominal", None),
-        ("TR, 60 %", StrategyArg::Tr, SIXTY, None),
-        ("OP, 60 %", StrategyArg::Op, SIXTY, None),
+        ("OP, nominal", StrategyArg::Op, "nominal", eq5, vec![], None),
+        ("TR, 60 %", StrategyArg::Tr, SIXTY, eq5, vec![], None),
+        ("OP, 60 %", StrategyArg::Op, SIXTY, eq5, vec![], None),
         (
             "OP, the alternating patient pushing at 350",
             StrategyArg::Op,
             pushing.as_str(),
+            eq5,
+            vec![],
             Some("the patient pushing at 350 stands"),
         ),
         (
             "OP, its wishes injected per step",
             StrategyArg::Op,
             scheduled,
+            eq5,
+            vec![],
             Some("its wishes injected"),
         ),
         (
             "OP, gradual changes of pace injected per step",
             StrategyArg::Op,
             gradual.as_str(),
+            eq5,
+            vec![],
             None,
+        ),
+        (
+            "OP, the same wishes by a weak patient (gain 300, 25 N m), read clean",
+            StrategyArg::Op,
+            weak.as_str(),
+            dynamic,
+            vec![],
+            Some("a weak patient (300, 25 N m) read clean"),
+        ),
+        (
+            "the same, with the double support's foot damping",
+            StrategyArg::Op,
+            weak.as_str(),
+            dynamic,
+            damped,
+            Some("the same with the double support's foot damping"),
         ),
     ];
     let n = rehab_sim::rapier::SensorNoise::DEVICE;
@@ -763,25 +797,32 @@ fn noise_table(md: &mut String, scheduled: &str) -> Result<String, String> {
         "\nThe same walks with the device's sensor noise (`rehab walk --noise-seed S`: encoders \
          {:e} rad, joint rates {} rad/s, gyroscope {} rad/s, accelerometer {} m/s^2, foot \
          force {} N, CoP {} mm, white per tick), seeds {}. Noiseless, each row above is one draw of a \
-         chaotic plant; this is how the draws vary. The gradual schedule is `{gradual}`.\n",
+         chaotic plant; this is how the draws vary. The gradual schedule is `{gradual}`. The last \
+         two rows are the alternating wishes of a weak patient, `{weak}` read by `--reading \
+         dynamic`, without and with `--gain foot_damping.double_support_gain_rad_per_ms={}` \
+         (`docs/controller.md`, \"The double support's soles\"; off by default, and off in every \
+         other row).\n",
         n.joint_position_rad,
         n.joint_velocity_rad_s,
         n.gyro_rad_s,
         n.accelerometer_m_s2,
         n.foot_force_n,
         1e3 * n.cop_m,
-        seeds_text()
+        seeds_text(),
+        DOUBLE_SUPPORT_DAMPING
     );
     let heads: Vec<String> = NOISE_SEEDS.iter().map(|s| format!("seed {s}")).collect();
     let _ = writeln!(md, "| walk | {} | stand |", heads.join(" | "));
     let _ = writeln!(md, "|---|{}---|", "---|".repeat(NOISE_SEEDS.len()));
     let mut note = Vec::new();
-    for (name, strategy, profile, noted) in walks {
+    for (name, strategy, profile, reading, gains, noted) in walks {
         let mut cells = Vec::new();
         let mut count = 0;
         for seed in NOISE_SEEDS {
             let spec = WalkSpec {
                 noise_seed: Some(seed),
+                reading,
+                gains: gains.clone(),
                 ..spec_on(PlantKind::Rapier, strategy, profile)
             };
             let r = walk(&spec, None, false)?;

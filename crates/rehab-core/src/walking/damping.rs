@@ -17,6 +17,26 @@
 //! measured CoP and `M` the `x`, `y` components of the two ankle axes in
 //! the world. Only the output targets move: the reference model keeps its
 //! flat sole.
+//!
+//! In double support (`double_support_gain_rad_per_ms`, our addition; off
+//! by default) the same law runs on each loaded sole, one [`FootDamping`]
+//! per sole, with `u_d` split between them: the weight shared by where
+//! `u_d` lies between the sole centres, both soles' CoPs moved by the same
+//! offset so that the combined CoP is `u_d`, each clamped into its sole.
+//! The sole rising on its toe (the toe-off) is turned about the roll axis
+//! only (`u_x := u_x` measured): its CoP stays on the toe edge. On the
+//! rapier plant it removes the lateral DCM error each double support left
+//! (1.4-2.0 cm at every lift-off) and a weak patient walks its changes of
+//! pace under sensor noise; it costs the nominal walk landing precision
+//! (feet up to 1.3 cm from their footsteps) and a brush of each swing sole
+//! on the ground early in its swing (docs/controller.md, "The double
+//! support's soles").
+//!
+//! | gain | default | effect |
+//! |---|---|---|
+//! | `gain_rad_per_ms` | 0 here, 30 in `WalkGains` | the single support's `k`. |
+//! | `double_support_gain_rad_per_ms` | 0 | the double support's `k`. 5 (measured best of 2, 3, 5, 7, 10): weak patients under noise 45 of 48 walks stand, against 27 of 48 off; 10, fewer (38 of 48). On both axes of the toe sole too (measured at 15 and 20), the toe-off is undone, every swing sole drags and nearly every patient falls. |
+//! | `leak_s`, `limit_rad`, `margin_m`, `min_force_n` | 0.3 s, 0.05 rad, 5 mm, 100 N | shared by both. |
 
 use crate::kinematics::{Kinematics, Side, LEG_JOINTS};
 
