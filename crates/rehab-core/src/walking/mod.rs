@@ -140,7 +140,7 @@ use crate::balance::{
 use crate::controller::{Commands, Controller, Sensors, Telemetry};
 use crate::gait::PhaseKind;
 use crate::kinematics::{
-    mirror_configuration, mirror_leg, FootLoad, Model, Side, JOINT_COUNT, LEG_JOINTS,
+    mirror_configuration, mirror_leg, FootLoad, Kinematics, Model, Side, JOINT_COUNT, LEG_JOINTS,
 };
 use crate::wbc::{
     BalanceReference, DoubleSupportStack, FootReference, SingleSupportStack, Stack, StackOfTasks,
@@ -570,6 +570,37 @@ fn left_share(left: &nalgebra::Point3<f64>, right: &nalgebra::Point3<f64>, cop: 
         (u.dot(&d) / n).clamp(0.0, 1.0)
     } else {
         0.5
+    }
+}
+
+/// What the foot damping of one tick reads: the model, the measurement
+/// and the estimate, the latched anchors, the swing leg, `u_d` (m, world)
+/// and the time step (s).
+struct SoleTick<'a> {
+    model: &'a Model,
+    m: &'a BalanceMeasurement,
+    e: &'a FloatingBaseEstimate,
+    l: &'a Latched,
+    swing: Option<Side>,
+    desired_cop: [f64; 2],
+    dt_s: f64,
+}
+
+impl SoleTick<'_> {
+    /// The measured kinematics (estimated pelvis, measured joints).
+    fn kinematics(&self) -> Result<Kinematics, WalkError> {
+        self.model
+            .forward(&self.e.pelvis, &self.m.q_rad)
+            .map_err(|k| WalkError::Estimator(EstimatorError::Kinematics(k)))
+    }
+
+    /// The measured CoP of the sole of `side` (m, world; NaN unknown).
+    fn measured_cop(&self, side: Side) -> [f64; 2] {
+        self.m
+            .foot_cop_m
+            .get(side.index())
+            .copied()
+            .unwrap_or([f64::NAN; 2])
     }
 }
 
@@ -1349,7 +1380,16 @@ impl WholeBodyWalk {
                 }
             }
         }
-        self.damp_support_sole(model, m, &e, &l, swing, tel.desired_cop, dt_s, out)?;
+        let sole_tick = SoleTick {
+            model,
+            m,
+            e: &e,
+            l: &l,
+            swing,
+            desired_cop: tel.desired_cop,
+            dt_s,
+        };
+        self.damp_support_sole(&sole_tick, out)?;
         if g.static_feedforward > 0.0 {
             out.feedforward_nm = self.feedforward(model, &l, &r, swing, tel.desired_cop)?;
             for t in out.feedforward_nm.iter_mut() {
@@ -1493,42 +1533,30 @@ impl WholeBodyWalk {
 
     /// Foot damping control ([`FootDamping`]) of the support sole in single
     /// support; in double support the offsets leak away on the last support.
-    #[allow(clippy::too_many_arguments)]
+    /// Then both soles' in double support ([`Self::damp_double_support`]).
     fn damp_support_sole(
         &mut self,
-        model: &Model,
-        m: &BalanceMeasurement,
-        e: &FloatingBaseEstimate,
-        l: &Latched,
-        swing: Option<Side>,
-        desired_cop: [f64; 2],
-        dt_s: f64,
+        t: &SoleTick<'_>,
         out: &mut WalkOutput,
     ) -> Result<(), WalkError> {
-        self.damp_double_support(model, m, e, l, swing, desired_cop, dt_s, out)?;
+        self.damp_double_support(t, out)?;
         let g = self.gains.foot_damping;
         if !(g.gain_rad_per_ms > 0.0) {
             return Ok(());
         }
-        let loaded = swing.map(other).filter(|s| {
-            m.foot_force_n
+        let loaded = t.swing.map(other).filter(|s| {
+            t.m.foot_force_n
                 .get(s.index())
                 .is_some_and(|f| *f > g.min_force_n)
         });
         match loaded {
             Some(s) => {
-                let kin = model
-                    .forward(&e.pelvis, &m.q_rad)
-                    .map_err(|k| WalkError::Estimator(EstimatorError::Kinematics(k)))?;
-                let d = self.inside_sole(l, s, desired_cop, g.margin_m);
-                let measured = m
-                    .foot_cop_m
-                    .get(s.index())
-                    .copied()
-                    .unwrap_or([f64::NAN; 2]);
-                self.foot_damping.update(&g, &kin, s, d, measured, dt_s);
+                let kin = t.kinematics()?;
+                let d = self.inside_sole(t.l, s, t.desired_cop, g.margin_m);
+                self.foot_damping
+                    .update(&g, &kin, s, d, t.measured_cop(s), t.dt_s);
             }
-            None => self.foot_damping.relax(&g, dt_s),
+            None => self.foot_damping.relax(&g, t.dt_s),
         }
         self.foot_damping.apply(&mut out.joint_position_target_rad);
         Ok(())
@@ -1566,16 +1594,9 @@ impl WholeBodyWalk {
     /// sole rising on its toe turns about the roll axis only (its CoP
     /// stays on the toe edge, where the toe-off put it). Outside a double
     /// support with both soles loaded the offsets leak away.
-    #[allow(clippy::too_many_arguments)]
     fn damp_double_support(
         &mut self,
-        model: &Model,
-        m: &BalanceMeasurement,
-        e: &FloatingBaseEstimate,
-        l: &Latched,
-        swing: Option<Side>,
-        desired_cop: [f64; 2],
-        dt_s: f64,
+        t: &SoleTick<'_>,
         out: &mut WalkOutput,
     ) -> Result<(), WalkError> {
         let g = self.gains.foot_damping;
@@ -1586,40 +1607,34 @@ impl WholeBodyWalk {
         if !(gd.gain_rad_per_ms > 0.0) {
             return Ok(());
         }
-        let both = swing.is_none() && m.foot_force_n.iter().all(|f| *f > g.min_force_n);
+        let both = t.swing.is_none() && t.m.foot_force_n.iter().all(|f| *f > g.min_force_n);
         if both {
-            let kin = model
-                .forward(&e.pelvis, &m.q_rad)
-                .map_err(|k| WalkError::Estimator(EstimatorError::Kinematics(k)))?;
+            let kin = t.kinematics()?;
             let c = self.controller.cycle().params.foot.centre();
             let centre = |side: Side| {
                 let y = if side == Side::Left { c[1] } else { -c[1] };
-                l.sot_anchor
+                t.l.sot_anchor
                     .get(side.index())
                     .copied()
                     .unwrap_or_else(Isometry3::identity)
                     .transform_point(&nalgebra::Point3::new(c[0], y, 0.0))
             };
-            let (_, shares) = cop_split(&centre(Side::Left), &centre(Side::Right), desired_cop);
+            let (_, shares) = cop_split(&centre(Side::Left), &centre(Side::Right), t.desired_cop);
             for (side, share) in [Side::Left, Side::Right].into_iter().zip(shares) {
-                let target = self.inside_sole(l, side, share, g.margin_m);
-                let measured = m
-                    .foot_cop_m
-                    .get(side.index())
-                    .copied()
-                    .unwrap_or([f64::NAN; 2]);
+                let target = self.inside_sole(t.l, side, share, g.margin_m);
+                let measured = t.measured_cop(side);
                 let target = if self.toe_off == Some(side) {
                     [measured[0], target[1]]
                 } else {
                     target
                 };
                 if let Some(d) = self.double_damping.get_mut(side.index()) {
-                    d.update(&gd, &kin, side, target, measured, dt_s);
+                    d.update(&gd, &kin, side, target, measured, t.dt_s);
                 }
             }
         } else {
             for d in self.double_damping.iter_mut() {
-                d.relax(&gd, dt_s);
+                d.relax(&gd, t.dt_s);
             }
         }
         for d in &self.double_damping {
