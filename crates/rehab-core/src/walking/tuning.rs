@@ -23,7 +23,7 @@ type Number = (&'static str, fn(&mut WalkGains) -> &mut f64);
 type Switch = (&'static str, fn(&mut WalkGains) -> &mut bool);
 
 /// Every numeric gain of [`WalkGains`], by name.
-const NUMBERS: [Number; 48] = [
+const NUMBERS: [Number; 51] = [
     ("com_admittance_gain", |g| &mut g.com_admittance_gain),
     ("com_admittance_damping", |g| &mut g.com_admittance_damping),
     ("com_admittance_limit_m_s2", |g| {
@@ -96,11 +96,6 @@ const NUMBERS: [Number; 48] = [
     ("wbc.posture_kp", |g| &mut g.wbc.posture_kp),
     ("wbc.posture_kd", |g| &mut g.wbc.posture_kd),
     ("wbc.damping", |g| &mut g.wbc.damping),
-];
-
-/// The joint-limit rows of the stack, by name (kept apart from
-/// [`NUMBERS`] only to keep that table's length readable).
-const LIMITS: [Number; 3] = [
     ("wbc.joint_limit_margin_rad", |g| {
         &mut g.wbc.joint_limit_margin_rad
     }),
@@ -146,7 +141,6 @@ impl WalkGains {
     pub fn names() -> impl Iterator<Item = &'static str> {
         NUMBERS
             .iter()
-            .chain(LIMITS.iter())
             .map(|(n, _)| *n)
             .chain(SWITCHES.iter().map(|(n, _)| *n))
     }
@@ -160,11 +154,7 @@ impl WalkGains {
         if value.is_nan() {
             return Err(GainError::NotANumber);
         }
-        if let Some((_, field)) = NUMBERS
-            .iter()
-            .chain(LIMITS.iter())
-            .find(|(n, _)| *n == name)
-        {
+        if let Some((_, field)) = NUMBERS.iter().find(|(n, _)| *n == name) {
             *field(self) = value;
             return Ok(());
         }
@@ -187,11 +177,7 @@ impl WalkGains {
     /// unknown name.
     pub fn get(&self, name: &str) -> Option<f64> {
         let mut copy = *self;
-        if let Some((_, field)) = NUMBERS
-            .iter()
-            .chain(LIMITS.iter())
-            .find(|(n, _)| *n == name)
-        {
+        if let Some((_, field)) = NUMBERS.iter().find(|(n, _)| *n == name) {
             return Some(*field(&mut copy));
         }
         SWITCHES
@@ -231,7 +217,7 @@ mod tests {
                 assert!(a == b || (a.is_nan() && b.is_nan()), "{name} moved {other}");
             }
         }
-        assert_eq!(seen, NUMBERS.len() + LIMITS.len() + SWITCHES.len());
+        assert_eq!(seen, NUMBERS.len() + SWITCHES.len());
     }
 
     #[test]
