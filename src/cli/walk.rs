@@ -674,6 +674,7 @@ pub fn summary_json(spec: &WalkSpec, r: &WalkReport) -> serde_json::Value {
         "step_cop_excess_m": r.steps.iter().map(|s| s.max_cop_excess_m).collect::<Vec<_>>(),
         "swing_drag_s": r.steps.iter().map(|s| s.swing_drag.seconds).collect::<Vec<_>>(),
         "swing_drag_peak_n": r.steps.iter().map(|s| s.swing_drag.peak_n).collect::<Vec<_>>(),
+        "landing_errors_m": r.landing_errors_m,
         "ticks": r.ticks,
         "fallback_ticks": r.fallback_ticks,
         "tick_max_ns": r.tick_max_ns,
@@ -684,8 +685,17 @@ pub fn summary_json(spec: &WalkSpec, r: &WalkReport) -> serde_json::Value {
 pub fn run(a: &WalkArgs) -> Result<(), String> {
     let spec = WalkSpec::of_args(a);
     let report = walk(&spec, a.log.as_deref(), true)?;
+    let landed = if report.landing_errors_m.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; {} landings, the farthest {:.4} m from its footstep",
+            report.landing_errors_m.len(),
+            report.max_landing_error_m()
+        )
+    };
     eprintln!(
-        "{} steps of {}, {}; max reference CoP excess {:.4} m; tick median {} ns, max {} ns",
+        "{} steps of {}, {}; max reference CoP excess {:.4} m{landed}; tick median {} ns, max {} ns",
         report.steps_completed,
         spec.steps,
         fall_reason(&report.fall).unwrap_or_else(|| "no fall".into()),

@@ -26,7 +26,8 @@
 //! gain at a landing), `WALK_YAW=never|single|always`, `WALK_SOFT=scale`,
 //! `WALK_SOFT_FROM`, `WALK_SOFT_RECOVER` (landing compliance), `WALK_DAMP`,
 //! `WALK_LIMIT`, `WALK_SWING_KP`, ... override the gains of the same
-//! names in [`WalkGains`] (see `run`); `WALK_SWING_SCALE=k` tracks the
+//! names in [`WalkGains`] (see `run`), and `WALK_GAIN=name=value;...` any
+//! gain by its [`WalkGains::set`] name; `WALK_SWING_SCALE=k` tracks the
 //! swing leg with `k` times the device gains; `WALK_RATE=level` (with
 //! `WALK_RATE_START`, `WALK_RATE_LENGTH`) injects a slower target rate in
 //! every single support, `WALK_STEP_RATES=r1,r2,...` one rate per whole
@@ -239,6 +240,16 @@ fn run_on(
     ] {
         if let Some(v) = env(name) {
             *gain = v;
+        }
+    }
+    // Any gain by its `WalkGains::set` name: `WALK_GAIN=name=value;name=value`.
+    if let Ok(list) = std::env::var("WALK_GAIN") {
+        for item in list.split(';').filter(|i| !i.trim().is_empty()) {
+            let (name, value) = item.split_once('=').expect("WALK_GAIN: name=value");
+            let value: f64 = value.trim().parse().expect("WALK_GAIN: a number");
+            gains
+                .set(name.trim(), value)
+                .expect("WALK_GAIN: a known gain");
         }
     }
     if std::env::var("WALK_HANDOVER").as_deref() == Ok("0") {

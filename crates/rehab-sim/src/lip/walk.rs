@@ -110,6 +110,11 @@ pub struct WalkReport {
     pub fallback_ticks: usize,
     /// Every tick's telemetry and plant sample, if `record`.
     pub telemetry: Vec<(Telemetry, PlantSample)>,
+    /// Each touchdown's sole origin less its footstep (m, world `x`, `y`),
+    /// in the order of the landings: the full-body plant's measured
+    /// landings; empty on the reduced plant, which puts its feet on their
+    /// footsteps.
+    pub landing_errors_m: Vec<[f64; 2]>,
 }
 
 impl WalkReport {
@@ -125,7 +130,16 @@ impl WalkReport {
             tick_max_ns: 0,
             fallback_ticks: 0,
             telemetry: Vec::new(),
+            landing_errors_m: Vec::new(),
         }
+    }
+
+    /// The largest landing error (m, the horizontal distance), 0 if no
+    /// foot landed or on the reduced plant.
+    pub fn max_landing_error_m(&self) -> f64 {
+        self.landing_errors_m
+            .iter()
+            .fold(0.0_f64, |m, e| m.max(e[0].hypot(e[1])))
     }
 
     /// Counts the fallbacks and the reference-CoP excess of a tick.

@@ -273,6 +273,16 @@ pub fn run_full_body_walk_with_gains(
             break;
         }
     }
+    report.landing_errors_m = law
+        .landings()
+        .iter()
+        .map(|l| {
+            [
+                l.landed_m[0] - l.footstep_m[0],
+                l.landed_m[1] - l.footstep_m[1],
+            ]
+        })
+        .collect();
     report.set_tick_times(times);
     Ok(report)
 }
