@@ -253,6 +253,19 @@ fn the_full_body_plant_walks_one_step_logged_and_its_map_tells_nominal_from_half
     // step swings clear.
     assert_eq!(v["swing_drag_s"], serde_json::json!([0.0]), "{v}");
     assert_eq!(v["swing_drag_peak_n"], serde_json::json!([0.0]), "{v}");
+    // One landing, near its footstep (the 1 cm), and the last line
+    // names it.
+    let landings = v["landing_errors_m"].as_array().unwrap();
+    assert_eq!(landings.len(), 1, "{v}");
+    let e: Vec<f64> = landings[0]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(e.len() == 2 && e[0].hypot(e[1]) < 0.01, "{v}");
+    let last = String::from_utf8_lossy(&o.stderr);
+    assert!(last.contains("landings 1, the farthest"), "{last}");
     let bytes = std::fs::read(&log).unwrap();
     assert!(
         bytes.len() > 10_000 && bytes.starts_with(b"\x89MCAP"),

@@ -689,7 +689,7 @@ pub fn run(a: &WalkArgs) -> Result<(), String> {
         String::new()
     } else {
         format!(
-            "; {} landings, the farthest {:.4} m from its footstep",
+            "; landings {}, the farthest {:.4} m from its footstep",
             report.landing_errors_m.len(),
             report.max_landing_error_m()
         )

@@ -37,6 +37,7 @@
 //! | `gain_rad_per_ms` | 0 here, 30 in `WalkGains` | the single support's `k`. |
 //! | `double_support_gain_rad_per_ms` | 0 | the double support's `k`. 5 (measured best of 2, 3, 5, 7, 10): weak patients under noise 45 of 48 walks stand, against 27 of 48 off; 10, fewer (38 of 48). On both axes of the toe sole too (measured at 15 and 20), the toe-off is undone, every swing sole drags and nearly every patient falls. |
 //! | `leak_s`, `limit_rad`, `margin_m`, `min_force_n` | 0.3 s, 0.05 rad, 5 mm, 100 N | shared by both. |
+//! | `lift_off_leak_s` | 0.3 s | `T_leak` of the double support's offsets on the support sole once the single support starts (the lifted sole's leak at `leak_s`). With the double support's damping at 5 it sets where the feet land: the offsets lean the robot forward through the next swing, and the feet land ahead of their footsteps (up to 3.7 cm at 1 s, 2.0 cm at 0.3 s, 1.5 cm at 0.2 s, 0.65 cm at 0.15 s, and at 0.1 s 1.5 cm behind and a fall). The same lean walks the weak patients: 0.15 s stands 24 of their 48 noisy walks, 0.2 s 42, 0.5 s 44 (docs/controller.md, "The double support's offsets after the lift-off"). |
 
 use crate::kinematics::{Kinematics, Side, LEG_JOINTS};
 
@@ -51,6 +52,9 @@ pub struct FootDampingGains {
     pub double_support_gain_rad_per_ms: f64,
     /// `T_leak` (s): how fast the offset returns to zero.
     pub leak_s: f64,
+    /// `T_leak` (s) of the double support's offsets on the support sole in
+    /// single support (the lifted sole's leak at `leak_s`).
+    pub lift_off_leak_s: f64,
     /// `dq_max` (rad).
     pub limit_rad: f64,
     /// Margin kept from the sole's edges by the clamped `u_d` (m).
@@ -65,6 +69,7 @@ impl Default for FootDampingGains {
             gain_rad_per_ms: 0.0,
             double_support_gain_rad_per_ms: 0.0,
             leak_s: 0.3,
+            lift_off_leak_s: 0.3,
             limit_rad: 0.05,
             margin_m: 0.005,
             min_force_n: 100.0,

@@ -742,6 +742,7 @@ impl WholeBodyWalk {
             gains.foot_damping.gain_rad_per_ms,
             gains.foot_damping.double_support_gain_rad_per_ms,
             gains.foot_damping.leak_s,
+            gains.foot_damping.lift_off_leak_s,
             gains.foot_damping.limit_rad,
             gains.foot_damping.margin_m,
             gains.foot_damping.min_force_n,
@@ -1593,7 +1594,8 @@ impl WholeBodyWalk {
     /// targets turned so that its own measured CoP moves to its share. The
     /// sole rising on its toe turns about the roll axis only (its CoP
     /// stays on the toe edge, where the toe-off put it). Outside a double
-    /// support with both soles loaded the offsets leak away.
+    /// support with both soles loaded the offsets leak away, the single
+    /// support's sole at [`FootDampingGains::lift_off_leak_s`].
     fn damp_double_support(
         &mut self,
         t: &SoleTick<'_>,
@@ -1633,8 +1635,20 @@ impl WholeBodyWalk {
                 }
             }
         } else {
-            for d in self.double_damping.iter_mut() {
-                d.relax(&gd, t.dt_s);
+            let tel = self.controller.telemetry();
+            let single_support =
+                (tel.phase == Some(PhaseKind::Single)).then_some(tel.support.index());
+            let on_support = FootDampingGains {
+                leak_s: g.lift_off_leak_s,
+                ..gd
+            };
+            for (k, d) in self.double_damping.iter_mut().enumerate() {
+                let gains = if single_support == Some(k) {
+                    &on_support
+                } else {
+                    &gd
+                };
+                d.relax(gains, t.dt_s);
             }
         }
         for d in &self.double_damping {

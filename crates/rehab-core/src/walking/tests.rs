@@ -460,6 +460,64 @@ fn in_double_support_both_soles_are_damped_the_toe_sole_in_roll_only() {
     assert!(toe.y.abs() < 1e-3 * toe.x.abs(), "{toe:?}");
 }
 
+#[test]
+fn after_a_lift_off_the_support_soles_double_support_offsets_leak_at_their_own_rate() {
+    let (lift_off_leak, leak) = (0.1, 0.3);
+    let gains = WalkGains {
+        foot_damping: FootDampingGains {
+            double_support_gain_rad_per_ms: 5.0,
+            leak_s: leak,
+            lift_off_leak_s: lift_off_leak,
+            limit_rad: 10.0,
+            ..WalkGains::default().foot_damping
+        },
+        ..WalkGains::default()
+    };
+    let (m, mut w, meas, landed, _) = walk_to_touchdown(gains);
+    // The soles' CoPs apart through the double support wind both offsets up.
+    let mut off = meas;
+    off.foot_cop_m[0][1] += 0.02;
+    off.foot_cop_m[1][1] -= 0.02;
+    let mut lifted = false;
+    let mut double = false;
+    for _ in 0..5000 {
+        let out = w.step(&m, &off, 1.0, 1e-3);
+        double |= out.telemetry.phase == Some(PhaseKind::Double);
+        if !double {
+            continue;
+        }
+        assert_eq!(out.fault, None);
+        if out.telemetry.phase == Some(PhaseKind::Single) {
+            lifted = true;
+            break;
+        }
+    }
+    assert!(lifted, "the next single support never came");
+    // The rear sole in the air.
+    let mut swinging = meas;
+    swinging.foot_force_n[other(landed).index()] = 0.0;
+    assert_eq!(w.step(&m, &swinging, 1.0, 1e-3).fault, None);
+    let start = w.double_support_damping_rad();
+    assert!(start.iter().flatten().all(|o| o.abs() > 1e-5), "{start:?}");
+    let ticks = 100;
+    for _ in 0..ticks {
+        assert_eq!(w.step(&m, &swinging, 1.0, 1e-3).fault, None);
+    }
+    let end = w.double_support_damping_rad();
+    // The landed sole carries the step: its offsets leak at their own
+    // rate, the lifted sole's at the shared one.
+    for (side, t_leak) in [(landed, lift_off_leak), (other(landed), leak)] {
+        let decay = (1.0 - 1e-3 / t_leak).powi(ticks);
+        for j in 0..2 {
+            let (a, b) = (start[side.index()][j], end[side.index()][j]);
+            assert!(
+                (b - a * decay).abs() < 1e-9,
+                "{side:?} {j}: {a} -> {b}, decay {decay}"
+            );
+        }
+    }
+}
+
 /// The height difference the foot-force control sets on the first tick of
 /// the double support after a touchdown, with the landed sole unloaded.
 fn first_landing_tick_height_difference(gains: WalkGains) -> f64 {

@@ -23,7 +23,7 @@ type Number = (&'static str, fn(&mut WalkGains) -> &mut f64);
 type Switch = (&'static str, fn(&mut WalkGains) -> &mut bool);
 
 /// Every numeric gain of [`WalkGains`], by name.
-const NUMBERS: [Number; 51] = [
+const NUMBERS: [Number; 52] = [
     ("com_admittance_gain", |g| &mut g.com_admittance_gain),
     ("com_admittance_damping", |g| &mut g.com_admittance_damping),
     ("com_admittance_limit_m_s2", |g| {
@@ -52,6 +52,9 @@ const NUMBERS: [Number; 51] = [
         &mut g.foot_damping.double_support_gain_rad_per_ms
     }),
     ("foot_damping.leak_s", |g| &mut g.foot_damping.leak_s),
+    ("foot_damping.lift_off_leak_s", |g| {
+        &mut g.foot_damping.lift_off_leak_s
+    }),
     ("foot_damping.limit_rad", |g| &mut g.foot_damping.limit_rad),
     ("foot_damping.margin_m", |g| &mut g.foot_damping.margin_m),
     ("foot_damping.min_force_n", |g| {
