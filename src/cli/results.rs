@@ -114,11 +114,13 @@ fn cm(x: f64) -> String {
     format!("{:.2} cm", 100.0 * x)
 }
 
-/// One row of a walk table. `single_only`: the reference CoP excess over
+/// One row of a walk table. `full_body`: the reference CoP excess over
 /// the single supports only (the full body's double supports blend the CoP
-/// from sole to sole, outside their rectangle by design).
-fn walk_row(name: &str, r: &WalkReport, single_only: bool) -> String {
-    let excess = if single_only {
+/// from sole to sole, outside their rectangle by design), and a column of
+/// the farthest landing from its footstep (the reduced plant puts its feet
+/// on their footsteps).
+fn walk_row(name: &str, r: &WalkReport, full_body: bool) -> String {
+    let excess = if full_body {
         r.steps
             .iter()
             .map(|s| s.max_cop_excess_m)
@@ -133,8 +135,13 @@ fn walk_row(name: &str, r: &WalkReport, single_only: bool) -> String {
         .iter()
         .map(|s| format!("{:.2}", s.duration_s))
         .collect();
+    let landing = if full_body {
+        format!(" {} |", cm(r.max_landing_error_m()))
+    } else {
+        String::new()
+    };
     format!(
-        "| {name} | {} | {} | {} | {} | {} |\n",
+        "| {name} | {} | {} | {} | {} |{landing} {} |\n",
         r.steps_completed,
         super::walk::fall_reason(&r.fall).unwrap_or_else(|| "no".into()),
         cm(excess),
@@ -641,20 +648,25 @@ fn walk_outcome(r: &WalkReport) -> String {
     format!("{} of 10 steps, {fell}", r.steps_completed)
 }
 
+/// The single supports' durations against the nominal 0.95 s:
+/// `-8 % to +50 %`.
+fn duration_span(r: &WalkReport) -> String {
+    let durs: Vec<f64> = r.steps.iter().map(|s| s.duration_s).collect();
+    if durs.is_empty() {
+        return "no step completed".to_string();
+    }
+    let lo = durs.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = durs.iter().copied().fold(0.0, f64::max);
+    format!(
+        "{:+.0} % to {:+.0} %",
+        100.0 * (lo / 0.95 - 1.0),
+        100.0 * (hi / 0.95 - 1.0)
+    )
+}
+
 /// One column of the claims table.
 fn claim_cells(c: &Claims<'_>) -> [String; 5] {
-    let durs: Vec<f64> = c.pat.steps.iter().map(|s| s.duration_s).collect();
-    let span = if durs.is_empty() {
-        "no step completed".to_string()
-    } else {
-        let lo = durs.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = durs.iter().copied().fold(0.0, f64::max);
-        format!(
-            "{:+.0} % to {:+.0} %",
-            100.0 * (lo / 0.95 - 1.0),
-            100.0 * (hi / 0.95 - 1.0)
-        )
-    };
+    let span = duration_span(c.pat);
     [
         format!(
             "TR stable {}",
@@ -729,6 +741,19 @@ fn short_outcome(r: &WalkReport) -> String {
 /// (rad/(s m), `FootDampingGains::double_support_gain_rad_per_ms`).
 const DOUBLE_SUPPORT_DAMPING: f64 = 5.0;
 
+/// The alternating wishes of a weak patient: the push bounded at 25 N m.
+fn weak_patient() -> String {
+    format!("torque:rates={RAPIER_PATIENT_RATES},gain=300,limit=25")
+}
+
+/// `--gain foot_damping.double_support_gain_rad_per_ms=`[`DOUBLE_SUPPORT_DAMPING`].
+fn double_support_damped() -> Vec<GainOverride> {
+    vec![GainOverride {
+        name: "foot_damping.double_support_gain_rad_per_ms".into(),
+        value: DOUBLE_SUPPORT_DAMPING,
+    }]
+}
+
 /// The full-body walks again, under the device's sensor noise, one per
 /// seed of [`NOISE_SEEDS`]: a table, and the claims' note on the
 /// patient-driven walk (how many seeds the pushing patient and its
@@ -737,11 +762,8 @@ fn noise_table(md: &mut String, scheduled: &str) -> Result<String, String> {
     eprintln!("== full body: under sensor noise");
     let pushing = format!("torque:rates={RAPIER_PATIENT_RATES},gain=350");
     let gradual = format!("steps:rates={GRADUAL_RATES}");
-    let weak = format!("torque:rates={RAPIER_PATIENT_RATES},gain=300,limit=25");
-    let damped = vec![GainOverride {
-        name: "foot_damping.double_support_gain_rad_per_ms".into(),
-        value: DOUBLE_SUPPORT_DAMPING,
-    }];
+    let weak = weak_patient();
+    let damped = double_support_damped();
     let dynamic = super::walk::ReadingArg::Dynamic;
     let eq5 = super::walk::ReadingArg::Eq5;
     // (row, strategy, profile, reading, gains, how the claims' note names
@@ -864,6 +886,17 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
     let scheduled = format!("steps:rates={RAPIER_PATIENT_RATES}");
     let op_steps = on(StrategyArg::Op, &scheduled, "op_steps")?;
     let tr_steps = on(StrategyArg::Tr, &scheduled, "tr_steps")?;
+    // The same wishes by a weak patient, read clean, with the double
+    // support's foot damping (the demo's patient walk, noiseless).
+    let weak = walk(
+        &WalkSpec {
+            reading: super::walk::ReadingArg::Dynamic,
+            gains: double_support_damped(),
+            ..spec_on(PlantKind::Rapier, StrategyArg::Op, &weak_patient())
+        },
+        Some(&logs.join("op_weak_damped.mcap")),
+        false,
+    )?;
     eprintln!("== full body: stability map");
     let levels = stability::parse_range(&a.rapier_levels, "rapier-levels")?;
     let lengths = stability::parse_range(&a.rapier_lengths, "rapier-lengths")?;
@@ -909,8 +942,13 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
          ninth landings miss their footsteps by 3.8 cm outwards and 4.7 cm inwards, and the support \
          polygon stays on the footsteps: in the last single support `u_d` sits on an edge 4.6 cm \
          outside the real sole, which rolls over. The same wishes injected as a schedule, one rate \
-         per whole single support and no push (`{scheduled}`), are the last two rows: what the planner \
-         does with the changes of pace alone. \
+         per whole single support and no push (`{scheduled}`), are the two rows after them: what the planner \
+         does with the changes of pace alone. The last row is the demo's patient walk: the same wishes \
+         by a weak patient, the push bounded at 25 N m (`{weak}`), read clean (`--reading dynamic`), \
+         with the double support's foot damping (`--gain \
+         foot_damping.double_support_gain_rad_per_ms={DOUBLE_SUPPORT_DAMPING}`; `docs/controller.md`, \
+         \"The double support's soles\"), which is off in every other row. The landing column is each \
+         walk's farthest touchdown from its footstep (`landing_errors_m` of `rehab walk --json`). \
          `docs/controller.md` (\"Whole-body walk\") has the measurements and the known limits. These \
          rows are what the plant shows, not a tuning of it. The end-state error is the true CoM state \
          against the LIP's nominal end state of each single support (about 1-2 cm at the nominal rate: \
@@ -920,8 +958,9 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
         RAPIER_PATIENT_STEADY,
         RAPIER_PATIENT_ONCE,
         stand = rehab_sim::rapier::STAND_AFTER_S,
+        weak = weak_patient(),
     );
-    md.push_str("| walk | steps completed | fall | max reference CoP excess, single supports | max end-state error | single-support durations (s) |\n|---|---|---|---|---|---|\n");
+    md.push_str("| walk | steps completed | fall | max reference CoP excess, single supports | max end-state error | farthest landing from its footstep | single-support durations (s) |\n|---|---|---|---|---|---|---|\n");
     md.push_str(&walk_row("OP, nominal", &nominal, true));
     md.push_str(&walk_row("TR, 60 %", &tr60, true));
     md.push_str(&walk_row("OP, 60 %", &op60, true));
@@ -944,6 +983,11 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
     md.push_str(&walk_row(
         "TR, the patient's wishes injected per step",
         &tr_steps,
+        true,
+    ));
+    md.push_str(&walk_row(
+        "OP, the same wishes by a weak patient (gain 300, 25 N m), read clean, with the double support's foot damping",
+        &weak,
         true,
     ));
     eprintln!("== full body: the patient's push gains");
@@ -985,7 +1029,8 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
     let noise = noise_table(md, &scheduled)?;
     let gains_note = format!(
         "; pushing at gains of {}: {} of {} walk the ten steps and stand{}; the same wishes injected \
-         per step, no push: OP {}, TR {}; under the device's sensor noise (seeds {}): {}",
+         per step, no push: OP {}, TR {}; by a weak patient (300, 25 N m) read clean with the double \
+         support's foot damping: {} (single supports {}); under the device's sensor noise (seeds {}): {}",
         RAPIER_PATIENT_GAINS
             .iter()
             .map(|g| format!("{g}"))
@@ -1000,6 +1045,8 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
         },
         walk_outcome(&op_steps),
         walk_outcome(&tr_steps),
+        walk_outcome(&weak),
+        duration_span(&weak),
         seeds_text(),
         noise
     );

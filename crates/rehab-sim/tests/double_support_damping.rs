@@ -124,3 +124,63 @@ fn with_the_damping_the_nominal_walk_still_walks_but_brushes_its_soles() {
     }
     assert!(brushed >= 5, "{:?}", r.steps);
 }
+
+/// The issue's patient-driven walk, noiseless, as `rehab results` and the
+/// demo walk it: the weak patient wishing the alternating paces, read
+/// clean, with the damping, drives ten single supports whose durations
+/// span more than 50 % (measured 0.96-1.47 s: rates 0.65-0.99 of
+/// nominal) and stands. Without the damping the same walk falls (measured
+/// after five steps).
+#[test]
+fn noiseless_the_weak_patient_drives_ten_steps_of_paces_fifty_percent_apart_and_stands() {
+    let with = weak_patient(&ALTERNATING, None, gains(GAIN));
+    let durations: Vec<f64> = with.steps.iter().map(|s| s.duration_s).collect();
+    assert!(
+        stood(&with),
+        "fell after {} ({durations:?})",
+        with.steps_completed
+    );
+    let (lo, hi) = durations
+        .iter()
+        .fold((f64::INFINITY, 0.0_f64), |(l, h), d| (l.min(*d), h.max(*d)));
+    assert!(hi > 1.5 * lo, "{durations:?}");
+    assert_eq!(
+        with.landing_errors_m.len(),
+        10,
+        "{:?}",
+        with.landing_errors_m
+    );
+    let without = weak_patient(&ALTERNATING, None, gains(0.0));
+    assert!(!stood(&without), "stood without the damping");
+}
+
+/// Where the damping puts the nominal walk's feet, and why
+/// (`FootDampingGains::lift_off_leak_s`, docs/controller.md, "The double
+/// support's offsets after the lift-off"): the landed ankle's offsets lean
+/// the robot forward through the next swing and every foot lands ahead of
+/// its footstep (measured +0.9 to +1.9 cm at the default leak of 0.3 s);
+/// leaked away at 0.15 s instead, the feet land within the issue's 1 cm.
+#[test]
+fn the_damping_lands_the_feet_ahead_and_a_fast_lift_off_leak_brings_them_back() {
+    let ahead = common::ten_steps(
+        Patient::Nominal,
+        ControllerParams::default(),
+        gains(GAIN),
+        false,
+    );
+    assert!(stood(&ahead), "{:?}", ahead.steps);
+    let forward: Vec<f64> = ahead.landing_errors_m.iter().map(|e| e[0]).collect();
+    assert_eq!(forward.len(), 10, "{forward:?}");
+    assert!(forward.iter().skip(2).all(|x| *x > 0.005), "{forward:?}");
+    assert!(ahead.max_landing_error_m() > 0.01, "{forward:?}");
+    let mut fast = gains(GAIN);
+    fast.foot_damping.lift_off_leak_s = 0.15;
+    let back = common::ten_steps(Patient::Nominal, ControllerParams::default(), fast, false);
+    assert!(stood(&back), "{:?}", back.steps);
+    assert_eq!(back.landing_errors_m.len(), 10);
+    assert!(
+        back.max_landing_error_m() < 0.01,
+        "{:?}",
+        back.landing_errors_m
+    );
+}
