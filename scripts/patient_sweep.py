@@ -32,7 +32,8 @@ stood: on this chaotic plant a single noiseless walk says little.
 
 The table's drag column is the step whose swing sole carried load longest
 between 30 % and 85 % of its path (``swing_drag_s`` in the summary; always
-zero on the reduced plant). On the rapier plant the walks that fall drag a
+zero on the reduced plant); its landing column the touchdown farthest from
+its footstep (``landing_errors_m``; none on the reduced plant). On the rapier plant the walks that fall drag a
 sole there for 0.13-0.25 s one or two steps before they fall.
 """
 
@@ -101,11 +102,24 @@ def longest_drag(summary: Dict) -> str:
     return f"{drags[k]:.3f} s (step {k + 1})"
 
 
+def farthest_landing(summary: Dict) -> str:
+    """The touchdown farthest from its footstep (the summary's
+    ``landing_errors_m``), as ``1.23 cm (landing 4)``; ``-`` when the walk
+    reports none (the reduced plant, or an older binary)."""
+    errors = summary.get("landing_errors_m") or []
+    if not errors:
+        return "-"
+    dist = [(x * x + y * y) ** 0.5 for x, y in errors]
+    k = max(range(len(dist)), key=lambda i: dist[i])
+    return f"{100 * dist[k]:.2f} cm (landing {k + 1})"
+
+
 def row(name: str, summary: Dict) -> str:
     if "error" in summary:
-        return f"| {name} | - | - | - | {summary['error']} |"
+        return f"| {name} | - | - | - | - | {summary['error']} |"
     durations = ", ".join(f"{d:.2f}" for d in summary["step_durations_s"])
-    return f"| {name} | {summary['steps_completed']} | {outcome(summary)} | {longest_drag(summary)} | {durations} |"
+    return (f"| {name} | {summary['steps_completed']} | {outcome(summary)} | {longest_drag(summary)} "
+            f"| {farthest_landing(summary)} | {durations} |")
 
 
 def outcome(summary: Dict) -> str:
@@ -161,8 +175,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
         results = list(pool.map(one, todo))
     print(f"{a.set} on {a.plant} {' '.join(extra)}".rstrip())
-    print("| patient | steps | outcome | longest mid-swing drag | single-support durations (s) |")
-    print("|---|---|---|---|---|")
+    print("| patient | steps | outcome | longest mid-swing drag | farthest landing | single-support durations (s) |")
+    print("|---|---|---|---|---|---|")
     for name, s in results:
         print(row(name, s))
     standing = sum(stood(s) for _, s in results if "error" not in s)

@@ -78,7 +78,11 @@ def test_the_longest_drag_names_its_step() -> None:
     row = patient_sweep.row("X", {"plant": "rapier", "fell": True, "steps_completed": 2,
                                   "steps_requested": 10, "step_durations_s": [0.9, 1.0],
                                   "swing_drag_s": [0.0, 0.2]})
-    assert row == "| X | 2 | falls after 2 | 0.200 s (step 2) | 0.90, 1.00 |"
+    assert row == "| X | 2 | falls after 2 | 0.200 s (step 2) | - | 0.90, 1.00 |"
+    # The farthest landing, by its distance from the footstep.
+    landed = {"landing_errors_m": [[0.003, 0.0], [-0.006, 0.008], [0.009, 0.0]]}
+    assert patient_sweep.farthest_landing(landed) == "1.00 cm (landing 2)"
+    assert patient_sweep.farthest_landing({"landing_errors_m": []}) == "-"
     # A touch of one tick is not rounded away.
     assert patient_sweep.longest_drag({"swing_drag_s": [0.001]}) == "0.001 s (step 1)"
 
