@@ -112,6 +112,18 @@ fn profile_and_plant_errors_exit_2_with_a_message() {
             "first <= last",
         ),
         (&["replay", "/nonexistent/run.mcap"][..], "cannot read"),
+        (
+            &["walk", "--patient", "1.55,50"][..],
+            "needs --plant rapier",
+        ),
+        (
+            &["walk", "--plant", "rapier", "--patient", "1.55"][..],
+            "expected HEIGHT,MASS[,STEP]",
+        ),
+        (
+            &["walk", "--plant", "rapier", "--patient", "3.0,50"][..],
+            "outside 1.4..2.1 m",
+        ),
     ] {
         let o = rehab(args);
         let err = String::from_utf8_lossy(&o.stderr);
@@ -376,6 +388,39 @@ fn a_gain_set_by_name_changes_the_walk_and_the_log_keeps_it() {
         "the log's metadata lacks the gains"
     );
     replayed_exactly(&tuned);
+}
+
+/// `--patient HEIGHT,MASS,STEP`: the exoskeleton with another patient on
+/// its own gait walks, and the summary, the log's metadata and the replay
+/// keep it (the replay rebuilds the patient's gait).
+#[test]
+fn another_patient_walks_on_its_own_gait_and_the_log_keeps_it() {
+    let d = scratch("patient");
+    let (committed, small) = (d.join("committed.mcap"), d.join("small.mcap"));
+    let summary = |log: &Path, extra: &[&str]| {
+        let mut args = vec!["--steps", "1", "--json"];
+        args.extend_from_slice(extra);
+        let o = rapier_walk_logged(log, &args);
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let a = summary(&committed, &[]);
+    let b = summary(&small, &["--patient", "1.55,50,0.14"]);
+    assert_eq!(a["patient"], serde_json::Value::Null, "{a}");
+    assert_eq!(
+        b["patient"],
+        serde_json::json!({"height_m": 1.55, "mass_kg": 50.0, "step_m": 0.14}),
+        "{b}"
+    );
+    assert_eq!(b["fell"], false, "{b}");
+    assert_eq!(b["steps_completed"], 1, "{b}");
+    // Another body: another walk of the same step.
+    assert_ne!(a["end_state_errors_m"], b["end_state_errors_m"], "{a} {b}");
+    let bytes = std::fs::read(&small).unwrap();
+    assert!(
+        String::from_utf8_lossy(&bytes).contains("1.55,50.0,0.14"),
+        "the log's metadata lacks the patient"
+    );
+    replayed_exactly(&small);
 }
 
 /// `rehab gait` for another patient: a checked gait whose header carries

@@ -85,6 +85,7 @@ fn run_lip(a: &ExecArgs) -> Result<(), String> {
         reading: super::walk::ReadingArg::Eq5,
         noise_seed: None,
         gains: Vec::new(),
+        patient: None,
     };
     let report = walk(&spec, a.log.as_deref(), true)?;
     println!("{}", summary_json(&spec, &report));

@@ -133,7 +133,7 @@ pub fn replay(path: &std::path::Path) -> Result<ReplayReport, String> {
     let mut ctrl = match spec.plant {
         PlantKind::Lip => build_controller(&cfg)?,
         PlantKind::Rapier => {
-            let (_, gait) = super::walk::full_body()?;
+            let (_, gait) = super::walk::full_body_of(spec.patient.as_ref())?;
             let plan = rehab_hal::walk_law::WalkPlan {
                 steps: cfg.steps,
                 strategy: cfg.strategy,

@@ -107,6 +107,7 @@ fn spec_on(plant: PlantKind, strategy: StrategyArg, profile: &str) -> WalkSpec {
         reading: super::walk::ReadingArg::Eq5,
         noise_seed: None,
         gains: Vec::new(),
+        patient: None,
     }
 }
 
