@@ -20,6 +20,25 @@ fn rapier_walk_logged(log: &Path, args: &[&str]) -> Output {
     o
 }
 
+/// The log holds `text` (its metadata's) and replays exactly.
+fn metadata_has_and_replays(log: &Path, text: &str) {
+    let bytes = std::fs::read(log).unwrap();
+    assert!(
+        String::from_utf8_lossy(&bytes).contains(text),
+        "{}: no '{text}' in its metadata",
+        log.display()
+    );
+    replayed_exactly(log);
+}
+
+/// One logged full-body step with `extra` arguments: its `--json` summary.
+fn one_step_summary(log: &Path, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec!["--steps", "1", "--json"];
+    args.extend_from_slice(extra);
+    let o = rapier_walk_logged(log, &args);
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
 /// `rehab replay log --json`: its summary; the replay must find no difference.
 fn replayed_exactly(log: &Path) -> serde_json::Value {
     let o = rehab(&["replay", log.to_str().unwrap(), "--json"]);
@@ -357,14 +376,8 @@ fn a_walk_with_sensor_noise_is_seeded_and_replays_exactly() {
 fn a_gain_set_by_name_changes_the_walk_and_the_log_keeps_it() {
     let d = scratch("gain");
     let (plain, tuned) = (d.join("plain.mcap"), d.join("tuned.mcap"));
-    let summary = |log: &Path, extra: &[&str]| {
-        let mut args = vec!["--steps", "1", "--json"];
-        args.extend_from_slice(extra);
-        let o = rapier_walk_logged(log, &args);
-        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
-    };
-    let a = summary(&plain, &[]);
-    let b = summary(
+    let a = one_step_summary(&plain, &[]);
+    let b = one_step_summary(
         &tuned,
         &[
             "--gain",
@@ -382,12 +395,7 @@ fn a_gain_set_by_name_changes_the_walk_and_the_log_keeps_it() {
     assert_eq!(b["fell"], false, "{b}");
     // Other gains, another walk of the same step.
     assert_ne!(a["end_state_errors_m"], b["end_state_errors_m"], "{a} {b}");
-    let bytes = std::fs::read(&tuned).unwrap();
-    assert!(
-        String::from_utf8_lossy(&bytes).contains("com_admittance_gain=60.0,toe_off_rad=0.04"),
-        "the log's metadata lacks the gains"
-    );
-    replayed_exactly(&tuned);
+    metadata_has_and_replays(&tuned, "com_admittance_gain=60.0,toe_off_rad=0.04");
 }
 
 /// `--patient HEIGHT,MASS,STEP`: the exoskeleton with another patient on
@@ -397,14 +405,8 @@ fn a_gain_set_by_name_changes_the_walk_and_the_log_keeps_it() {
 fn another_patient_walks_on_its_own_gait_and_the_log_keeps_it() {
     let d = scratch("patient");
     let (committed, small) = (d.join("committed.mcap"), d.join("small.mcap"));
-    let summary = |log: &Path, extra: &[&str]| {
-        let mut args = vec!["--steps", "1", "--json"];
-        args.extend_from_slice(extra);
-        let o = rapier_walk_logged(log, &args);
-        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
-    };
-    let a = summary(&committed, &[]);
-    let b = summary(&small, &["--patient", "1.55,50,0.14"]);
+    let a = one_step_summary(&committed, &[]);
+    let b = one_step_summary(&small, &["--patient", "1.55,50,0.14"]);
     assert_eq!(a["patient"], serde_json::Value::Null, "{a}");
     assert_eq!(
         b["patient"],
@@ -415,12 +417,7 @@ fn another_patient_walks_on_its_own_gait_and_the_log_keeps_it() {
     assert_eq!(b["steps_completed"], 1, "{b}");
     // Another body: another walk of the same step.
     assert_ne!(a["end_state_errors_m"], b["end_state_errors_m"], "{a} {b}");
-    let bytes = std::fs::read(&small).unwrap();
-    assert!(
-        String::from_utf8_lossy(&bytes).contains("1.55,50.0,0.14"),
-        "the log's metadata lacks the patient"
-    );
-    replayed_exactly(&small);
+    metadata_has_and_replays(&small, "1.55,50.0,0.14");
 }
 
 /// `rehab gait` for another patient: a checked gait whose header carries

@@ -73,6 +73,16 @@ fn stood(r: &WalkReport) -> bool {
     r.fall.is_none() && r.steps_completed == 10
 }
 
+/// The durations of the single supports (s), and the shortest and the
+/// longest.
+fn durations(r: &WalkReport) -> (Vec<f64>, f64, f64) {
+    let d: Vec<f64> = r.steps.iter().map(|s| s.duration_s).collect();
+    let (lo, hi) = d
+        .iter()
+        .fold((f64::INFINITY, 0.0_f64), |(l, h), x| (l.min(*x), h.max(*x)));
+    (d, lo, hi)
+}
+
 /// Seeds 2 and 3 of the alternating and the gradual wish: each falls
 /// without the damping (measured after 5 and 4, and 7 and 8 steps) and
 /// walks ten steps and stands with it.
@@ -86,7 +96,7 @@ fn under_sensor_noise_the_weak_patient_walks_its_changes_of_pace_with_the_dampin
                 "{name}, seed {seed}: stood without the damping"
             );
             let with = weak_patient(rates, Some(seed), gains(GAIN));
-            let durations: Vec<f64> = with.steps.iter().map(|s| s.duration_s).collect();
+            let (durations, lo, hi) = durations(&with);
             assert!(
                 stood(&with),
                 "{name}, seed {seed}: fell after {} ({durations:?})",
@@ -94,9 +104,6 @@ fn under_sensor_noise_the_weak_patient_walks_its_changes_of_pace_with_the_dampin
             );
             // The patient sets the pace: the slowest step lasts over a
             // third more than the fastest (the wish's 0.6 to 1.0).
-            let (lo, hi) = durations
-                .iter()
-                .fold((f64::INFINITY, 0.0_f64), |(l, h), d| (l.min(*d), h.max(*d)));
             assert!(hi > 1.35 * lo, "{name}, seed {seed}: {durations:?}");
         }
     }
@@ -134,15 +141,12 @@ fn with_the_damping_the_nominal_walk_still_walks_but_brushes_its_soles() {
 #[test]
 fn noiseless_the_weak_patient_drives_ten_steps_of_paces_fifty_percent_apart_and_stands() {
     let with = weak_patient(&ALTERNATING, None, gains(GAIN));
-    let durations: Vec<f64> = with.steps.iter().map(|s| s.duration_s).collect();
+    let (durations, lo, hi) = durations(&with);
     assert!(
         stood(&with),
         "fell after {} ({durations:?})",
         with.steps_completed
     );
-    let (lo, hi) = durations
-        .iter()
-        .fold((f64::INFINITY, 0.0_f64), |(l, h), d| (l.min(*d), h.max(*d)));
     assert!(hi > 1.5 * lo, "{durations:?}");
     assert_eq!(
         with.landing_errors_m.len(),
