@@ -95,6 +95,13 @@ $bin walk --plant rapier --strategy op --steps 10 --reading dynamic --noise-seed
   --profile torque:rates=1.0,0.6,1.0,0.7,1.0,0.6,0.9,0.7,1.0,1.0,gain=300,limit=25 \
   --log out/rapier/op_patient_weak_noisy.mcap --json > out/rapier/op_patient_weak_noisy.json
 echo "summaries: out/rapier/op_nominal.json, out/rapier/op_patient.json, out/rapier/op_patient_steady.json, out/rapier/op_patient_dynamic.json, out/rapier/op_patient_weak_noisy.json"
+# Another patient in the exoskeleton: 1.55 m / 50 kg on their own gait
+# (0.14 m steps; the URDF and the gait built for them, --patient), with
+# the gains tuned on the committed patient: ten steps and standing.
+mkdir -p out/rapier/patients
+$bin walk --plant rapier --strategy op --steps 10 --patient 1.55,50,0.14 \
+  --log out/rapier/patients/small.mcap --json > out/rapier/patients/small.json
+echo "summary: out/rapier/patients/small.json"
 # The alternating patient's wishes as a pre-recorded schedule, one rate per
 # step and no push (--profile steps:...): online planning walks the ten
 # steps, each lasting 0.95 s over its rate, and stands; time rescaling
