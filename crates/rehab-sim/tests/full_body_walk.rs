@@ -2,7 +2,9 @@
 //! and the device PD) on the rapier plant, in lockstep in-process (issue 7).
 //!
 //! At the default gains the exoskeleton walks the nominal ten steps and
-//! stands again, every foot within 1 cm of its footstep; with the target
+//! stands again, every foot within 1 cm of its footstep and the measured
+//! CoP inside the support sole (on its edge only briefly after a
+//! lift-off); with the target
 //! velocity held at 70 % online planning lands all ten steps and time
 //! rescaling falls (the seed's contrast); at 80 % and 70 % it stands again
 //! after them, and so does the 1.55 m / 50 kg patient. Every walk that ends
@@ -91,7 +93,22 @@ struct Run {
     /// the distance at the last landing.
     max_dcm_error_m: f64,
     last_landing_dcm_error_m: f64,
+    /// Largest distance of the measured CoP (the controller's estimate from
+    /// the soles' force sensors) outside the single support's polygon, the
+    /// footstep's rectangle Problem 1 keeps the CoP in (m).
+    max_measured_cop_excess_m: f64,
+    /// Smallest distance of the measured CoP inside the support sole's true
+    /// rectangle, the same ticks (m; negative outside).
+    min_sole_margin_m: f64,
+    /// Those ticks with the measured CoP within [`SOLE_EDGE_M`] of the
+    /// sole's edge (the sole then rolls on it), per step, and the largest
+    /// path fraction `sigma / L` at which one came.
+    edge_ticks_per_step: Vec<u64>,
+    max_edge_fraction: f64,
 }
+
+/// How close to its sole's edge a measured CoP counts as on it (m).
+const SOLE_EDGE_M: f64 = 5e-4;
 
 fn gait() -> NominalGait {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/gait/nominal.csv");
@@ -308,7 +325,10 @@ fn run_on(
     let mut served = ServedPlant::new(plant, Vec::new());
     let mut state = JointState::default();
     let mut command = JointCommand::default();
-    let mut out = Run::default();
+    let mut out = Run {
+        min_sole_margin_m: f64::INFINITY,
+        ..Run::default()
+    };
     let trace = std::env::var_os("WALK_TRACE").is_some();
     let limit = (60.0 / dt) as u64;
     for k in 0..limit {
@@ -642,6 +662,49 @@ fn run_on(
                 out.airborne_ticks += 1;
             }
             out.max_tilt_rad = out.max_tilt_rad.max(truth.pelvis_tilt_rad());
+            // The measured CoP against the polygons, with the swing sole in
+            // the air: the planner's (the footstep's rectangle) and the
+            // support sole's true one (yawed with the foot).
+            let cop = law
+                .last_output()
+                .and_then(|o| o.estimate)
+                .and_then(|e| e.cop_m);
+            let phase = law
+                .walk()
+                .controller()
+                .current_phase()
+                .filter(|p| p.kind == PhaseKind::Single);
+            let swing = law.last_output().and_then(|o| o.swing);
+            if let (Some(cop), Some(phase), Some(swing), true) =
+                (cop, phase, swing, swing_force < 1.0)
+            {
+                let local = [cop[0] - phase.origin[0], cop[1] - phase.origin[1]];
+                out.max_measured_cop_excess_m = out
+                    .max_measured_cop_excess_m
+                    .max(phase.polygon.excess(local));
+                let support = if swing == Side::Left {
+                    Side::Right
+                } else {
+                    Side::Left
+                };
+                let body = if support == Side::Left { 6 } else { 12 };
+                let sole = served.plant().body_poses()[body] * model.sole_in_foot(support);
+                let p = sole.inverse_transform_point(&nalgebra::Point3::new(cop[0], cop[1], 0.0));
+                let f = &config.foot;
+                let margin = (p.x - f.x_min_m)
+                    .min(f.x_max_m - p.x)
+                    .min(f.half_width_m - p.y.abs());
+                if margin < SOLE_EDGE_M {
+                    if out.edge_ticks_per_step.len() <= phase.step {
+                        out.edge_ticks_per_step.resize(phase.step + 1, 0);
+                    }
+                    out.edge_ticks_per_step[phase.step] += 1;
+                    let t = law.telemetry().copied().unwrap_or_default();
+                    let fraction = t.sigma / t.path_length.max(f64::MIN_POSITIVE);
+                    out.max_edge_fraction = out.max_edge_fraction.max(fraction);
+                }
+                out.min_sole_margin_m = out.min_sole_margin_m.min(margin);
+            }
         }
     }
     out.landings = law.landings().to_vec();
@@ -807,6 +870,23 @@ fn the_nominal_ten_step_walk_lands_every_step_and_ends_standing() {
     for (l, miss) in r.landings.iter().zip(&misses) {
         assert!(*miss < 0.01, "{l:?}: {miss} m");
     }
+    // The measured CoP, with the swing sole in the air: inside the support
+    // sole (a CoP past its edge would be a contact model's error), on its
+    // edge only briefly after the lift-off, while the weight transfer ends
+    // (measured: up to 74 ticks of 1 ms, before 18 % of the path). The planner's
+    // rectangles are the soles unyawed: the feet are yawed 8 deg out, so
+    // the CoP leaves them by up to 1.5 cm inside the true soles.
+    let edge_ticks = r.edge_ticks_per_step.iter().copied().max().unwrap_or(0);
+    println!(
+        "measured CoP: inside the soles by at least {:.3} mm, on an edge at most {edge_ticks} ticks a step (ticks per step {:?}), up to {:.0} % of the path; outside the planner's rectangles by at most {:.1} mm",
+        1000.0 * r.min_sole_margin_m,
+        r.edge_ticks_per_step,
+        100.0 * r.max_edge_fraction,
+        1000.0 * r.max_measured_cop_excess_m,
+    );
+    assert!(r.min_sole_margin_m > -1e-4, "{} m", r.min_sole_margin_m);
+    assert!(edge_ticks <= 100, "{:?}", r.edge_ticks_per_step);
+    assert!(r.max_edge_fraction < 0.25, "{}", r.max_edge_fraction);
 }
 
 /// Why the feet land on their footsteps: the Virtual Guide's path is one of
