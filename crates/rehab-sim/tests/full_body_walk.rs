@@ -105,6 +105,27 @@ struct Run {
     /// path fraction `sigma / L` at which one came.
     edge_ticks_per_step: Vec<u64>,
     max_edge_fraction: f64,
+    /// The desired CoP `u_d` and the reference CoP `u*` outside the support
+    /// sole's true rectangle, the same ticks: how often and how far (m);
+    /// `asked_ticks` is the count of those ticks.
+    asked_outside_sole: [Outside; 4],
+    asked_ticks: u64,
+}
+
+/// How often and how far a point fell outside a sole.
+#[derive(Debug, Default, Clone, Copy)]
+struct Outside {
+    ticks: u64,
+    max_m: f64,
+}
+
+/// How far the point `(x, y)` (m, sole frame) lies outside the sole's
+/// rectangle `f`, the larger axis' excess; negative inside, by the distance
+/// to the nearest edge.
+fn sole_excess(f: &rehab_sim::rapier::FootBox, x: f64, y: f64) -> f64 {
+    (f.x_min_m - x)
+        .max(x - f.x_max_m)
+        .max(y.abs() - f.half_width_m)
 }
 
 /// How close to its sole's edge a measured CoP counts as on it (m).
@@ -689,21 +710,40 @@ fn run_on(
                 };
                 let body = if support == Side::Left { 6 } else { 12 };
                 let sole = served.plant().body_poses()[body] * model.sole_in_foot(support);
-                let p = sole.inverse_transform_point(&nalgebra::Point3::new(cop[0], cop[1], 0.0));
                 let f = &config.foot;
-                let margin = (p.x - f.x_min_m)
-                    .min(f.x_max_m - p.x)
-                    .min(f.half_width_m - p.y.abs());
+                let in_sole = |q: [f64; 2]| {
+                    let q = sole.inverse_transform_point(&nalgebra::Point3::new(q[0], q[1], 0.0));
+                    sole_excess(f, q.x, q.y)
+                };
+                let t = law.telemetry().copied().unwrap_or_default();
+                let margin = -in_sole(cop);
                 if margin < SOLE_EDGE_M {
                     if out.edge_ticks_per_step.len() <= phase.step {
                         out.edge_ticks_per_step.resize(phase.step + 1, 0);
                     }
                     out.edge_ticks_per_step[phase.step] += 1;
-                    let t = law.telemetry().copied().unwrap_or_default();
                     let fraction = t.sigma / t.path_length.max(f64::MIN_POSITIVE);
                     out.max_edge_fraction = out.max_edge_fraction.max(fraction);
                 }
                 out.min_sole_margin_m = out.min_sole_margin_m.min(margin);
+                // Where the controller asks for the CoP, in the same sole,
+                // and in the sole unyawed (its position, the world's axes):
+                // what is left there is the landing's offset, not the yaw.
+                let unyawed = |q: [f64; 2]| {
+                    sole_excess(f, q[0] - sole.translation.x, q[1] - sole.translation.y)
+                };
+                let asked = [
+                    in_sole(t.desired_cop),
+                    in_sole(t.reference_cop),
+                    unyawed(t.desired_cop),
+                    unyawed(t.reference_cop),
+                ];
+                for (k, e) in asked.into_iter().enumerate() {
+                    let o = &mut out.asked_outside_sole[k];
+                    o.max_m = o.max_m.max(e);
+                    o.ticks += u64::from(e > 0.0);
+                }
+                out.asked_ticks += 1;
             }
         }
     }
@@ -844,6 +884,27 @@ fn the_first_step_lands_for_the_smallest_and_the_largest_patient() {
 #[test]
 fn the_nominal_ten_step_walk_lands_every_step_and_ends_standing() {
     let r = run(nominal_plan(10), WalkGains::default(), usize::MAX);
+    let edge_ticks = r.edge_ticks_per_step.iter().copied().max().unwrap_or(0);
+    println!(
+        "measured CoP: inside the soles by at least {:.3} mm, on an edge at most {edge_ticks} ticks a step (ticks per step {:?}), up to {:.0} % of the path; outside the planner's rectangles by at most {:.1} mm",
+        1000.0 * r.min_sole_margin_m,
+        r.edge_ticks_per_step,
+        100.0 * r.max_edge_fraction,
+        1000.0 * r.max_measured_cop_excess_m,
+    );
+    let [ud, ur, udn, urn] = r.asked_outside_sole;
+    println!(
+        "outside the true sole: u_d in {} of {} ticks (up to {:.1} mm), u* in {} (up to {:.1} mm); the sole unyawed: u_d {} ({:.1} mm), u* {} ({:.1} mm)",
+        ud.ticks,
+        r.asked_ticks,
+        1000.0 * ud.max_m,
+        ur.ticks,
+        1000.0 * ur.max_m,
+        udn.ticks,
+        1000.0 * udn.max_m,
+        urn.ticks,
+        1000.0 * urn.max_m
+    );
     assert!(!r.fell, "fell at {:?}", r.fall_time_s);
     assert!(r.done, "{r:?}");
     assert_eq!(r.fault_ticks, 0);
@@ -876,17 +937,14 @@ fn the_nominal_ten_step_walk_lands_every_step_and_ends_standing() {
     // (measured: up to 74 ticks of 1 ms, before 18 % of the path). The planner's
     // rectangles are the soles unyawed: the feet are yawed 8 deg out, so
     // the CoP leaves them by up to 1.5 cm inside the true soles.
-    let edge_ticks = r.edge_ticks_per_step.iter().copied().max().unwrap_or(0);
-    println!(
-        "measured CoP: inside the soles by at least {:.3} mm, on an edge at most {edge_ticks} ticks a step (ticks per step {:?}), up to {:.0} % of the path; outside the planner's rectangles by at most {:.1} mm",
-        1000.0 * r.min_sole_margin_m,
-        r.edge_ticks_per_step,
-        100.0 * r.max_edge_fraction,
-        1000.0 * r.max_measured_cop_excess_m,
-    );
     assert!(r.min_sole_margin_m > -1e-4, "{} m", r.min_sole_margin_m);
     assert!(edge_ticks <= 100, "{:?}", r.edge_ticks_per_step);
     assert!(r.max_edge_fraction < 0.25, "{}", r.max_edge_fraction);
+    // Nor does the controller ask for a CoP the true sole cannot give: the
+    // desired and the reference CoP stay inside it (the patient walks'
+    // do not: docs/controller.md, known limits).
+    assert!(r.asked_ticks > 5000, "{}", r.asked_ticks);
+    assert_eq!((ud.ticks, ur.ticks), (0, 0), "{:?}", r.asked_outside_sole);
 }
 
 /// Why the feet land on their footsteps: the Virtual Guide's path is one of
