@@ -284,6 +284,11 @@ fn the_full_body_plant_walks_one_step_logged_and_its_map_tells_nominal_from_half
     // step swings clear.
     assert_eq!(v["swing_drag_s"], serde_json::json!([0.0]), "{v}");
     assert_eq!(v["swing_drag_peak_n"], serde_json::json!([0.0]), "{v}");
+    // The support sole on its edge, one value per step: only briefly, in
+    // the lift-off's weight transfer.
+    let edge = v["support_edge_s"][0].as_f64().unwrap();
+    let longest = v["support_edge_longest_s"][0].as_f64().unwrap();
+    assert!((0.0..0.1).contains(&edge) && longest <= edge, "{v}");
     // One landing, near its footstep (the 1 cm), and the last line
     // names it.
     let landings = v["landing_errors_m"].as_array().unwrap();

@@ -743,8 +743,16 @@ pub fn walk(
             } else {
                 String::new()
             };
+            let edge = if s.support_edge.seconds > 0.0 {
+                format!(
+                    ", support sole on its edge {:.3} s (at most {:.3} s at once)",
+                    s.support_edge.seconds, s.support_edge.longest_s
+                )
+            } else {
+                String::new()
+            };
             eprintln!(
-                "step {:>3}/{}: {:.3} s ({:+.0} % of nominal), end-state error {:.4}{drag}",
+                "step {:>3}/{}: {:.3} s ({:+.0} % of nominal), end-state error {:.4}{drag}{edge}",
                 s.step,
                 cfg.steps,
                 s.duration_s,
@@ -789,6 +797,8 @@ pub fn summary_json(spec: &WalkSpec, r: &WalkReport) -> serde_json::Value {
         "step_cop_excess_m": r.steps.iter().map(|s| s.max_cop_excess_m).collect::<Vec<_>>(),
         "swing_drag_s": r.steps.iter().map(|s| s.swing_drag.seconds).collect::<Vec<_>>(),
         "swing_drag_peak_n": r.steps.iter().map(|s| s.swing_drag.peak_n).collect::<Vec<_>>(),
+        "support_edge_s": r.steps.iter().map(|s| s.support_edge.seconds).collect::<Vec<_>>(),
+        "support_edge_longest_s": r.steps.iter().map(|s| s.support_edge.longest_s).collect::<Vec<_>>(),
         "landing_errors_m": r.landing_errors_m,
         "ticks": r.ticks,
         "fallback_ticks": r.fallback_ticks,

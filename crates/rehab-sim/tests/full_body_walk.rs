@@ -100,7 +100,7 @@ struct Run {
     /// Smallest distance of the measured CoP inside the support sole's true
     /// rectangle, the same ticks (m; negative outside).
     min_sole_margin_m: f64,
-    /// Those ticks with the measured CoP within [`SOLE_EDGE_M`] of the
+    /// Those ticks with the measured CoP within [`rehab_sim::lip::EDGE_M`] of the
     /// sole's edge (the sole then rolls on it), per step, and the largest
     /// path fraction `sigma / L` at which one came.
     edge_ticks_per_step: Vec<u64>,
@@ -118,18 +118,6 @@ struct Outside {
     ticks: u64,
     max_m: f64,
 }
-
-/// How far the point `(x, y)` (m, sole frame) lies outside the sole's
-/// rectangle `f`, the larger axis' excess; negative inside, by the distance
-/// to the nearest edge.
-fn sole_excess(f: &rehab_sim::rapier::FootBox, x: f64, y: f64) -> f64 {
-    (f.x_min_m - x)
-        .max(x - f.x_max_m)
-        .max(y.abs() - f.half_width_m)
-}
-
-/// How close to its sole's edge a measured CoP counts as on it (m).
-const SOLE_EDGE_M: f64 = 5e-4;
 
 fn gait() -> NominalGait {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/gait/nominal.csv");
@@ -703,21 +691,15 @@ fn run_on(
                 out.max_measured_cop_excess_m = out
                     .max_measured_cop_excess_m
                     .max(phase.polygon.excess(local));
-                let support = if swing == Side::Left {
-                    Side::Right
-                } else {
-                    Side::Left
-                };
-                let body = if support == Side::Left { 6 } else { 12 };
-                let sole = served.plant().body_poses()[body] * model.sole_in_foot(support);
+                let sole = served.plant().sole_poses()[swing.other().index()];
                 let f = &config.foot;
                 let in_sole = |q: [f64; 2]| {
                     let q = sole.inverse_transform_point(&nalgebra::Point3::new(q[0], q[1], 0.0));
-                    sole_excess(f, q.x, q.y)
+                    -f.edge_margin_m(q.x, q.y)
                 };
                 let t = law.telemetry().copied().unwrap_or_default();
                 let margin = -in_sole(cop);
-                if margin < SOLE_EDGE_M {
+                if margin < rehab_sim::lip::EDGE_M {
                     if out.edge_ticks_per_step.len() <= phase.step {
                         out.edge_ticks_per_step.resize(phase.step + 1, 0);
                     }
@@ -730,7 +712,7 @@ fn run_on(
                 // and in the sole unyawed (its position, the world's axes):
                 // what is left there is the landing's offset, not the yaw.
                 let unyawed = |q: [f64; 2]| {
-                    sole_excess(f, q[0] - sole.translation.x, q[1] - sole.translation.y)
+                    -f.edge_margin_m(q[0] - sole.translation.x, q[1] - sole.translation.y)
                 };
                 let asked = [
                     in_sole(t.desired_cop),

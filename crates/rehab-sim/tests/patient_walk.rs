@@ -50,6 +50,18 @@ fn the_patient_sets_the_step_durations_until_the_walk_falls() {
     assert!(hi / lo > 1.5, "{durations:?}");
     assert!(durations[1] > durations[0] + 0.4, "{durations:?}");
     assert!(durations[2] < durations[1] - 0.3, "{durations:?}");
+    // Before the fall the support sole rolls on its edge: measured 0.61 s
+    // at once in the last single support, where the nominal walk's soles
+    // roll at most 0.072 s (the test below).
+    let last = r.steps.last().map(|s| s.support_edge.longest_s);
+    println!(
+        "support edge, longest per step: {:?}",
+        r.steps
+            .iter()
+            .map(|s| s.support_edge.longest_s)
+            .collect::<Vec<_>>()
+    );
+    assert!(r.fall.is_some() && last > Some(0.3), "{:?}", r.steps);
 
     let stack = WalkGains {
         drive_swing_on_path: false,
@@ -103,6 +115,9 @@ fn each_step_is_compared_with_its_own_nominal_end_state() {
     for s in &r.steps {
         assert!(s.end_state_error < 0.03, "{:?}", r.steps);
         assert_eq!(s.swing_drag, SwingDrag::default(), "{:?}", r.steps);
+        // The support sole rolls on its edge only in the lift-off's weight
+        // transfer (measured at most 0.072 s at once, 0.074 s in a step).
+        assert!(s.support_edge.seconds < 0.1, "{:?}", r.steps);
     }
 }
 

@@ -6,6 +6,7 @@
 //! Units: m, m/s, rad, N m, s.
 
 mod drag;
+mod edge;
 mod hull;
 mod patient;
 mod plant;
@@ -13,6 +14,7 @@ mod swing;
 mod walk;
 
 pub use drag::SwingDrag;
+pub use edge::{SoleEdge, EDGE_M};
 pub use hull::ConvexPolygon;
 pub use patient::{Patient, SquareWave};
 pub use plant::{FallReason, LipPlant, LipPlantConfig};

@@ -9,6 +9,7 @@ use rehab_core::kinematics::{mirror_leg, Side};
 use rehab_core::reference::Strategy;
 
 use super::drag::SwingDrag;
+use super::edge::SoleEdge;
 use super::patient::Patient;
 use super::plant::{FallReason, LipPlant, LipPlantConfig};
 use super::swing::synthetic_swing;
@@ -70,6 +71,9 @@ pub struct StepRecord {
     /// The swing sole on the ground mid-swing (zero on the reduced plant,
     /// whose swing foot never touches the ground).
     pub swing_drag: SwingDrag,
+    /// The support sole on its edge (zero on the reduced plant, which has
+    /// no soles).
+    pub support_edge: SoleEdge,
 }
 
 /// The plant's side of one tick, for figures.
@@ -324,6 +328,7 @@ pub fn run_walk_with(
                     ss_time,
                     ss_excess,
                     SwingDrag::default(),
+                    SoleEdge::default(),
                 );
                 report.steps.push(record);
                 report.steps_completed += 1;
@@ -352,13 +357,14 @@ pub fn run_walk_with(
 /// The record of the single support `p` that just ended: `com` the CoM
 /// state `[x, y, vx, vy]` (m, m/s, world) against the phase's nominal end
 /// state, `duration_s` its duration, `max_cop_excess_m` its largest
-/// reference-CoP excess.
+/// reference-CoP excess, `swing_drag` and `support_edge` what the soles did.
 pub fn step_record(
     p: &rehab_core::gait::Phase,
     com: &[f64; 4],
     duration_s: f64,
     max_cop_excess_m: f64,
     swing_drag: SwingDrag,
+    support_edge: SoleEdge,
 ) -> StepRecord {
     let nominal = p.terminal.to_array();
     let pos = p.to_world([nominal[0], nominal[1]]);
@@ -374,6 +380,7 @@ pub fn step_record(
         end_state_error: err,
         max_cop_excess_m,
         swing_drag,
+        support_edge,
     }
 }
 

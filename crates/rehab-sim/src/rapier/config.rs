@@ -88,6 +88,17 @@ pub struct FootBox {
     pub height_m: f64,
 }
 
+impl FootBox {
+    /// How far the point `(x, y)` (m, sole frame) lies inside the box's
+    /// footprint: the distance to its nearest edge, negative outside (by
+    /// the larger axis' excess). NaN for a NaN point.
+    pub fn edge_margin_m(&self, x: f64, y: f64) -> f64 {
+        (x - self.x_min_m)
+            .min(self.x_max_m - x)
+            .min(self.half_width_m - y.abs())
+    }
+}
+
 impl Default for FootBox {
     /// The contact rectangle of the model: x -0.073..0.2275 m, y +-0.0358 m
     /// (0.30 m x 0.072 m), 0.04 m thick.

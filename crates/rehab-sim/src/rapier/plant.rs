@@ -204,13 +204,19 @@ impl FullBodyPlant {
         out
     }
 
+    /// World poses of the left and the right sole frames, read from rapier.
+    pub fn sole_poses(&self) -> [Isometry3<f64>; 2] {
+        let poses = self.body_poses();
+        [Side::Left, Side::Right]
+            .map(|side| poses[side.foot_body()] * self.model.sole_in_foot(side))
+    }
+
     /// Depth of the lowest foot-box corner below the ground (m, positive
     /// when penetrating), left and right.
     pub fn foot_penetration_m(&self) -> [f64; 2] {
-        let poses = self.body_poses();
+        let soles = self.sole_poses();
         let mut out = [0.0; 2];
-        for (side, depth) in [Side::Left, Side::Right].into_iter().zip(out.iter_mut()) {
-            let sole = poses[side.foot_body()] * self.model.sole_in_foot(side);
+        for (sole, depth) in soles.iter().zip(out.iter_mut()) {
             let lowest = foot_box_corners(&self.config.foot)
                 .iter()
                 .map(|c| sole.transform_point(&Point3::from(*c)).z)

@@ -33,8 +33,8 @@ use rehab_hal::NominalGait;
 
 use super::{joint_pd, stance_config, FullBodyPlant, PlantState, SensorNoise, ServedPlant};
 use crate::lip::{
-    patient_torque, step_record, FallReason, Patient, PlantSample, SwingDrag, TickData, WalkConfig,
-    WalkReport,
+    patient_torque, step_record, FallReason, Patient, PlantSample, SoleEdge, SwingDrag, TickData,
+    WalkConfig, WalkReport,
 };
 
 /// What the plant server applies for a `Run` PD command on the measured
@@ -85,12 +85,14 @@ fn plan_of(cfg: &WalkConfig) -> Result<WalkPlan, String> {
     })
 }
 
+/// A swing sole carrying less normal force than this is in the air (N).
+const SWING_IN_AIR_N: f64 = 1.0;
+
 /// Bounding box `[min_x, min_y, max_x, max_y]` of the soles in contact
 /// (m, world), from the plant's foot poses; the last box when none is.
 fn contact_box(plant: &FullBodyPlant, state: &PlantState, last: [f64; 4]) -> [f64; 4] {
     let foot = plant.config().foot;
-    let poses = plant.body_poses();
-    let model = plant.model();
+    let soles = plant.sole_poses();
     let mut b = [
         f64::INFINITY,
         f64::INFINITY,
@@ -101,8 +103,7 @@ fn contact_box(plant: &FullBodyPlant, state: &PlantState, last: [f64; 4]) -> [f6
         if !state.feet[side.index()].in_contact {
             continue;
         }
-        let body = side.first_joint() + LEG_JOINTS;
-        let sole = poses[body] * model.sole_in_foot(side);
+        let sole = soles[side.index()];
         for (x, y) in [
             (foot.x_min_m, -foot.half_width_m),
             (foot.x_min_m, foot.half_width_m),
@@ -166,6 +167,7 @@ pub fn run_full_body_walk_with_gains(
     let mut times = Vec::with_capacity((limit / dt) as usize + 2);
     let (mut ss_time, mut ss_excess) = (0.0_f64, 0.0_f64);
     let mut ss_drag = SwingDrag::default();
+    let mut ss_edge = SoleEdge::default();
     let mut support_box = [0.0; 4];
     let mut in_single_before = false;
     let mut phase_before = None;
@@ -237,7 +239,13 @@ pub fn run_full_body_walk_with_gains(
             ss_excess = ss_excess.max(tel.reference_cop_excess_m);
             if let Some(side) = commands.swing {
                 let fraction = tel.sigma / tel.path_length;
-                ss_drag.observe(fraction, truth.feet[side.index()].normal_force_n, dt);
+                let swing_force = truth.feet[side.index()].normal_force_n;
+                ss_drag.observe(fraction, swing_force, dt);
+                // The measured CoP in the support sole's true frame.
+                let sole = served.plant().sole_poses()[side.other().index()];
+                let p = sole.inverse_transform_point(&Point3::new(cop[0], cop[1], 0.0));
+                let margin = served.plant().config().foot.edge_margin_m(p.x, p.y);
+                ss_edge.observe(margin, swing_force < SWING_IN_AIR_N, dt);
             }
         }
         // End of a single support: the true CoM state against the nominal
@@ -245,7 +253,7 @@ pub fn run_full_body_walk_with_gains(
         let mut step_done = None;
         if in_single_before && !in_single {
             if let Some(p) = phase_before {
-                let record = step_record(&p, &sample.com, ss_time, ss_excess, ss_drag);
+                let record = step_record(&p, &sample.com, ss_time, ss_excess, ss_drag, ss_edge);
                 report.steps.push(record);
                 report.steps_completed += 1;
                 step_done = Some(record);
@@ -253,6 +261,7 @@ pub fn run_full_body_walk_with_gains(
             ss_time = 0.0;
             ss_excess = 0.0;
             ss_drag = SwingDrag::default();
+            ss_edge = SoleEdge::default();
         }
         in_single_before = in_single;
         if in_single {
