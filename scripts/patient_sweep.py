@@ -34,7 +34,10 @@ The table's drag column is the step whose swing sole carried load longest
 between 30 % and 85 % of its path (``swing_drag_s`` in the summary; always
 zero on the reduced plant); its landing column the touchdown farthest from
 its footstep (``landing_errors_m``; none on the reduced plant). On the rapier plant the walks that fall drag a
-sole there for 0.13-0.25 s one or two steps before they fall.
+sole there for 0.13-0.25 s one or two steps before they fall. The edge
+column is the step whose support sole rolled longest on its edge at once
+(``support_edge_longest_s``): the nominal walk's at most 0.07 s, in the
+lift-off's weight transfer; 0.6-1.4 s in the step before a sideways fall.
 """
 
 from __future__ import annotations
@@ -92,14 +95,27 @@ def stood(summary: Dict) -> bool:
     return not summary.get("fell", True) and summary.get("steps_completed") == summary.get("steps_requested")
 
 
+def _longest_step(summary: Dict, key: str) -> str:
+    """The step with the largest per-step time ``summary[key]`` (s), as
+    ``0.170 s (step 7)``; ``-`` when every step's is zero or the summary
+    has none (the reduced plant, or an older binary)."""
+    times = summary.get(key) or []
+    if not times or max(times) <= 0.0:
+        return "-"
+    k = max(range(len(times)), key=lambda i: times[i])
+    return f"{times[k]:.3f} s (step {k + 1})"
+
+
 def longest_drag(summary: Dict) -> str:
     """The step whose swing sole was longest on the ground mid-swing (the
-    summary's ``swing_drag_s``), as ``0.170 s (step 7)``; ``-`` when none."""
-    drags = summary.get("swing_drag_s") or []
-    if not drags or max(drags) <= 0.0:
-        return "-"
-    k = max(range(len(drags)), key=lambda i: drags[i])
-    return f"{drags[k]:.3f} s (step {k + 1})"
+    summary's ``swing_drag_s``)."""
+    return _longest_step(summary, "swing_drag_s")
+
+
+def longest_edge(summary: Dict) -> str:
+    """The step whose support sole rolled longest on its edge at once (the
+    summary's ``support_edge_longest_s``)."""
+    return _longest_step(summary, "support_edge_longest_s")
 
 
 def farthest_landing(summary: Dict) -> str:
@@ -116,10 +132,10 @@ def farthest_landing(summary: Dict) -> str:
 
 def row(name: str, summary: Dict) -> str:
     if "error" in summary:
-        return f"| {name} | - | - | - | - | {summary['error']} |"
+        return f"| {name} | - | - | - | - | - | {summary['error']} |"
     durations = ", ".join(f"{d:.2f}" for d in summary["step_durations_s"])
     return (f"| {name} | {summary['steps_completed']} | {outcome(summary)} | {longest_drag(summary)} "
-            f"| {farthest_landing(summary)} | {durations} |")
+            f"| {longest_edge(summary)} | {farthest_landing(summary)} | {durations} |")
 
 
 def outcome(summary: Dict) -> str:
@@ -175,8 +191,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
         results = list(pool.map(one, todo))
     print(f"{a.set} on {a.plant} {' '.join(extra)}".rstrip())
-    print("| patient | steps | outcome | longest mid-swing drag | farthest landing | single-support durations (s) |")
-    print("|---|---|---|---|---|---|")
+    print("| patient | steps | outcome | longest mid-swing drag | longest support-sole edge | farthest landing "
+          "| single-support durations (s) |")
+    print("|---|---|---|---|---|---|---|")
     for name, s in results:
         print(row(name, s))
     standing = sum(stood(s) for _, s in results if "error" not in s)

@@ -78,7 +78,11 @@ def test_the_longest_drag_names_its_step() -> None:
     row = patient_sweep.row("X", {"plant": "rapier", "fell": True, "steps_completed": 2,
                                   "steps_requested": 10, "step_durations_s": [0.9, 1.0],
                                   "swing_drag_s": [0.0, 0.2]})
-    assert row == "| X | 2 | falls after 2 | 0.200 s (step 2) | - | 0.90, 1.00 |"
+    assert row == "| X | 2 | falls after 2 | 0.200 s (step 2) | - | - | 0.90, 1.00 |"
+    # The support sole's longest roll on its edge, by its step.
+    edged = {"support_edge_longest_s": [0.05, 0.0, 0.61]}
+    assert patient_sweep.longest_edge(edged) == "0.610 s (step 3)"
+    assert patient_sweep.longest_edge({}) == "-"
     # The farthest landing, by its distance from the footstep.
     landed = {"landing_errors_m": [[0.003, 0.0], [-0.006, 0.008], [0.009, 0.0]]}
     assert patient_sweep.farthest_landing(landed) == "1.00 cm (landing 2)"
