@@ -735,22 +735,19 @@ pub fn walk(
             s.tick(d);
         }
         if let (Some(s), true) = (d.step_done, progress) {
-            let drag = if s.swing_drag.seconds > 0.0 {
+            let (g, e) = (s.swing_drag, s.support_edge);
+            let drag = clause(g.seconds, || {
                 format!(
                     ", swing sole on the ground {:.3} s mid-swing (up to {:.0} N)",
-                    s.swing_drag.seconds, s.swing_drag.peak_n
+                    g.seconds, g.peak_n
                 )
-            } else {
-                String::new()
-            };
-            let edge = if s.support_edge.seconds > 0.0 {
+            });
+            let edge = clause(e.seconds, || {
                 format!(
                     ", support sole on its edge {:.3} s (at most {:.3} s at once)",
-                    s.support_edge.seconds, s.support_edge.longest_s
+                    e.seconds, e.longest_s
                 )
-            } else {
-                String::new()
-            };
+            });
             eprintln!(
                 "step {:>3}/{}: {:.3} s ({:+.0} % of nominal), end-state error {:.4}{drag}{edge}",
                 s.step,
@@ -805,6 +802,16 @@ pub fn summary_json(spec: &WalkSpec, r: &WalkReport) -> serde_json::Value {
         "tick_max_ns": r.tick_max_ns,
         "tick_median_ns": r.tick_median_ns,
     })
+}
+
+/// A progress line's clause about a time of the step (s): the text when
+/// the time is positive, nothing otherwise.
+fn clause(seconds: f64, text: impl FnOnce() -> String) -> String {
+    if seconds > 0.0 {
+        text()
+    } else {
+        String::new()
+    }
 }
 
 pub fn run(a: &WalkArgs) -> Result<(), String> {
