@@ -76,11 +76,12 @@ impl PatientBody {
     /// # Errors
     /// Not two or three numbers.
     pub fn parse(text: &str) -> Result<Self, String> {
+        let format_error = || format!("--patient {text}: expected HEIGHT,MASS[,STEP] (m, kg, m)");
         let f: Vec<f64> = text
             .split(',')
             .map(|x| x.trim().parse::<f64>())
             .collect::<Result<_, _>>()
-            .map_err(|_| format!("--patient {text}: expected HEIGHT,MASS[,STEP] (m, kg, m)"))?;
+            .map_err(|_| format_error())?;
         match f[..] {
             [height_m, mass_kg] => Ok(Self {
                 height_m,
@@ -92,9 +93,7 @@ impl PatientBody {
                 mass_kg,
                 step_m,
             }),
-            _ => Err(format!(
-                "--patient {text}: expected HEIGHT,MASS[,STEP] (m, kg, m)"
-            )),
+            _ => Err(format_error()),
         }
     }
 

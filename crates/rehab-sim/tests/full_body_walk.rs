@@ -379,18 +379,18 @@ fn run_on(
             let o = law.last_output();
             let landed = o.is_some_and(|o| o.landed.is_some());
             if landed || k % 250 == 0 {
-                let poses = served.plant().body_poses();
-                let sole = |i: usize, side: usize| {
-                    let s = truth_sole(model, &poses[i], side);
+                let soles = served.plant().sole_poses();
+                let sole = |side: usize| {
+                    let s = soles[side].translation.vector;
                     let a = law.walk().anchor().map(|a| a[side].translation.vector);
-                    a.map(|a| [s[0] - a.x, s[1] - a.y])
+                    a.map(|a| [s.x - a.x, s.y - a.y])
                 };
                 println!(
                     "DRIFT {:.3} landed {} true-anchor L {:+.4?} R {:+.4?}",
                     truth.time_s,
                     landed,
-                    sole(6, 0),
-                    sole(12, 1)
+                    sole(0),
+                    sole(1)
                 );
             }
         }
@@ -1148,13 +1148,6 @@ fn without_the_yaw_row_in_every_phase_the_walk_falls() {
     assert!(r.fell && r.landings.len() < 10, "{:?}", r.landings);
     let r = run(slowed, WalkGains::default(), 10);
     assert!(!r.fell && r.landings.len() == 10, "{:?}", r.landings);
-}
-
-/// The sole origin (m, world) of the foot body pose `foot` of `side`.
-fn truth_sole(model: &Model, foot: &nalgebra::Isometry3<f64>, side: usize) -> [f64; 2] {
-    let s = if side == 0 { Side::Left } else { Side::Right };
-    let p = foot * model.sole_in_foot(s);
-    [p.translation.x, p.translation.y]
 }
 
 /// The 1.95 m / 110 kg patient on their own gait falls after six landings

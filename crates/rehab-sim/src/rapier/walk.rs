@@ -19,7 +19,7 @@
 
 use std::time::Instant;
 
-use nalgebra::Point3;
+use nalgebra::{Isometry3, Point3};
 use rehab_core::gait::PhaseKind;
 use rehab_core::kinematics::{mirror_leg, Model, Side, JOINT_COUNT, LEG_JOINTS};
 use rehab_core::walking::WalkGains;
@@ -31,7 +31,9 @@ use rehab_hal::step_rates::StepRates;
 use rehab_hal::walk_law::{InjectedRate, WalkLaw, WalkPlan};
 use rehab_hal::NominalGait;
 
-use super::{joint_pd, stance_config, FullBodyPlant, PlantState, SensorNoise, ServedPlant};
+use super::{
+    joint_pd, stance_config, FootBox, FullBodyPlant, PlantState, SensorNoise, ServedPlant,
+};
 use crate::lip::{
     patient_torque, step_record, FallReason, Patient, PlantSample, SoleEdge, SwingDrag, TickData,
     WalkConfig, WalkReport,
@@ -89,10 +91,14 @@ fn plan_of(cfg: &WalkConfig) -> Result<WalkPlan, String> {
 const SWING_IN_AIR_N: f64 = 1.0;
 
 /// Bounding box `[min_x, min_y, max_x, max_y]` of the soles in contact
-/// (m, world), from the plant's foot poses; the last box when none is.
-fn contact_box(plant: &FullBodyPlant, state: &PlantState, last: [f64; 4]) -> [f64; 4] {
-    let foot = plant.config().foot;
-    let soles = plant.sole_poses();
+/// (m, world), from the true sole poses `soles` (left, right) and the foot
+/// box; the last box when none is.
+fn contact_box(
+    foot: &FootBox,
+    soles: &[Isometry3<f64>; 2],
+    state: &PlantState,
+    last: [f64; 4],
+) -> [f64; 4] {
     let mut b = [
         f64::INFINITY,
         f64::INFINITY,
@@ -214,7 +220,10 @@ pub fn run_full_body_walk_with_gains(
         served.step(&tau);
         k += 1;
         let truth = served.plant().true_state().clone();
-        support_box = contact_box(served.plant(), &truth, support_box);
+        // The true soles, read once a tick: the support box and the edge.
+        let soles = served.plant().sole_poses();
+        let foot = served.plant().config().foot;
+        support_box = contact_box(&foot, &soles, &truth, support_box);
         let cop = truth.cop_world_m().map_or([f64::NAN; 2], |c| [c[0], c[1]]);
         let sample = PlantSample {
             com: [
@@ -242,9 +251,9 @@ pub fn run_full_body_walk_with_gains(
                 let swing_force = truth.feet[side.index()].normal_force_n;
                 ss_drag.observe(fraction, swing_force, dt);
                 // The measured CoP in the support sole's true frame.
-                let sole = served.plant().sole_poses()[side.other().index()];
+                let sole = soles[side.other().index()];
                 let p = sole.inverse_transform_point(&Point3::new(cop[0], cop[1], 0.0));
-                let margin = served.plant().config().foot.edge_margin_m(p.x, p.y);
+                let margin = foot.edge_margin_m(p.x, p.y);
                 ss_edge.observe(margin, swing_force < SWING_IN_AIR_N, dt);
             }
         }
