@@ -91,7 +91,7 @@ $bin walk --plant rapier --strategy op --steps 10 --reading dynamic \
 # "The double support's soles"): ten steps and standing. Without the
 # damping the same walk falls after five.
 $bin walk --plant rapier --strategy op --steps 10 --reading dynamic --noise-seed 2 \
-  --gain foot_damping.double_support_gain_rad_per_ms=5 \
+  --set whole_body.foot_damping.double_support_gain_rad_per_m_s=5 \
   --profile torque:rates=1.0,0.6,1.0,0.7,1.0,0.6,0.9,0.7,1.0,1.0,gain=300,limit=25 \
   --log out/rapier/op_patient_weak_noisy.mcap --json > out/rapier/op_patient_weak_noisy.json
 echo "summaries: out/rapier/op_nominal.json, out/rapier/op_patient.json, out/rapier/op_patient_steady.json, out/rapier/op_patient_dynamic.json, out/rapier/op_patient_weak_noisy.json"

@@ -32,6 +32,8 @@ enum Command {
     Results(cli::results::ResultsArgs),
     /// Run the executive against an in-process plant (the rapier full body).
     Exec(cli::exec::ExecArgs),
+    /// The settings tree: every setting with its default, doc and unit (TOML or Markdown), or check a file.
+    Config(cli::config::ConfigArgs),
 }
 
 fn main() {
@@ -45,6 +47,7 @@ fn main() {
         Command::Stability(a) => cli::stability::run(&a),
         Command::Results(a) => cli::results::run(&a),
         Command::Exec(a) => cli::exec::run(&a),
+        Command::Config(a) => cli::config::run(&a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

@@ -19,19 +19,37 @@ use std::process::Command;
 const CASES: [(&str, &[&str]); 10] = [
     (
         "lip_tr_60",
-        &["--strategy", "tr", "--profile", "square:level=0.6,start=0,length=10"],
+        &[
+            "--strategy",
+            "tr",
+            "--profile",
+            "square:level=0.6,start=0,length=10",
+        ],
     ),
     (
         "lip_op_60",
-        &["--strategy", "op", "--profile", "square:level=0.6,start=0,length=10"],
+        &[
+            "--strategy",
+            "op",
+            "--profile",
+            "square:level=0.6,start=0,length=10",
+        ],
     ),
     (
         "lip_torque_patient",
-        &["--profile", "torque:rates=1.0,0.6,1.5,0.8,1.4,0.6,1.2,0.7,1.5,1.0,gain=1000"],
+        &[
+            "--profile",
+            "torque:rates=1.0,0.6,1.5,0.8,1.4,0.6,1.2,0.7,1.5,1.0,gain=1000",
+        ],
     ),
     (
         "lip_loss_20mm",
-        &["--profile", "square:level=0.5,start=0,length=0.3", "--loss", "0.02"],
+        &[
+            "--profile",
+            "square:level=0.5,start=0,length=0.3",
+            "--loss",
+            "0.02",
+        ],
     ),
     ("rapier_nominal_op", &["--plant", "rapier"]),
     (
@@ -63,8 +81,8 @@ const CASES: [(&str, &[&str]); 10] = [
             "torque:rates=1.0,0.6,1.0,0.7,1.0,0.6,0.9,0.7,1.0,1.0,gain=300,limit=25",
             "--reading",
             "dynamic",
-            "--gain",
-            "foot_damping.double_support_gain_rad_per_ms=5",
+            "--set",
+            "whole_body.foot_damping.double_support_gain_rad_per_m_s=5",
             "--noise-seed",
             "2",
         ],
@@ -80,7 +98,10 @@ const CASES: [(&str, &[&str]); 10] = [
             "1",
         ],
     ),
-    ("rapier_patient_155_50", &["--plant", "rapier", "--patient", "1.55,50,0.14"]),
+    (
+        "rapier_patient_155_50",
+        &["--plant", "rapier", "--patient", "1.55,50,0.14"],
+    ),
 ];
 
 /// Summary fields that are not behaviour: wall-clock tick times, and the
@@ -168,9 +189,7 @@ fn walks_keep_their_summaries_and_per_tick_records() {
             .unwrap_or_else(|e| panic!("{}: {e} (record it first)", path.display()));
         let then: serde_json::Value = serde_json::from_str(&text).unwrap();
         if then != now {
-            differ.push(format!(
-                "{name}:\n  recorded {then}\n  now      {now}"
-            ));
+            differ.push(format!("{name}:\n  recorded {then}\n  now      {now}"));
         }
     }
     assert!(

@@ -82,26 +82,66 @@ fn profile_and_plant_errors_exit_2_with_a_message() {
         ),
         (&["walk", "--noise-seed", "1"][..], "needs --plant rapier"),
         (
-            &["walk", "--gain", "foot_damping.gain_rad_per_ms=20"][..],
-            "needs --plant rapier",
-        ),
-        (
-            &["walk", "--plant", "rapier", "--gain", "no_such_gain=1"][..],
-            "the names are: com_admittance_gain",
+            &[
+                "walk",
+                "--set",
+                "whole_body.foot_damping.gain_rad_per_m_s=20",
+            ][..],
+            "need --plant rapier",
         ),
         (
             &[
                 "walk",
                 "--plant",
                 "rapier",
-                "--gain",
-                "read_swing_inertia=2",
+                "--set",
+                "whole_body.no_such_gain=1",
             ][..],
-            "0 (off) or 1 (on)",
+            "the settings there are: whole_body.com_admittance_gain",
         ),
         (
-            &["walk", "--plant", "rapier", "--gain", "toe_off_rad"][..],
-            "expected NAME=VALUE",
+            &[
+                "walk",
+                "--plant",
+                "rapier",
+                "--set",
+                "whole_body.read_swing_inertia=2",
+            ][..],
+            "whole_body.read_swing_inertia takes true or false",
+        ),
+        (
+            &[
+                "walk",
+                "--plant",
+                "rapier",
+                "--set",
+                "whole_body.toe_off_rad",
+            ][..],
+            "expected PATH=VALUE",
+        ),
+        (
+            &[
+                "walk",
+                "--plant",
+                "rapier",
+                "--config",
+                "/nonexistent/walk.toml",
+            ][..],
+            "--config /nonexistent/walk.toml",
+        ),
+        (
+            &["config", "--check", "/nonexistent/walk.toml"][..],
+            "/nonexistent/walk.toml",
+        ),
+        (
+            &[
+                "walk",
+                "--plant",
+                "rapier",
+                "--set",
+                "whole_body.toe_off_rad=fast",
+            ][..],
+            "whole_body.toe_off_rad takes a number",
         ),
         (
             &[
@@ -110,8 +150,8 @@ fn profile_and_plant_errors_exit_2_with_a_message() {
                 "rapier",
                 "--steps",
                 "1",
-                "--gain",
-                "handover_share=0.2",
+                "--set",
+                "whole_body.handover_share=0.2",
             ][..],
             "walk gains must be finite",
         ),
@@ -375,32 +415,75 @@ fn a_walk_with_sensor_noise_is_seeded_and_replays_exactly() {
     assert_ne!(std::fs::read(&a).unwrap(), std::fs::read(&c).unwrap());
 }
 
-/// `--gain NAME=VALUE` changes the whole-body walk, and the summary, the
-/// log's metadata and the replay keep it.
+/// `--config FILE` and `--set PATH=VALUE` change the whole-body walk, and
+/// the summary, the log's metadata and the replay keep them; the file that
+/// `rehab config --defaults` prints walks exactly the defaults.
 #[test]
-fn a_gain_set_by_name_changes_the_walk_and_the_log_keeps_it() {
-    let d = scratch("gain");
-    let (plain, tuned) = (d.join("plain.mcap"), d.join("tuned.mcap"));
+fn settings_from_a_file_and_by_path_change_the_walk_and_the_log_keeps_them() {
+    let d = scratch("settings");
+    let (plain, defaults, tuned) = (
+        d.join("plain.mcap"),
+        d.join("defaults.mcap"),
+        d.join("tuned.mcap"),
+    );
     let a = one_step_summary(&plain, &[]);
+    let printed = rehab(&["config", "--defaults"]);
+    assert!(printed.status.success());
+    let file = d.join("defaults.toml");
+    std::fs::write(&file, &printed.stdout).unwrap();
+    let same = one_step_summary(&defaults, &["--config", file.to_str().unwrap()]);
+    for key in ["end_state_errors_m", "step_durations_s", "landing_errors_m"] {
+        assert_eq!(
+            a[key], same[key],
+            "{key}: the defaults file walks the defaults"
+        );
+    }
+    let tuned_file = d.join("tuned.toml");
+    std::fs::write(
+        &tuned_file,
+        "[whole_body]\ncom_admittance_gain = 60\ntoe_off_rad = 0.05\n",
+    )
+    .unwrap();
     let b = one_step_summary(
         &tuned,
         &[
-            "--gain",
-            "com_admittance_gain=60",
-            "--gain",
-            "toe_off_rad=0.04",
+            "--config",
+            tuned_file.to_str().unwrap(),
+            "--set",
+            "whole_body.toe_off_rad=0.04",
         ],
     );
-    assert_eq!(a["gains"], serde_json::json!({}), "{a}");
+    assert_eq!(a["settings"], serde_json::json!({}), "{a}");
     assert_eq!(
-        b["gains"],
-        serde_json::json!({"com_admittance_gain": 60.0, "toe_off_rad": 0.04}),
+        b["settings"],
+        serde_json::json!({"whole_body.com_admittance_gain": "60.0", "whole_body.toe_off_rad": "0.04"}),
         "{b}"
     );
     assert_eq!(b["fell"], false, "{b}");
-    // Other gains, another walk of the same step.
+    // Other settings, another walk of the same step.
     assert_ne!(a["end_state_errors_m"], b["end_state_errors_m"], "{a} {b}");
-    metadata_has_and_replays(&tuned, "com_admittance_gain=60.0,toe_off_rad=0.04");
+    metadata_has_and_replays(&tuned, "com_admittance_gain = 60.0");
+    let checked = rehab(&["config", "--check", tuned_file.to_str().unwrap()]);
+    assert!(checked.status.success());
+    assert_eq!(
+        String::from_utf8_lossy(&checked.stdout),
+        "whole_body.com_admittance_gain = 60.0\n"
+    );
+}
+
+/// `docs/settings.md` is what `rehab config --markdown` prints: the
+/// reference of every setting cannot drift from the code.
+#[test]
+fn the_settings_reference_page_is_generated_from_the_code() {
+    let o = rehab(&["config", "--markdown"]);
+    assert!(o.status.success());
+    let page = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/settings.md");
+    let committed = std::fs::read_to_string(&page).unwrap_or_default();
+    assert!(
+        committed == String::from_utf8_lossy(&o.stdout),
+        "docs/settings.md differs from `rehab config --markdown`: regenerate it with \
+         `cargo run -- config --markdown > docs/settings.md`"
+    );
 }
 
 /// `--patient HEIGHT,MASS,STEP`: the exoskeleton with another patient on

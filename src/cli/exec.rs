@@ -84,7 +84,7 @@ fn run_lip(a: &ExecArgs) -> Result<(), String> {
         planner_aware: false,
         reading: super::walk::ReadingArg::Eq5,
         noise_seed: None,
-        gains: Vec::new(),
+        settings: rehab_control::Settings::default(),
         patient: None,
     };
     let report = walk(&spec, a.log.as_deref(), true)?;

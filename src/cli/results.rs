@@ -22,7 +22,9 @@ use rehab_sim::lip::WalkReport;
 use super::python;
 use super::replay::replay;
 use super::stability::{self, CellResult, Outcome, Protocol};
-use super::walk::{walk, GainOverride, PlantKind, StrategyArg, WalkSpec};
+use rehab_control::Settings;
+
+use super::walk::{walk, PlantKind, StrategyArg, WalkSpec};
 
 /// The profile of the 60 % walks: the whole single support at 0.6.
 pub const SIXTY: &str = "square:level=0.6,start=0,length=10";
@@ -106,7 +108,7 @@ fn spec_on(plant: PlantKind, strategy: StrategyArg, profile: &str) -> WalkSpec {
         planner_aware: false,
         reading: super::walk::ReadingArg::Eq5,
         noise_seed: None,
-        gains: Vec::new(),
+        settings: Settings::default(),
         patient: None,
     }
 }
@@ -739,7 +741,7 @@ fn short_outcome(r: &WalkReport) -> String {
 }
 
 /// The double support's foot damping of the weak patient's noisy rows
-/// (rad/(s m), `FootDampingGains::double_support_gain_rad_per_ms`).
+/// (rad/(s m), `FootDampingGains::double_support_gain_rad_per_m_s`).
 const DOUBLE_SUPPORT_DAMPING: f64 = 5.0;
 
 /// The alternating wishes of a weak patient: the push bounded at 25 N m.
@@ -747,12 +749,12 @@ fn weak_patient() -> String {
     format!("torque:rates={RAPIER_PATIENT_RATES},gain=300,limit=25")
 }
 
-/// `--gain foot_damping.double_support_gain_rad_per_ms=`[`DOUBLE_SUPPORT_DAMPING`].
-fn double_support_damped() -> Vec<GainOverride> {
-    vec![GainOverride {
-        name: "foot_damping.double_support_gain_rad_per_ms".into(),
-        value: DOUBLE_SUPPORT_DAMPING,
-    }]
+/// The settings of the weak patient read clean (`--reading dynamic`) with
+/// `--set whole_body.foot_damping.double_support_gain_rad_per_m_s=`[`DOUBLE_SUPPORT_DAMPING`].
+fn double_support_damped() -> Settings {
+    let mut s = WalkSpec::default_settings(super::walk::ReadingArg::Dynamic);
+    s.whole_body.foot_damping.double_support_gain_rad_per_m_s = DOUBLE_SUPPORT_DAMPING;
+    s
 }
 
 /// The full-body walks again, under the device's sensor noise, one per
@@ -767,18 +769,26 @@ fn noise_table(md: &mut String, scheduled: &str) -> Result<String, String> {
     let damped = double_support_damped();
     let dynamic = super::walk::ReadingArg::Dynamic;
     let eq5 = super::walk::ReadingArg::Eq5;
-    // (row, strategy, profile, reading, gains, how the claims' note names
-    // it, if it does)
+    let plain = WalkSpec::default_settings;
+    // (row, strategy, profile, reading, settings, how the claims' note
+    // names it, if it does)
     let walks = [
-        ("OP, nominal", StrategyArg::Op, "nominal", eq5, vec![], None),
-        ("TR, 60 %", StrategyArg::Tr, SIXTY, eq5, vec![], None),
-        ("OP, 60 %", StrategyArg::Op, SIXTY, eq5, vec![], None),
+        (
+            "OP, nominal",
+            StrategyArg::Op,
+            "nominal",
+            eq5,
+            plain(eq5),
+            None,
+        ),
+        ("TR, 60 %", StrategyArg::Tr, SIXTY, eq5, plain(eq5), None),
+        ("OP, 60 %", StrategyArg::Op, SIXTY, eq5, plain(eq5), None),
         (
             "OP, the alternating patient pushing at 350",
             StrategyArg::Op,
             pushing.as_str(),
             eq5,
-            vec![],
+            plain(eq5),
             Some("the patient pushing at 350 stands"),
         ),
         (
@@ -786,7 +796,7 @@ fn noise_table(md: &mut String, scheduled: &str) -> Result<String, String> {
             StrategyArg::Op,
             scheduled,
             eq5,
-            vec![],
+            plain(eq5),
             Some("its wishes injected"),
         ),
         (
@@ -794,7 +804,7 @@ fn noise_table(md: &mut String, scheduled: &str) -> Result<String, String> {
             StrategyArg::Op,
             gradual.as_str(),
             eq5,
-            vec![],
+            plain(eq5),
             None,
         ),
         (
@@ -802,7 +812,7 @@ fn noise_table(md: &mut String, scheduled: &str) -> Result<String, String> {
             StrategyArg::Op,
             weak.as_str(),
             dynamic,
-            vec![],
+            plain(dynamic),
             Some("a weak patient (300, 25 N m) read clean"),
         ),
         (
@@ -822,7 +832,7 @@ fn noise_table(md: &mut String, scheduled: &str) -> Result<String, String> {
          force {} N, CoP {} mm, white per tick), seeds {}. Noiseless, each row above is one draw of a \
          chaotic plant; this is how the draws vary. The gradual schedule is `{gradual}`. The last \
          two rows are the alternating wishes of a weak patient, `{weak}` read by `--reading \
-         dynamic`, without and with `--gain foot_damping.double_support_gain_rad_per_ms={}` \
+         dynamic`, without and with `--set whole_body.foot_damping.double_support_gain_rad_per_m_s={}` \
          (`docs/controller.md`, \"The double support's soles\"; off by default, and off in every \
          other row).\n",
         n.joint_position_rad,
@@ -838,14 +848,14 @@ fn noise_table(md: &mut String, scheduled: &str) -> Result<String, String> {
     let _ = writeln!(md, "| walk | {} | stand |", heads.join(" | "));
     let _ = writeln!(md, "|---|{}---|", "---|".repeat(NOISE_SEEDS.len()));
     let mut note = Vec::new();
-    for (name, strategy, profile, reading, gains, noted) in walks {
+    for (name, strategy, profile, reading, settings, noted) in walks {
         let mut cells = Vec::new();
         let mut count = 0;
         for seed in NOISE_SEEDS {
             let spec = WalkSpec {
                 noise_seed: Some(seed),
                 reading,
-                gains: gains.clone(),
+                settings,
                 ..spec_on(PlantKind::Rapier, strategy, profile)
             };
             let r = walk(&spec, None, false)?;
@@ -892,7 +902,7 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
     let weak = walk(
         &WalkSpec {
             reading: super::walk::ReadingArg::Dynamic,
-            gains: double_support_damped(),
+            settings: double_support_damped(),
             ..spec_on(PlantKind::Rapier, StrategyArg::Op, &weak_patient())
         },
         Some(&logs.join("op_weak_damped.mcap")),
@@ -946,8 +956,8 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
          per whole single support and no push (`{scheduled}`), are the two rows after them: what the planner \
          does with the changes of pace alone. The last row is the demo's patient walk: the same wishes \
          by a weak patient, the push bounded at 25 N m (`{weak}`), read clean (`--reading dynamic`), \
-         with the double support's foot damping (`--gain \
-         foot_damping.double_support_gain_rad_per_ms={DOUBLE_SUPPORT_DAMPING}`; `docs/controller.md`, \
+         with the double support's foot damping (`--set \
+         whole_body.foot_damping.double_support_gain_rad_per_m_s={DOUBLE_SUPPORT_DAMPING}`; `docs/controller.md`, \
          \"The double support's soles\"), which is off in every other row. The landing column is each \
          walk's farthest touchdown from its footstep (`landing_errors_m` of `rehab walk --json`). \
          `docs/controller.md` (\"Whole-body walk\") has the measurements and the known limits. These \

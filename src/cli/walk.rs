@@ -12,10 +12,11 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
+use rehab_control::Settings;
 use rehab_core::controller::flags;
 use rehab_core::gait::GaitParams;
 use rehab_core::reference::Strategy;
-use rehab_core::walking::{GainError, WalkGains};
+use rehab_core::walking::WalkGains;
 use rehab_hal::log::{Event, EventKind, LogConfig, Logger, Producer, Record};
 use rehab_sim::lip::{run_walk_with, FallReason, TickData, WalkConfig, WalkReport};
 
@@ -167,51 +168,22 @@ pub fn run_on(
     }
 }
 
-/// One `--gain NAME=VALUE`: a whole-body walk gain set by name
-/// ([`WalkGains::set`]).
+/// One `--set PATH=VALUE`: a setting of the tree
+/// ([`rehab_control::Settings::set`]), checked when it is parsed.
 #[derive(Clone, Debug, PartialEq)]
-pub struct GainOverride {
-    /// The gain's name (its field path in [`WalkGains`]).
-    pub name: String,
-    /// Its value, in the field's units.
-    pub value: f64,
-}
+pub struct SetArg(pub String);
 
-impl GainOverride {
-    /// `NAME=VALUE`, the name checked against [`WalkGains::names`].
+impl SetArg {
+    /// `PATH=VALUE`, checked against the settings tree.
     ///
     /// # Errors
-    /// The text is not `NAME=VALUE`, the value is not a number, or the
-    /// gain refuses it (an unknown name lists the known ones).
+    /// Not an assignment, an unknown path (its neighbours listed) or a
+    /// wrong type, in words.
     pub fn parse(text: &str) -> Result<Self, String> {
-        let (name, value) = text
-            .split_once('=')
-            .ok_or_else(|| format!("--gain {text}: expected NAME=VALUE"))?;
-        let (name, value) = (name.trim(), value.trim());
-        let value: f64 = value
-            .parse()
-            .map_err(|_| format!("--gain {name}: '{value}' is not a number"))?;
-        let g = Self {
-            name: name.to_string(),
-            value,
-        };
-        g.apply(&mut WalkGains::default())?;
-        Ok(g)
-    }
-
-    /// Sets the gain in `gains`.
-    ///
-    /// # Errors
-    /// The gain's refusal, in words (an unknown name lists the known ones).
-    pub fn apply(&self, gains: &mut WalkGains) -> Result<(), String> {
-        gains.set(&self.name, self.value).map_err(|e| match e {
-            GainError::UnknownName => format!(
-                "--gain {}: {e}; the names are: {}",
-                self.name,
-                WalkGains::names().collect::<Vec<_>>().join(", ")
-            ),
-            _ => format!("--gain {}={}: {e}", self.name, self.value),
-        })
+        Settings::default()
+            .set(text)
+            .map_err(|e| format!("--set {text}: {e}"))?;
+        Ok(Self(text.to_string()))
     }
 }
 
@@ -307,12 +279,16 @@ pub struct WalkArgs {
     /// Write an MCAP log of every tick.
     #[arg(long)]
     pub log: Option<PathBuf>,
-    /// Full body only: set a gain of the whole-body walk, `NAME=VALUE`
-    /// (repeatable; names and units in docs/controller.md, "Gains of the
-    /// whole-body walk"; a wrong name lists them). Applied after
-    /// `--reading`. The log and the JSON summary keep them.
-    #[arg(long = "gain", value_name = "NAME=VALUE", value_parser = GainOverride::parse)]
-    pub gains: Vec<GainOverride>,
+    /// Full body only: a settings file (TOML, any subset of the tree that
+    /// `rehab config --defaults` prints). Applied after `--reading`.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Full body only: one setting, `PATH=VALUE` (repeatable, applied
+    /// after `--config`; e.g. `whole_body.toe_off_rad=0.04`; the paths and
+    /// units are in docs/settings.md, a wrong path lists its neighbours).
+    /// The log keeps the effective settings.
+    #[arg(long = "set", value_name = "PATH=VALUE", value_parser = SetArg::parse)]
+    pub set: Vec<SetArg>,
     /// Full body only: the exoskeleton with another patient,
     /// `HEIGHT,MASS[,STEP]` (m, kg, m; the step 0.16 m if not given), on
     /// its own nominal gait (docs/controller.md, "Other patients"). The log
@@ -340,8 +316,10 @@ pub struct WalkSpec {
     pub reading: ReadingArg,
     /// Seed of the full body's sensor noise (`None`: exact sensors).
     pub noise_seed: Option<u64>,
-    /// Whole-body walk gains set by name, in order (full body only).
-    pub gains: Vec<GainOverride>,
+    /// The effective settings: the defaults, the `--reading`'s, the
+    /// `--config` file and the `--set`s, in that order (full body only;
+    /// the defaults on the reduced plant).
+    pub settings: Settings,
     /// Another patient in the exoskeleton (full body only).
     pub patient: Option<PatientBody>,
 }
@@ -351,8 +329,26 @@ pub const MAX_STEPS: usize = 1000;
 
 impl WalkSpec {
     /// The spec of `rehab walk` arguments.
-    pub fn of_args(a: &WalkArgs) -> Self {
-        Self {
+    ///
+    /// # Errors
+    /// A `--config` file that cannot be read or is refused, or a `--set`
+    /// the settings refuse.
+    pub fn of_args(a: &WalkArgs) -> Result<Self, String> {
+        let mut settings = Settings::default();
+        settings.whole_body.read_swing_inertia = a.reading == ReadingArg::Dynamic;
+        if let Some(path) = &a.config {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| format!("--config {}: {e}", path.display()))?;
+            settings
+                .merge_toml(&text, &format!("--config {}", path.display()))
+                .map_err(|e| format!("--config {}: {e}", path.display()))?;
+        }
+        for SetArg(text) in &a.set {
+            settings
+                .set(text)
+                .map_err(|e| format!("--set {text}: {e}"))?;
+        }
+        Ok(Self {
             plant: a.plant,
             strategy: a.strategy,
             steps: a.steps,
@@ -361,25 +357,29 @@ impl WalkSpec {
             planner_aware: a.planner_aware,
             reading: a.reading,
             noise_seed: a.noise_seed,
-            gains: a.gains.clone(),
+            settings,
             patient: a.patient,
-        }
+        })
     }
 
-    /// The whole-body walk's gains of this walk: the defaults, the
-    /// `--reading`'s, then the overrides in order.
-    ///
-    /// # Errors
-    /// An override the gains refuse.
-    pub fn walk_gains(&self) -> Result<WalkGains, String> {
-        let mut gains = WalkGains {
-            read_swing_inertia: self.reading == ReadingArg::Dynamic,
-            ..WalkGains::default()
-        };
-        for g in &self.gains {
-            g.apply(&mut gains)?;
-        }
-        Ok(gains)
+    /// The whole-body walk's gains of this walk.
+    pub fn walk_gains(&self) -> WalkGains {
+        self.settings.whole_body
+    }
+
+    /// The settings of a walk on `plant` read by `reading` when nothing
+    /// else is given: the defaults, the reading's.
+    pub fn default_settings(reading: ReadingArg) -> Settings {
+        let mut s = Settings::default();
+        s.whole_body.read_swing_inertia = reading == ReadingArg::Dynamic;
+        s
+    }
+
+    /// The settings that differ from [`Self::default_settings`], as
+    /// `(path, value in TOML)`.
+    pub fn settings_changed(&self) -> Vec<(String, String)> {
+        self.settings
+            .differences(&Self::default_settings(self.reading))
     }
 
     /// The walk's configuration, or why not. On the full-body plant the
@@ -405,9 +405,10 @@ impl WalkSpec {
                     .to_string(),
             );
         }
-        if self.plant == PlantKind::Lip && !self.gains.is_empty() {
+        if self.plant == PlantKind::Lip && !self.settings_changed().is_empty() {
             return Err(
-                "--gain sets the whole-body walk's gains: it needs --plant rapier".to_string(),
+                "--config and --set change the whole-body walk's settings: they need --plant rapier"
+                    .to_string(),
             );
         }
         if self.plant == PlantKind::Lip && self.reading != ReadingArg::Eq5 {
@@ -475,17 +476,49 @@ impl WalkSpec {
         if let Some(p) = &self.patient {
             m.insert("patient".into(), p.text());
         }
-        if !self.gains.is_empty() {
-            let list: Vec<String> = self
-                .gains
-                .iter()
-                .map(|g| format!("{}={:?}", g.name, g.value))
-                .collect();
-            m.insert("gains".into(), list.join(","));
+        if self.plant == PlantKind::Rapier {
+            m.insert("settings".into(), self.settings.to_toml());
         }
         m.insert("rehab_version".into(), env!("CARGO_PKG_VERSION").into());
         m.insert("dt_s".into(), "0.001".into());
         m
+    }
+
+    /// The settings a log's metadata holds: the whole tree (`settings`),
+    /// or, in logs written before the tree, the defaults with the gains set
+    /// by name (`gains`, `name=value,...`); neither: the defaults.
+    fn settings_of_metadata(
+        m: &BTreeMap<String, String>,
+        reading: ReadingArg,
+    ) -> Result<Settings, String> {
+        if let Some(text) = m.get("settings") {
+            return Settings::from_toml(text, "log metadata")
+                .map_err(|e| format!("log metadata: {e}"));
+        }
+        let mut settings = Self::default_settings(reading);
+        let Some(list) = m.get("gains") else {
+            return Ok(settings);
+        };
+        for item in list.split(',') {
+            let (name, value) = item
+                .split_once('=')
+                .ok_or_else(|| format!("log metadata: gain '{item}' is not NAME=VALUE"))?;
+            // Those names' units were renamed with the tree.
+            let name = name
+                .replace("_rad_per_ms", "_rad_per_m_s")
+                .replace("_m_per_ns", "_m_per_n_s");
+            let path = format!("whole_body.{name}");
+            // Switches were written as 0 and 1.
+            let value = match value {
+                "0" | "0.0" if settings.set(&format!("{path}=false")).is_ok() => "false",
+                "1" | "1.0" if settings.set(&format!("{path}=true")).is_ok() => "true",
+                v => v,
+            };
+            settings
+                .set(&format!("{path}={value}"))
+                .map_err(|e| format!("log metadata: gain {item}: {e}"))?;
+        }
+        Ok(settings)
     }
 
     /// Back from a log's metadata.
@@ -501,6 +534,12 @@ impl WalkSpec {
             "rapier" => PlantKind::Rapier,
             p => return Err(format!("log metadata: unknown plant '{p}'")),
         };
+        // Logs written before `--reading` read Eq. (5).
+        let reading = match m.get("reading").map(String::as_str) {
+            None | Some("eq5") => ReadingArg::Eq5,
+            Some("dynamic") => ReadingArg::Dynamic,
+            Some(r) => return Err(format!("log metadata: unknown reading '{r}'")),
+        };
         Ok(Self {
             plant,
             strategy,
@@ -512,12 +551,7 @@ impl WalkSpec {
                 .parse()
                 .map_err(|_| "log metadata: bad loss_m")?,
             planner_aware: get("planner_aware")? == "true",
-            // Logs written before `--reading` read Eq. (5).
-            reading: match m.get("reading").map(String::as_str) {
-                None | Some("eq5") => ReadingArg::Eq5,
-                Some("dynamic") => ReadingArg::Dynamic,
-                Some(r) => return Err(format!("log metadata: unknown reading '{r}'")),
-            },
+            reading,
             // Logs without it had exact sensors.
             noise_seed: match m.get("noise_seed") {
                 None => None,
@@ -526,14 +560,7 @@ impl WalkSpec {
                         .map_err(|_| format!("log metadata: bad noise_seed '{s}'"))?,
                 ),
             },
-            // Logs without it walked the default gains.
-            gains: match m.get("gains") {
-                None => Vec::new(),
-                Some(list) => list
-                    .split(',')
-                    .map(|g| GainOverride::parse(g).map_err(|e| format!("log metadata: {e}")))
-                    .collect::<Result<_, _>>()?,
-            },
+            settings: Self::settings_of_metadata(m, reading)?,
             // Logs without it walked the committed patient.
             patient: match m.get("patient") {
                 None => None,
@@ -727,7 +754,7 @@ pub fn walk(
         Some(p) => Some(WalkLog::create(p, spec)?),
         None => None,
     };
-    let gains = spec.walk_gains()?;
+    let gains = spec.walk_gains();
     let nominal = cfg.gait.single_support_s;
     let report = run_on(spec.plant, gains, spec.patient.as_ref(), &cfg, &mut |d| {
         if let Some(s) = sink.as_mut() {
@@ -778,10 +805,10 @@ pub fn summary_json(spec: &WalkSpec, r: &WalkReport) -> serde_json::Value {
             "mass_kg": p.mass_kg,
             "step_m": p.step_m,
         })),
-        "gains": spec
-            .gains
-            .iter()
-            .map(|g| (g.name.clone(), serde_json::json!(g.value)))
+        "settings": spec
+            .settings_changed()
+            .into_iter()
+            .map(|(path, value)| (path, serde_json::Value::String(value)))
             .collect::<serde_json::Map<_, _>>(),
         "steps_requested": spec.steps,
         "steps_completed": r.steps_completed,
@@ -814,7 +841,7 @@ fn clause(seconds: f64, text: impl FnOnce() -> String) -> String {
 }
 
 pub fn run(a: &WalkArgs) -> Result<(), String> {
-    let spec = WalkSpec::of_args(a);
+    let spec = WalkSpec::of_args(a)?;
     let report = walk(&spec, a.log.as_deref(), true)?;
     let landed = if report.landing_errors_m.is_empty() {
         String::new()
@@ -854,7 +881,7 @@ mod tests {
     fn spec(args: &[&str]) -> Result<WalkSpec, String> {
         let cli = Cli::try_parse_from(std::iter::once("walk").chain(args.iter().copied()))
             .map_err(|e| e.to_string())?;
-        let s = WalkSpec::of_args(&cli.walk);
+        let s = WalkSpec::of_args(&cli.walk)?;
         s.config()?;
         Ok(s)
     }
@@ -926,5 +953,69 @@ mod tests {
         assert!(WalkSpec::from_metadata(&m)
             .unwrap_err()
             .contains("unknown reading"));
+    }
+
+    /// `--config` then `--set`, in that order, after the reading's; the log
+    /// keeps the effective tree and gives it back; a log of the gains by
+    /// name (before the tree) reads into the same settings.
+    #[test]
+    fn settings_come_from_the_file_then_the_sets_and_the_log_keeps_them() {
+        let dir = std::env::temp_dir().join(format!("rehab-walk-settings-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("walk.toml");
+        std::fs::write(
+            &file,
+            "[whole_body]\ntoe_off_rad = 0.04\n[whole_body.foot_damping]\ndouble_support_gain_rad_per_m_s = 5\n",
+        )
+        .unwrap();
+        let s = spec(&[
+            "--plant",
+            "rapier",
+            "--reading",
+            "dynamic",
+            "--config",
+            file.to_str().unwrap(),
+            "--set",
+            "whole_body.toe_off_rad=0.03",
+        ])
+        .unwrap();
+        let g = s.walk_gains();
+        assert_eq!(g.toe_off_rad, 0.03, "--set after --config");
+        assert_eq!(g.foot_damping.double_support_gain_rad_per_m_s, 5.0);
+        assert!(g.read_swing_inertia, "the reading's, kept");
+        assert_eq!(s.settings_changed().len(), 2, "{:?}", s.settings_changed());
+        let mut m = s.metadata();
+        assert_eq!(WalkSpec::from_metadata(&m).unwrap(), s);
+        m.remove("settings");
+        m.insert(
+            "gains".into(),
+            "toe_off_rad=0.03,foot_damping.double_support_gain_rad_per_ms=5.0".into(),
+        );
+        assert_eq!(
+            WalkSpec::from_metadata(&m).unwrap(),
+            s,
+            "a log of gains by name"
+        );
+        m.insert("gains".into(), "no_such=1".into());
+        assert!(WalkSpec::from_metadata(&m).unwrap_err().contains("no_such"));
+
+        assert!(spec(&["--set", "whole_body.toe_off_rad=0.03"])
+            .unwrap_err()
+            .contains("need --plant rapier"));
+        assert!(spec(&["--plant", "rapier", "--set", "whole_body.toe_of=1"])
+            .unwrap_err()
+            .contains("whole_body.toe_off_rad"));
+        assert!(
+            spec(&["--plant", "rapier", "--config", "/nonexistent.toml"])
+                .unwrap_err()
+                .contains("--config /nonexistent.toml")
+        );
+        std::fs::write(&file, "[whole_body]\ntoe_off = 1\n").unwrap();
+        assert!(
+            spec(&["--plant", "rapier", "--config", file.to_str().unwrap()])
+                .unwrap_err()
+                .contains("whole_body.toe_off")
+        );
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -7,9 +7,7 @@
 //! q')`): the support joints at the device gains ([`DEVICE_KP`],
 //! [`DEVICE_KD`]) towards the stack's targets, the swing leg at the
 //! Virtual Guide's gains towards `(P(sigma*), sigma_dot* T(sigma*))`, which
-//! is the guide's torque of Eq. (3) evaluated by the drives. With
-//! [`LandingCompliance`] (off by default) the swing leg's gains fall over
-//! the end of its path and the landed leg's recover after the touchdown.
+//! is the guide's torque of Eq. (3) evaluated by the drives.
 //!
 //! The walk is the nominal gait's ([`NominalGait`]): its LIP cycle, its
 //! swing leg as the path `P(sigma)` (sampled at 100 Hz), started from and
@@ -159,95 +157,6 @@ pub struct Landing {
     pub time_s: f64,
 }
 
-/// Landing compliance (`../shared/notes/rapier.md`: stiff PD lands with
-/// 2.6-6.2 m g peaks): the swing leg's PD gains fall from the guide's to
-/// `scale` times them over the last part of the path, from
-/// `from_fraction` of it to its end, and the landed leg's rise back to the
-/// device gains over `recover_s` after the touchdown. Kp scales by the
-/// factor, Kd by its square root (the damping ratio is kept). Built by
-/// [`LandingCompliance::new`], so every value is a usable one.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LandingCompliance {
-    scale: f64,
-    from_fraction: f64,
-    recover_s: f64,
-}
-
-/// Why [`LandingCompliance::new`] refused its settings.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum LandingComplianceError {
-    /// The gain factor is not in (0, 1].
-    Scale,
-    /// The fraction of the path where the gains start to fall is not in
-    /// [0, 1).
-    FromFraction,
-    /// The recovery time is not finite and >= 0.
-    RecoverTime,
-}
-
-impl std::fmt::Display for LandingComplianceError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::Scale => write!(f, "landing compliance: the gain factor must be in (0, 1]"),
-            Self::FromFraction => write!(
-                f,
-                "landing compliance: the fraction of the path must be in [0, 1)"
-            ),
-            Self::RecoverTime => write!(
-                f,
-                "landing compliance: the recovery time must be finite and >= 0 s"
-            ),
-        }
-    }
-}
-
-impl std::error::Error for LandingComplianceError {}
-
-impl LandingCompliance {
-    /// Gain factor `scale` at the end of the path and at the touchdown
-    /// (0, 1], falling from `from_fraction` of the path [0, 1), recovering
-    /// over `recover_s` (s) after the touchdown.
-    ///
-    /// # Errors
-    /// The first setting out of its range.
-    pub fn new(
-        scale: f64,
-        from_fraction: f64,
-        recover_s: f64,
-    ) -> Result<Self, LandingComplianceError> {
-        if !(scale > 0.0 && scale <= 1.0) {
-            return Err(LandingComplianceError::Scale);
-        }
-        if !(0.0..1.0).contains(&from_fraction) {
-            return Err(LandingComplianceError::FromFraction);
-        }
-        if !(recover_s.is_finite() && recover_s >= 0.0) {
-            return Err(LandingComplianceError::RecoverTime);
-        }
-        Ok(Self {
-            scale,
-            from_fraction,
-            recover_s,
-        })
-    }
-
-    /// The factor on the swing leg at `fraction` (0 to 1) of its path.
-    pub fn swing_factor(&self, fraction: f64) -> f64 {
-        let r = ((fraction - self.from_fraction) / (1.0 - self.from_fraction)).clamp(0.0, 1.0);
-        1.0 + r * (self.scale - 1.0)
-    }
-
-    /// The factor on the landed leg `since_s` (s) after its touchdown (1
-    /// once recovered, or if `since_s` is not a number).
-    pub fn landed_factor(&self, since_s: f64) -> f64 {
-        if since_s.is_nan() || since_s >= self.recover_s {
-            return 1.0;
-        }
-        let r = (since_s / self.recover_s).clamp(0.0, 1.0);
-        self.scale + r * (1.0 - self.scale)
-    }
-}
-
 /// The whole-body walk as an executive law (see the module docs).
 #[derive(Clone, Debug)]
 pub struct WalkLaw {
@@ -267,7 +176,6 @@ pub struct WalkLaw {
     phase: Option<(PhaseKind, usize)>,
     phase_start_s: f64,
     phase_events: bool,
-    compliance: Option<LandingCompliance>,
 }
 
 /// The gait's swing leg (right leg, right convention) as the controller's
@@ -361,7 +269,6 @@ impl WalkLaw {
             phase: None,
             phase_start_s: 0.0,
             phase_events: false,
-            compliance: None,
         })
     }
 
@@ -370,12 +277,6 @@ impl WalkLaw {
     pub fn with_swing_gains(mut self, kp: [f64; LEG_JOINTS], kd: [f64; LEG_JOINTS]) -> Self {
         self.guide_kp = kp;
         self.guide_kd = kd;
-        self
-    }
-
-    /// Softens the landing leg's PD (see [`LandingCompliance`]).
-    pub fn with_landing_compliance(mut self, c: LandingCompliance) -> Self {
-        self.compliance = Some(c);
         self
     }
 
@@ -435,30 +336,13 @@ impl WalkLaw {
         self.walk.is_done()
     }
 
-    fn command(&self, sequence: u64, out: &WalkOutput, time_s: f64, command: &mut JointCommand) {
+    fn command(&self, sequence: u64, out: &WalkOutput, command: &mut JointCommand) {
         let mut kp = DEVICE_KP;
         let mut kd = DEVICE_KD;
         if let Some(s) = out.swing {
             let o = s.first_joint();
             kp[o..o + LEG_JOINTS].copy_from_slice(&self.guide_kp);
             kd[o..o + LEG_JOINTS].copy_from_slice(&self.guide_kd);
-        }
-        if let Some(c) = self.compliance {
-            let t = &out.telemetry;
-            let soft = match (out.swing, self.landings.last()) {
-                (Some(s), _) if t.path_length > 0.0 => {
-                    Some((s, c.swing_factor(t.sigma / t.path_length)))
-                }
-                (None, Some(l)) => Some((l.side, c.landed_factor(time_s - l.time_s))),
-                _ => None,
-            };
-            if let Some((s, f)) = soft.filter(|(_, f)| *f < 1.0) {
-                let o = s.first_joint();
-                for j in o..o + LEG_JOINTS {
-                    kp[j] *= f;
-                    kd[j] *= f.sqrt();
-                }
-            }
         }
         *command = JointCommand::pd(
             sequence,
@@ -525,7 +409,7 @@ impl ControlLaw for WalkLaw {
         // A repeated plant instant: the same targets, nothing integrated.
         if dt == 0.0 {
             if let Some(last) = self.last {
-                self.command(state.sequence, &last, state.plant_time_s, command);
+                self.command(state.sequence, &last, command);
                 return LawStep::Continue;
             }
         }
@@ -548,7 +432,7 @@ impl ControlLaw for WalkLaw {
             self.fault_ticks += 1;
         }
         self.record(&out, state.plant_time_s);
-        self.command(state.sequence, &out, state.plant_time_s, command);
+        self.command(state.sequence, &out, command);
         self.last = Some(out);
         if self.walk.is_done() {
             let done = *self.done_at_s.get_or_insert(state.plant_time_s);
@@ -562,7 +446,7 @@ impl ControlLaw for WalkLaw {
 
 #[cfg(test)]
 mod tests {
-    use super::{InjectedRate, LandingCompliance, LandingComplianceError};
+    use super::InjectedRate;
     use crate::step_rates::StepRates;
 
     #[test]
@@ -593,40 +477,5 @@ mod tests {
         assert_eq!(windowed.rate(2, 0.1), 1.0);
         assert_eq!(windowed.rate(2, 0.35), 0.6);
         assert_eq!(InjectedRate::NOMINAL.rate(3, 0.5), 1.0);
-    }
-
-    #[test]
-    fn the_swing_gains_fall_over_the_end_of_the_path_and_recover_after_the_touchdown() {
-        let soft = LandingCompliance::new(0.2, 0.8, 0.1).unwrap();
-        assert_eq!(soft.swing_factor(0.0), 1.0);
-        assert_eq!(soft.swing_factor(0.8), 1.0);
-        assert!((soft.swing_factor(0.9) - 0.6).abs() < 1e-12);
-        assert!((soft.swing_factor(1.0) - 0.2).abs() < 1e-12);
-        assert!((soft.swing_factor(1.5) - 0.2).abs() < 1e-12);
-        assert!((soft.landed_factor(0.0) - 0.2).abs() < 1e-12);
-        assert!((soft.landed_factor(0.05) - 0.6).abs() < 1e-12);
-        assert_eq!(soft.landed_factor(0.1), 1.0);
-        assert_eq!(soft.landed_factor(f64::NAN), 1.0);
-        // No recovery time: the landed leg is stiff at once.
-        let at_once = LandingCompliance::new(0.2, 0.8, 0.0).unwrap();
-        assert_eq!(at_once.landed_factor(0.0), 1.0);
-    }
-
-    #[test]
-    fn settings_out_of_range_are_refused_with_the_reason() {
-        use LandingComplianceError as E;
-        for (scale, from, recover, why) in [
-            (0.0, 0.8, 0.1, E::Scale),
-            (1.5, 0.8, 0.1, E::Scale),
-            (f64::NAN, 0.8, 0.1, E::Scale),
-            (0.2, 1.0, 0.1, E::FromFraction),
-            (0.2, -0.1, 0.1, E::FromFraction),
-            (0.2, f64::NAN, 0.1, E::FromFraction),
-            (0.2, 0.8, -1.0, E::RecoverTime),
-            (0.2, 0.8, f64::INFINITY, E::RecoverTime),
-        ] {
-            assert_eq!(LandingCompliance::new(scale, from, recover), Err(why));
-            assert!(!why.to_string().is_empty());
-        }
     }
 }

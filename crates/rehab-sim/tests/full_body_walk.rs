@@ -1,5 +1,5 @@
 //! The whole-body walk ([`WalkLaw`]: the seed's controller with SoT1/SoT2
-//! and the device PD) on the rapier plant, in lockstep in-process (issue 7).
+//! and the device PD) on the rapier plant, in lockstep in-process.
 //!
 //! At the default gains the exoskeleton walks the nominal ten steps and
 //! stands again, every foot within 1 cm of its footstep and the measured
@@ -10,26 +10,17 @@
 //! after them, and so does the 1.55 m / 50 kg patient. Every walk that ends
 //! stands five seconds more ([`STAND_S`]).
 //!
-//! For retuning: `WALK_LANDINGS=n` runs on to `n` touchdowns, `WALK_HOLD=s`
+//! The settings of each walk are set in code, through the settings tree's
+//! types ([`WalkGains`]); to try other settings on a walk, use `rehab walk
+//! --plant rapier --set PATH=VALUE` or `--config FILE`. For tracing a walk
+//! of these tests: `WALK_LANDINGS=n` runs on to `n` touchdowns, `WALK_HOLD=s`
 //! stands `s` seconds after the walk,
 //! `WALK_COMPACT=k` prints one line every `k` ticks (forces, CoP, DCM and
 //! its reference, yaw, soles' attitude, joint errors and torques),
 //! `WALK_TRACE=1` a longer trace every 50 ms (and the landing
 //! correction's predicted error, `LANDING` lines), `WALK_DRIFT=1` each
 //! sole's true position less the estimator's anchor (every 0.25 s and at
-//! each touchdown); `WALK_LC`, `WALK_LC_FROM`, `WALK_LC_DAMP`,
-//! `WALK_LC_LIMIT`, `WALK_LC_FORWARD`, `WALK_LC_RATE` (landing correction),
-//! `WALK_HANDOVER=0`, `WALK_HANDOVER_SHARE` (estimator handover); `WALK_A`, `WALK_B`,
-//! `WALK_UDF`, `WALK_FFDC`, `WALK_FFDC_LEAK`, `WALK_FFDC_LIMIT`, `WALK_DROP`
-//! (final CoM drop), `WALK_TOE`, `WALK_TOE_S`, `WALK_SWING_BLEND`,
-//! `WALK_FDC` (foot damping gain), `WALK_FDC_LEAK`, `WALK_FDC_MARGIN`,
-//! `WALK_LAND`, `WALK_LAND_N`, `WALK_LAND_DEPTH` (landing search), `WALK_TD`,
-//! `WALK_TD_FRACTION` (measured touchdown), `WALK_FFDC_LAND` (the foot-force
-//! gain at a landing), `WALK_YAW=never|single|always`, `WALK_SOFT=scale`,
-//! `WALK_SOFT_FROM`, `WALK_SOFT_RECOVER` (landing compliance), `WALK_DAMP`,
-//! `WALK_LIMIT`, `WALK_SWING_KP`, ... override the gains of the same
-//! names in [`WalkGains`] (see `run`), and `WALK_GAIN=name=value;...` any
-//! gain by its [`WalkGains::set`] name; `WALK_SWING_SCALE=k` tracks the
+//! each touchdown); `WALK_SWING_SCALE=k` tracks the
 //! swing leg with `k` times the device gains; `WALK_RATE=level` (with
 //! `WALK_RATE_START`, `WALK_RATE_LENGTH`) injects a slower target rate in
 //! every single support, `WALK_STEP_RATES=r1,r2,...` one rate per whole
@@ -59,7 +50,7 @@ use rehab_hal::msg::{JointCommand, JointState};
 use rehab_hal::plant_side::Actuated;
 use rehab_hal::step_rates::StepRates;
 use rehab_hal::urdf_gen::{generate_urdf, Patient};
-use rehab_hal::walk_law::{InjectedRate, Landing, LandingCompliance, WalkLaw, WalkPlan};
+use rehab_hal::walk_law::{InjectedRate, Landing, WalkLaw, WalkPlan};
 use rehab_hal::NominalGait;
 use rehab_sim::lip::{patient_torque, Patient as Pusher};
 use rehab_sim::rapier::{command_torque, stance_config, FullBodyPlant, ServedPlant};
@@ -169,7 +160,7 @@ fn run_on(
     model: &Model,
     gait: &NominalGait,
     plan: WalkPlan,
-    mut gains: WalkGains,
+    gains: WalkGains,
     stop_after_landings: usize,
     pusher: Option<Pusher>,
 ) -> Run {
@@ -223,80 +214,6 @@ fn run_on(
     if std::env::var("WALK_STRATEGY").as_deref() == Ok("tr") {
         plan.strategy = Strategy::TimeRescaling;
     }
-    // Gain overrides for retuning (see the module docs).
-    for (name, gain) in [
-        ("WALK_A", &mut gains.com_admittance_gain),
-        ("WALK_B", &mut gains.com_admittance_damping),
-        ("WALK_ALIM", &mut gains.com_admittance_limit_m_s2),
-        ("WALK_UDF", &mut gains.desired_cop_filter_s),
-        ("WALK_FF", &mut gains.static_feedforward),
-        ("WALK_RANGE", &mut gains.joint_range_margin_rad),
-        ("WALK_FFDC", &mut gains.foot_force_gain_m_per_ns),
-        ("WALK_FFDC_LEAK", &mut gains.foot_force_leak_s),
-        (
-            "WALK_FFDC_LAND",
-            &mut gains.foot_force_gain_landing_m_per_ns,
-        ),
-        ("WALK_FFDC_LIMIT", &mut gains.foot_height_limit_m),
-        ("WALK_DROP", &mut gains.final_com_drop_m),
-        ("WALK_LAND", &mut gains.landing_search_m_s),
-        ("WALK_LAND_N", &mut gains.landing_load_n),
-        ("WALK_LAND_DEPTH", &mut gains.landing_depth_m),
-        ("WALK_TD", &mut gains.touchdown_force_n),
-        ("WALK_TD_FRACTION", &mut gains.touchdown_min_fraction),
-        ("WALK_EST_N", &mut gains.estimator_contact_n),
-        ("WALK_TOE", &mut gains.toe_off_rad),
-        ("WALK_TOE_S", &mut gains.toe_off_s),
-        ("WALK_SWING_BLEND", &mut gains.swing_start_blend),
-        ("WALK_FDC", &mut gains.foot_damping.gain_rad_per_ms),
-        ("WALK_FDC_LEAK", &mut gains.foot_damping.leak_s),
-        ("WALK_FDC_MARGIN", &mut gains.foot_damping.margin_m),
-        ("WALK_LIMIT", &mut gains.wbc.joint_limit_margin_rad),
-        ("WALK_DAMP", &mut gains.wbc.damping),
-        ("WALK_KTRACK", &mut gains.com_tracking_kp),
-        ("WALK_LC", &mut gains.landing_correction.filter_s),
-        ("WALK_LC_FROM", &mut gains.landing_correction.from_fraction),
-        ("WALK_LC_DAMP", &mut gains.landing_correction.damping),
-        ("WALK_LC_LIMIT", &mut gains.landing_correction.limit_rad),
-        (
-            "WALK_LC_FORWARD",
-            &mut gains.landing_correction.forward_share,
-        ),
-        ("WALK_LC_RATE", &mut gains.landing_correction.min_rate),
-    ] {
-        if let Some(v) = env(name) {
-            *gain = v;
-        }
-    }
-    // Any gain by its `WalkGains::set` name: `WALK_GAIN=name=value;name=value`.
-    if let Ok(list) = std::env::var("WALK_GAIN") {
-        for item in list.split(';').filter(|i| !i.trim().is_empty()) {
-            let (name, value) = item.split_once('=').expect("WALK_GAIN: name=value");
-            let value: f64 = value.trim().parse().expect("WALK_GAIN: a number");
-            gains
-                .set(name.trim(), value)
-                .expect("WALK_GAIN: a known gain");
-        }
-    }
-    if std::env::var("WALK_HANDOVER").as_deref() == Ok("0") {
-        gains.anchor_at_handover = false;
-    }
-    if let Some(v) = env("WALK_HANDOVER_SHARE") {
-        gains.handover_share = v;
-    }
-    if std::env::var_os("WALK_EST_WEIGHTED").is_some() {
-        gains.estimator_force_weighted = true;
-    }
-    if let Some(v) = env("WALK_SWING_KP") {
-        gains.wbc.swing_kp = v;
-        gains.wbc.swing_kd = 2.0 * v.sqrt();
-    }
-    match std::env::var("WALK_YAW").as_deref() {
-        Ok("never") => gains.yaw_hold = YawHold::Never,
-        Ok("single") => gains.yaw_hold = YawHold::SingleSupport,
-        Ok("always") => gains.yaw_hold = YawHold::Always,
-        _ => {}
-    }
     let mut law = WalkLaw::new(model, gait, plan, gains).expect("walk law");
     if let Some(k) = std::env::var("WALK_SWING_SCALE")
         .ok()
@@ -310,17 +227,6 @@ fn run_on(
         );
     }
 
-    let compliance = env("WALK_SOFT").map(|scale| {
-        LandingCompliance::new(
-            scale,
-            env("WALK_SOFT_FROM").unwrap_or(0.8),
-            env("WALK_SOFT_RECOVER").unwrap_or(0.1),
-        )
-        .expect("landing compliance")
-    });
-    if let Some(c) = compliance {
-        law = law.with_landing_compliance(c);
-    }
     let stance = *law.stance();
     let mut config = stance_config(&stance);
     if let Some(mu) = env("WALK_FRICTION") {
@@ -1165,13 +1071,13 @@ fn the_largest_patient_walks_ten_steps_with_its_own_gains() {
     let mut gains = WalkGains {
         com_admittance_gain: 60.0,
         com_admittance_damping: 7.0,
-        foot_force_gain_m_per_ns: 3e-4,
+        foot_force_gain_m_per_n_s: 3e-4,
         toe_off_rad: 0.06,
         desired_cop_filter_s: 0.02,
         ..WalkGains::default()
     };
     gains.landing_correction.filter_s = 0.0;
-    gains.foot_damping.gain_rad_per_ms = 20.0;
+    gains.foot_damping.gain_rad_per_m_s = 20.0;
     let r = walk_patient(1.95, 110.0, 0.16, gains);
     assert!(!r.fell, "fell at {:?}", r.fall_time_s);
     assert!(r.done, "{r:?}");

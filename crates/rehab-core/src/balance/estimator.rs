@@ -260,31 +260,6 @@ impl FloatingBaseEstimator {
         self.estimate_resting(model, m, omega, left_weight)
     }
 
-    /// [`Self::estimate`] resting on both soles with the share
-    /// `left_weight` on the left one (0 to 1, clamped; not a number: an
-    /// even share), the right one taking the rest: the pelvis position and
-    /// velocity are the two soles' estimates mixed by that share. Given the
-    /// measured share of the weight, the estimate moves with the load from
-    /// sole to sole instead of jumping when a contact changes (the anchor
-    /// frame of Caron et al. 2019).
-    ///
-    /// # Errors
-    /// As [`Self::estimate`].
-    pub fn estimate_weighted(
-        &self,
-        model: &Model,
-        m: &BalanceMeasurement,
-        omega: f64,
-        left_weight: f64,
-    ) -> Result<FloatingBaseEstimate, EstimatorError> {
-        let w = if left_weight.is_nan() {
-            0.5
-        } else {
-            left_weight.clamp(0.0, 1.0)
-        };
-        self.estimate_resting(model, m, omega, w)
-    }
-
     /// The estimate with the share `w` (0 to 1) on the left sole.
     fn estimate_resting(
         &self,

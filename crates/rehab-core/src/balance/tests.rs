@@ -163,27 +163,6 @@ fn single_support_estimate_rests_on_the_support_sole_only() {
     // Resting on both would be off by half the stale anchor's offset.
     let both = est.estimate(&m, &meas, 3.3).unwrap();
     assert!((both.pelvis.translation.x - pelvis.translation.x - 0.15).abs() < 1e-9);
-    // Weighted: by the right sole's share of the offset; 1 and 0 are the
-    // single contacts, 0.5 and a weight that is not a number both soles.
-    for (w, dx) in [(0.8, 0.06), (0.25, 0.225)] {
-        let e = est.estimate_weighted(&m, &meas, 3.3, w).unwrap();
-        assert!(
-            (e.pelvis.translation.x - pelvis.translation.x - dx).abs() < 1e-9,
-            "{w}"
-        );
-    }
-    let only_left = est.estimate_weighted(&m, &meas, 3.3, 1.5).unwrap();
-    assert_base(&only_left, &pelvis, &v);
-    let only_right = est
-        .estimate_on(&m, &meas, 3.3, Contact::Only(Side::Right))
-        .unwrap();
-    let zero = est.estimate_weighted(&m, &meas, 3.3, -1.0).unwrap();
-    assert!((zero.pelvis.translation.vector - only_right.pelvis.translation.vector).norm() < 1e-12);
-    assert!((zero.dcm_m[0] - only_right.dcm_m[0]).abs() < 1e-12);
-    for w in [0.5, f64::NAN] {
-        let e = est.estimate_weighted(&m, &meas, 3.3, w).unwrap();
-        assert!((e.pelvis.translation.vector - both.pelvis.translation.vector).norm() < 1e-12);
-    }
     // A non-finite anchor is refused and the old one kept.
     let before = *est.anchor();
     assert_eq!(

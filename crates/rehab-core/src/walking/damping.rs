@@ -18,7 +18,7 @@
 //! the world. Only the output targets move: the reference model keeps its
 //! flat sole.
 //!
-//! In double support (`double_support_gain_rad_per_ms`, our addition; off
+//! In double support (`double_support_gain_rad_per_m_s`, our addition; off
 //! by default) the same law runs on each loaded sole, one [`FootDamping`]
 //! per sole, with `u_d` split between them: the weight shared by where
 //! `u_d` lies between the sole centres, both soles' CoPs moved by the same
@@ -34,8 +34,8 @@
 //!
 //! | gain | default | effect |
 //! |---|---|---|
-//! | `gain_rad_per_ms` | 0 here, 30 in `WalkGains` | the single support's `k`. |
-//! | `double_support_gain_rad_per_ms` | 0 | the double support's `k`. 5 (measured best of 2, 3, 5, 7, 10): weak patients under noise 45 of 48 walks stand, against 27 of 48 off; 10, fewer (38 of 48). On both axes of the toe sole too (measured at 15 and 20), the toe-off is undone, every swing sole drags and nearly every patient falls. |
+//! | `gain_rad_per_m_s` | 0 here, 30 in `WalkGains` | the single support's `k`. |
+//! | `double_support_gain_rad_per_m_s` | 0 | the double support's `k`. 5 (measured best of 2, 3, 5, 7, 10): weak patients under noise 45 of 48 walks stand, against 27 of 48 off; 10, fewer (38 of 48). On both axes of the toe sole too (measured at 15 and 20), the toe-off is undone, every swing sole drags and nearly every patient falls. |
 //! | `leak_s`, `limit_rad`, `margin_m`, `min_force_n` | 0.3 s, 0.05 rad, 5 mm, 100 N | shared by both. |
 //! | `lift_off_leak_s` | 0.3 s | `T_leak` of the double support's offsets on the support sole once the single support starts (the lifted sole's leak at `leak_s`). With the double support's damping at 5 it sets where the feet land: the offsets lean the robot forward through the next swing, and the feet land ahead of their footsteps (up to 3.7 cm at 1 s, 2.0 cm at 0.3 s, 1.5 cm at 0.2 s, 0.65 cm at 0.15 s, and at 0.1 s 1.5 cm behind and a fall). The same lean walks the weak patients: 0.15 s stands 24 of their 48 noisy walks, 0.2 s 42, 0.5 s 44 (docs/controller.md, "The double support's offsets after the lift-off"). |
 
@@ -43,13 +43,18 @@ use crate::kinematics::{Kinematics, Side, LEG_JOINTS};
 
 /// Gains of [`FootDamping`].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "settings",
+    derive(serde::Serialize, serde::Deserialize, schemars::JsonSchema),
+    serde(deny_unknown_fields)
+)]
 pub struct FootDampingGains {
     /// `k` (rad/s per m of CoP error) of the support sole in single
     /// support; 0: off.
-    pub gain_rad_per_ms: f64,
+    pub gain_rad_per_m_s: f64,
     /// `k` of both soles in double support, each towards its share of
     /// `u_d` (the sole on its toe about the roll axis only); 0: off.
-    pub double_support_gain_rad_per_ms: f64,
+    pub double_support_gain_rad_per_m_s: f64,
     /// `T_leak` (s): how fast the offset returns to zero.
     pub leak_s: f64,
     /// `T_leak` (s) of the double support's offsets on the support sole in
@@ -66,8 +71,8 @@ pub struct FootDampingGains {
 impl Default for FootDampingGains {
     fn default() -> Self {
         Self {
-            gain_rad_per_ms: 0.0,
-            double_support_gain_rad_per_ms: 0.0,
+            gain_rad_per_m_s: 0.0,
+            double_support_gain_rad_per_m_s: 0.0,
             leak_s: 0.3,
             lift_off_leak_s: 0.3,
             limit_rad: 0.05,
@@ -135,7 +140,7 @@ impl FootDamping {
         if !(e[0].is_finite() && e[1].is_finite()) {
             return;
         }
-        let w = [-g.gain_rad_per_ms * e[1], g.gain_rad_per_ms * e[0]];
+        let w = [-g.gain_rad_per_m_s * e[1], g.gain_rad_per_m_s * e[0]];
         let det = a.x * b.y - a.y * b.x;
         if !(det.abs() > 1e-3) {
             return;
@@ -186,7 +191,7 @@ mod tests {
 
     fn on(g: FootDampingGains) -> FootDampingGains {
         FootDampingGains {
-            gain_rad_per_ms: 30.0,
+            gain_rad_per_m_s: 30.0,
             ..g
         }
     }

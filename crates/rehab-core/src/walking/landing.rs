@@ -46,6 +46,11 @@ use crate::kinematics::{KinematicsError, Model, Side, JOINT_COUNT, LEG_JOINTS};
 
 /// Gains of [`LandingCorrection`] (see the module table).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "settings",
+    derive(serde::Serialize, serde::Deserialize, schemars::JsonSchema),
+    serde(deny_unknown_fields)
+)]
 pub struct LandingCorrectionGains {
     /// Time constant (s) of the correction's filter; 0 or less: off.
     pub filter_s: f64,

@@ -89,20 +89,15 @@
 //! |---|---|---|
 //! | `com_admittance_gain` (`A`) | 70 1/s^2 | Reference-CoM acceleration per metre of CoP error: how hard the body moves so that the measured CoP follows `u_d`. 60 walks the nominal ten steps too, 80 lands them but falls at the end. The 1.95 m / 110 kg patient walks ten steps with 60 and `b` = 7, the landing correction off, foot damping 20, foot-force gain 3e-4, toe-off 0.06 rad (a setting found by search for that patient; docs/controller.md, "Other patients"). |
 //! | `com_admittance_damping` (`b`) | 10 1/s | Damping of the reference CoM velocity about `x*'`. 7 and 15 land the ten steps but fall at the end. |
-//! | `com_admittance_limit_m_s2` | none | Bound of the admittance term per axis. 1-3 m/s^2 made the rapier walk fall sooner. |
-//! | `com_tracking_kp` | 0 1/s^2 | Spring of the reference CoM onto `x*`; 20 (with `A` = 10) fell in the first step. |
 //! | `desired_cop_filter_s` | 0.02 s | Filter of `u_d` in the admittance term. `u_d` jumps by up to 16 cm at a lift-off; unfiltered, `A (u_m - u_d)` asked 8.6 m/s^2 of the reference CoM. With the other defaults 0.03 s walks too, 0.04 s falls in the second step. |
-//! | `joint_range_margin_rad` | none | Clamp of the reference model's targets into the joint ranges (less the margin). Margin 0: first landing 1.8 cm short, falls at 3.7 s instead of 3.5 s; margin 0.01 rad: falls in the second step's launch. Off until the stack has joint-range tasks. |
-//! | `static_feedforward` | 0 | Scale of the static torques sent as feed-forward ([`Model::static_torques`], weight at `u_d`). They halve the PD's standing deflection, but with `u_d` saturated at a sole edge after lift-off they tip the foot: 1 fell in the first single support. Off. |
-//! | `foot_force_gain_m_per_ns`, `foot_force_leak_s`, `foot_height_limit_m` | 2e-4 m/(N s), 0.5 s, 0.03 m | Foot-force difference control in double support: the soles' height targets part so that the measured `f_l - f_r` follows the split that puts the CoP at `u_d`. It is what unloads the rear foot before a lift-off (300-600 N left on it without). 1.5e-4 walks too; 3e-4 lands the ten steps and falls standing. Above about 5e-4 the loop (the legs are of the order of 1e7 N/m stiff vertically) bounces the landed sole at 20 Hz. |
-//! | `foot_force_gain_landing_m_per_ns` | 0 | The gain at the start of a double support after a step; it rises linearly to `foot_force_gain_m_per_ns` at the lift-off. With the full gain from the touchdown the landed sole bounced (0 / 2 kN / 0); with the ramp the ten steps walk, with a constant gain they land but the walk falls at the end. |
+//! | `foot_force_gain_m_per_n_s`, `foot_force_leak_s`, `foot_height_limit_m` | 2e-4 m/(N s), 0.5 s, 0.03 m | Foot-force difference control in double support: the soles' height targets part so that the measured `f_l - f_r` follows the split that puts the CoP at `u_d`. It is what unloads the rear foot before a lift-off (300-600 N left on it without). 1.5e-4 walks too; 3e-4 lands the ten steps and falls standing. Above about 5e-4 the loop (the legs are of the order of 1e7 N/m stiff vertically) bounces the landed sole at 20 Hz. |
+//! | `foot_force_gain_landing_m_per_n_s` | 0 | The gain at the start of a double support after a step; it rises linearly to `foot_force_gain_m_per_n_s` at the lift-off. With the full gain from the touchdown the landed sole bounced (0 / 2 kN / 0); with the ramp the ten steps walk, with a constant gain they land but the walk falls at the end. |
 //! | `final_com_drop_m` | 0.02 m | The reference CoM height lowered over the final transfer to rest (linearly) and kept lowered while standing after the walk. The transfer carries the CoM over the front sole and back: without it both knees met their limit rows, which left the pelvis orientation (level 2) no direction, the pelvis turned in yaw while standing, and the nominal walk fell 3.1 s after its end. 0.015 and 0.025 m stand too (nine walks: 60-90 %, TR at 80-90 %, the 1.55 m patient), 0.03 m stands with the ankles on their rows. |
 //! | `toe_off_rad`, `toe_off_s` | 0.05 rad, 0.2 s | The rear sole turns heel up about its toe before a step. Without it the reference model's rear knee sat on its limit row and the CoM task turned the pelvis instead. The walk is sensitive to it: 0.04 and 0.06 rad walk, 0.03 and 0.08 rad fall in the second step (0.1 rad with the other defaults: the rear sole stands on its toe edge, where it pivots in yaw). |
 //! | `swing_start_blend` | 0.3 | Fraction of the swing path over which the swing leg's offset from `P(0)` at lift-off fades out (smoothstep in `sigma`). It removes the lift-off yank: the swing hip abduction pushed with 330 N m, and the support hip saturated at 350 N m. 0.2 and 0.4 walk too. |
 //! | `foot_damping` | 30 rad/(s m) (leak 0.3 s, limit 0.05 rad) | Foot damping control of the support sole in single support ([`FootDamping`]): the ankle targets turn so that the measured CoP follows `u_d`; it follows to 1 cm, where it lagged by 3-5 cm, and the sole stays flat. 20 and 45 walk too. One forward kinematics a tick. |
 //! | `landing_search_m_s`, `landing_load_n`, `landing_depth_m` | 0.05 m/s, 200 N, 0.03 m | After a touchdown, the landed sole's double-support target sinks at this rate while the sole carries less than the load, at most the depth below the ground. It lets a foot that is in the air at the controller's touchdown take its weight. 0.3 m/s slams it (9 kN peaks); 0.03 and 0.1 m/s walk, 0.2 m/s falls. |
 //! | `touchdown_force_n`, `touchdown_min_fraction` | 300 N, 0.85 | Measured touchdown ([`Controller::touch_down`]): once the swing sole carries this force past this fraction of the path, the swing leg is released and the stack holds both soles, while the LIP reference runs its single support to the end. At the nominal rate it does not fire; in slowed steps the end of the path skims the ground for longer and the sole lands early: at 60 % the walk falls after four landings without it, walks ten with it. |
-//! | `estimator_force_weighted` | off | In double support the estimator rests on both soles in proportion to their measured loads. On rapier no better: the walk falls at 3.3-3.9 s. |
 //! | `estimator_contact_n` | 0 N (off) | The estimator rests only on soles carrying this force: a sole the phase puts down but that hovers (it moves) is dropped while the other carries load. Without it, the toe-off at the start of a double support left the estimator on a landed sole still in the air, and the estimated DCM jumped by 18 cm. |
 //! | `yaw_hold` | [`YawHold::Always`] | A pelvis-yaw row at level 2 in every phase. At 80 %, without one the walk falls after five landings, with one in single support only after seven. |
 //! | `anchor_at_handover`, `handover_share` | on, 0.6 | After a touchdown the estimator rests on the rear sole until the landed one carries this share of the weight, then anchors the landed one where it is. A landed sole slides 4-5 mm after a slowed step's touchdown: off, the estimate lags 3.3 cm after ten steps at 80 % and the final transfer falls. |
@@ -120,12 +115,10 @@ mod landing;
 mod posture;
 #[cfg(test)]
 mod tests;
-mod tuning;
 
 pub use damping::{FootDamping, FootDampingGains};
 pub use landing::{LandingCorrection, LandingCorrectionGains};
 pub use posture::{PostureError, PostureSchedule, MAX_POSTURE_SAMPLES};
-pub use tuning::GainError;
 
 use inertia::SwingMomentum;
 
@@ -149,40 +142,34 @@ use crate::wbc::{
 
 /// Gains of [`WholeBodyWalk`] (see the module table).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "settings",
+    derive(serde::Serialize, serde::Deserialize, schemars::JsonSchema),
+    serde(deny_unknown_fields)
+)]
 pub struct WalkGains {
     /// CoM admittance `A` (1/s^2).
     pub com_admittance_gain: f64,
     /// Damping `b` (1/s) of the reference CoM velocity about `x*'`.
     pub com_admittance_damping: f64,
-    /// Bound of the admittance term `|A (u_measured - u_d)|` per axis
-    /// (m/s^2).
-    pub com_admittance_limit_m_s2: f64,
-    /// Stiffness `k` (1/s^2) pulling the reference CoM onto `x*`.
-    pub com_tracking_kp: f64,
     /// Time constant (s) of the first-order filter on `u_d` in the
     /// admittance term (0: none): `u_d` jumps at every phase change
     /// (the reference CoP moves to the next support at once), the measured
     /// CoP cannot.
     pub desired_cop_filter_s: f64,
-    /// Scale of the static feed-forward torques (0: none, 1: full), see
-    /// [`Model::static_torques`].
-    pub static_feedforward: f64,
-    /// Margin (rad) kept from the joint ranges by the reference model's
-    /// targets (clamped, their rate zeroed); infinite: no clamping.
-    pub joint_range_margin_rad: f64,
     /// Foot-force difference control in double support (Caron et al.
     /// 2019): the rate (m/s per N) at which the soles' height targets part
     /// when the measured `f_left - f_right` differs from the one that puts
     /// the CoP at `u_d` (0: off).
-    pub foot_force_gain_m_per_ns: f64,
+    pub foot_force_gain_m_per_n_s: f64,
     /// Time constant (s) with which that height difference returns to zero.
     pub foot_force_leak_s: f64,
     /// Foot-force difference gain at the start of a double support after a
-    /// step (m/(N s)); it rises linearly to `foot_force_gain_m_per_ns` at
+    /// step (m/(N s)); it rises linearly to `foot_force_gain_m_per_n_s` at
     /// the lift-off. Gentle while the landed sole takes the weight, strong
-    /// while the rear one gives it up. Equal to `foot_force_gain_m_per_ns`
+    /// while the rear one gives it up. Equal to `foot_force_gain_m_per_n_s`
     /// for a constant gain; the launch's double support uses the full gain.
-    pub foot_force_gain_landing_m_per_ns: f64,
+    pub foot_force_gain_landing_m_per_n_s: f64,
     /// Bound of the height difference (m).
     pub foot_height_limit_m: f64,
     /// How far (m) the reference CoM height is lowered over the final
@@ -224,10 +211,6 @@ pub struct WalkGains {
     /// (N; 0: on the soles the phase says, loaded or not), see
     /// [`WholeBodyWalk::step`].
     pub estimator_contact_n: f64,
-    /// In double support, the estimator rests on both soles in proportion
-    /// to their measured loads ([`FloatingBaseEstimator::estimate_weighted`])
-    /// instead of evenly (off by default).
-    pub estimator_force_weighted: bool,
     /// Which phases hold the pelvis heading with a yaw row at level 2 of
     /// the stacks (Appendix A lists roll and pitch only).
     pub yaw_hold: YawHold,
@@ -282,6 +265,11 @@ pub struct WalkGains {
 /// robot then spins about a rear sole standing on its toe edge (0.15-0.3
 /// rad by the end of a double support).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "settings",
+    derive(serde::Serialize, serde::Deserialize, schemars::JsonSchema),
+    serde(rename_all = "snake_case")
+)]
 pub enum YawHold {
     /// Appendix A as written: no yaw row.
     Never,
@@ -296,21 +284,17 @@ impl Default for WalkGains {
         Self {
             com_admittance_gain: 70.0,
             com_admittance_damping: 10.0,
-            com_admittance_limit_m_s2: f64::INFINITY,
-            com_tracking_kp: 0.0,
             desired_cop_filter_s: 0.02,
-            static_feedforward: 0.0,
-            joint_range_margin_rad: f64::INFINITY,
-            foot_force_gain_m_per_ns: 2e-4,
+            foot_force_gain_m_per_n_s: 2e-4,
             foot_force_leak_s: 0.5,
-            foot_force_gain_landing_m_per_ns: 0.0,
+            foot_force_gain_landing_m_per_n_s: 0.0,
             foot_height_limit_m: 0.03,
             final_com_drop_m: 0.02,
             toe_off_rad: 0.05,
             toe_off_s: 0.2,
             swing_start_blend: 0.3,
             foot_damping: FootDampingGains {
-                gain_rad_per_ms: 30.0,
+                gain_rad_per_m_s: 30.0,
                 ..FootDampingGains::default()
             },
             landing_search_m_s: 0.05,
@@ -319,7 +303,6 @@ impl Default for WalkGains {
             touchdown_force_n: 300.0,
             touchdown_min_fraction: 0.85,
             estimator_contact_n: 0.0,
-            estimator_force_weighted: false,
             yaw_hold: YawHold::Always,
             anchor_at_handover: true,
             drive_swing_on_path: true,
@@ -728,19 +711,17 @@ impl WholeBodyWalk {
         let ok = [
             gains.com_admittance_gain,
             gains.com_admittance_damping,
-            gains.com_tracking_kp,
             gains.toe_off_rad,
             gains.toe_off_s,
             gains.swing_start_blend,
             gains.desired_cop_filter_s,
-            gains.static_feedforward,
-            gains.foot_force_gain_m_per_ns,
+            gains.foot_force_gain_m_per_n_s,
             gains.foot_force_leak_s,
-            gains.foot_force_gain_landing_m_per_ns,
+            gains.foot_force_gain_landing_m_per_n_s,
             gains.foot_height_limit_m,
             gains.final_com_drop_m,
-            gains.foot_damping.gain_rad_per_ms,
-            gains.foot_damping.double_support_gain_rad_per_ms,
+            gains.foot_damping.gain_rad_per_m_s,
+            gains.foot_damping.double_support_gain_rad_per_m_s,
             gains.foot_damping.leak_s,
             gains.foot_damping.lift_off_leak_s,
             gains.foot_damping.limit_rad,
@@ -764,7 +745,6 @@ impl WholeBodyWalk {
         ]
         .iter()
         .all(|g| g.is_finite() && *g >= 0.0)
-            && gains.com_admittance_limit_m_s2 >= 0.0
             && (0.5..=1.0).contains(&gains.handover_share);
         if !ok {
             return Err(WalkError::InvalidGains);
@@ -1007,13 +987,9 @@ impl WholeBodyWalk {
                 .set_anchor(rear, pivoted)
                 .map_err(WalkError::Estimator)?;
         }
-        let e = match (contact, force_share(&m.foot_force_n)) {
-            (Contact::Both, Some(left)) if self.gains.estimator_force_weighted => {
-                estimator.estimate_weighted(model, m, omega, left)
-            }
-            _ => estimator.estimate_on(model, m, omega, contact),
-        }
-        .map_err(WalkError::Estimator)?;
+        let e = estimator
+            .estimate_on(model, m, omega, contact)
+            .map_err(WalkError::Estimator)?;
         out.estimate = Some(e);
         // Handover: the landed sole, settled and loaded, carries the
         // estimate from here, anchored where the kinematics put it.
@@ -1149,10 +1125,8 @@ impl WholeBodyWalk {
             let um = measured.get(k).copied().unwrap_or(ud);
             let c = r.com_m.get(k).copied().unwrap_or(0.0);
             let cd = r.com_velocity_m_s.get(k).copied().unwrap_or(0.0);
-            let admittance = (g.com_admittance_gain * (um - ud))
-                .clamp(-g.com_admittance_limit_m_s2, g.com_admittance_limit_m_s2);
-            let a = w2 * (xs - us) + admittance + g.com_tracking_kp * (xs - c)
-                - g.com_admittance_damping * (cd - vs);
+            let admittance = g.com_admittance_gain * (um - ud);
+            let a = w2 * (xs - us) + admittance - g.com_admittance_damping * (cd - vs);
             *u = c - a / w2;
         }
         out.sot_cop_m = sot_cop;
@@ -1338,32 +1312,6 @@ impl WholeBodyWalk {
         }
         self.target_q_rad = q_new;
         self.target_qd_rad_s = qd_new;
-        if g.joint_range_margin_rad.is_finite() {
-            // The reference model stays inside what the joints can do.
-            let (lo, hi) = model.limits_rad();
-            let mut clamped = false;
-            for j in 0..JOINT_COUNT {
-                let (Some(q), Some(qd), Some(l), Some(h)) = (
-                    self.target_q_rad.get_mut(j),
-                    self.target_qd_rad_s.get_mut(j),
-                    lo.get(j),
-                    hi.get(j),
-                ) else {
-                    continue;
-                };
-                let (l, h) = (l + g.joint_range_margin_rad, h - g.joint_range_margin_rad);
-                if l < h && (*q < l || *q > h) {
-                    *q = q.clamp(l, h);
-                    *qd = 0.0;
-                    clamped = true;
-                }
-            }
-            if clamped {
-                self.sot
-                    .reset(&self.target_q_rad, &self.target_qd_rad_s)
-                    .map_err(WalkError::Wbc)?;
-            }
-        }
         out.joint_position_target_rad = self.target_q_rad;
         out.joint_velocity_target_rad_s = self.target_qd_rad_s;
         if let Some(s) = swing.filter(|_| g.drive_swing_on_path && !injected_rate.is_finite()) {
@@ -1391,12 +1339,6 @@ impl WholeBodyWalk {
             dt_s,
         };
         self.damp_support_sole(&sole_tick, out)?;
-        if g.static_feedforward > 0.0 {
-            out.feedforward_nm = self.feedforward(model, &l, &r, swing, tel.desired_cop)?;
-            for t in out.feedforward_nm.iter_mut() {
-                *t *= g.static_feedforward;
-            }
-        }
         Ok(())
     }
 
@@ -1542,7 +1484,7 @@ impl WholeBodyWalk {
     ) -> Result<(), WalkError> {
         self.damp_double_support(t, out)?;
         let g = self.gains.foot_damping;
-        if !(g.gain_rad_per_ms > 0.0) {
+        if !(g.gain_rad_per_m_s > 0.0) {
             return Ok(());
         }
         let loaded = t.swing.map(other).filter(|s| {
@@ -1588,7 +1530,7 @@ impl WholeBodyWalk {
     }
 
     /// Foot damping of both soles in double support
-    /// ([`FootDampingGains::double_support_gain_rad_per_ms`]; see
+    /// ([`FootDampingGains::double_support_gain_rad_per_m_s`]; see
     /// [`FootDamping`]): `u_d` split between the soles ([`cop_split`], the
     /// sole centres at their stack anchors), and each loaded sole's ankle
     /// targets turned so that its own measured CoP moves to its share. The
@@ -1603,10 +1545,10 @@ impl WholeBodyWalk {
     ) -> Result<(), WalkError> {
         let g = self.gains.foot_damping;
         let gd = FootDampingGains {
-            gain_rad_per_ms: g.double_support_gain_rad_per_ms,
+            gain_rad_per_m_s: g.double_support_gain_rad_per_m_s,
             ..g
         };
-        if !(gd.gain_rad_per_ms > 0.0) {
+        if !(gd.gain_rad_per_m_s > 0.0) {
             return Ok(());
         }
         let both = t.swing.is_none() && t.m.foot_force_n.iter().all(|f| *f > g.min_force_n);
@@ -1738,7 +1680,7 @@ impl WholeBodyWalk {
         dt_s: f64,
     ) -> Result<f64, WalkError> {
         let g = self.gains;
-        if g.foot_force_gain_m_per_ns <= 0.0 {
+        if g.foot_force_gain_m_per_n_s <= 0.0 {
             return Ok(0.0);
         }
         let [fl, fr] = m.foot_force_n;
@@ -1768,74 +1710,13 @@ impl WholeBodyWalk {
         let tel = self.controller.telemetry();
         let gain = if tel.phase == Some(PhaseKind::Double) {
             let r = phase_fraction(tel);
-            g.foot_force_gain_landing_m_per_ns
-                + r * (g.foot_force_gain_m_per_ns - g.foot_force_gain_landing_m_per_ns)
+            g.foot_force_gain_landing_m_per_n_s
+                + r * (g.foot_force_gain_m_per_n_s - g.foot_force_gain_landing_m_per_n_s)
         } else {
-            g.foot_force_gain_m_per_ns
+            g.foot_force_gain_m_per_n_s
         };
         let dz = self.foot_dz_m + dt_s * (gain * error - leak);
         Ok(dz.clamp(-g.foot_height_limit_m, g.foot_height_limit_m))
-    }
-
-    /// Static torques of the reference model at its new targets.
-    fn feedforward(
-        &self,
-        model: &Model,
-        l: &Latched,
-        r: &ReferenceBase,
-        swing: Option<Side>,
-        desired_cop: [f64; 2],
-    ) -> Result<[f64; JOINT_COUNT], WalkError> {
-        let kin = model
-            .forward(&r.pelvis, &self.target_q_rad)
-            .map_err(|k| WalkError::Wbc(WbcError::Kinematics(k)))?;
-        let weight = model.total_mass_kg() * crate::lip::GRAVITY;
-        let foot = self.controller.cycle().params.foot;
-        let centre = foot.centre();
-        let sole_centre = |side: Side| {
-            let y = if side == Side::Left {
-                centre[1]
-            } else {
-                -centre[1]
-            };
-            kin.foot_pose(side)
-                .transform_point(&nalgebra::Point3::new(centre[0], y, 0.0))
-        };
-        let mut loads = [FootLoad::NONE; 2];
-        match swing {
-            Some(s) => {
-                let support = other(s);
-                if let Some(load) = loads.get_mut(support.index()) {
-                    *load = FootLoad {
-                        force_n: weight,
-                        point_m: [desired_cop[0], desired_cop[1], l.ground_z_m],
-                    };
-                }
-            }
-            None => {
-                // The ankles' torques depend on where each sole's CoP is.
-                let (left, [cl, cr]) = cop_split(
-                    &sole_centre(Side::Left),
-                    &sole_centre(Side::Right),
-                    desired_cop,
-                );
-                loads = [
-                    FootLoad {
-                        force_n: left * weight,
-                        point_m: [cl[0], cl[1], l.ground_z_m],
-                    },
-                    FootLoad {
-                        force_n: (1.0 - left) * weight,
-                        point_m: [cr[0], cr[1], l.ground_z_m],
-                    },
-                ];
-            }
-        }
-        let tau = model.static_torques(&kin, &loads);
-        if !tau.iter().all(|t| t.is_finite()) {
-            return Err(WalkError::Wbc(WbcError::NonFiniteSolution));
-        }
-        Ok(tau)
     }
 
     fn reference(

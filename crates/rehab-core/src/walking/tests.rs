@@ -284,8 +284,8 @@ fn the_landing_search_sinks_an_unloaded_landed_sole_only() {
     // Without foot-force difference control, which moves the soles too.
     let plain_gains = WalkGains {
         landing_search_m_s: 0.0,
-        foot_force_gain_m_per_ns: 0.0,
-        foot_force_gain_landing_m_per_ns: 0.0,
+        foot_force_gain_m_per_n_s: 0.0,
+        foot_force_gain_landing_m_per_n_s: 0.0,
         wbc: WbcGains {
             joint_limit_margin_rad: 0.03,
             ..WalkGains::default().wbc
@@ -354,7 +354,7 @@ fn an_estimator_threshold_that_is_not_a_force_is_refused() {
 }
 
 #[test]
-fn a_gain_set_by_name_out_of_range_is_refused_by_the_walk_and_in_range_walks_start() {
+fn gains_out_of_range_are_refused_by_the_walk_and_in_range_walks_start() {
     let cycle = periodic_cycle(&GaitParams::default()).unwrap();
     let samples = swing();
     let dt = cycle.params.single_support_s / 95.0;
@@ -364,20 +364,22 @@ fn a_gain_set_by_name_out_of_range_is_refused_by_the_walk_and_in_range_walks_sta
             Controller::new(&cycle, 2, &samples, dt, ControllerParams::default()).unwrap();
         WholeBodyWalk::new(gains, controller, q).err()
     };
-    for (name, bad) in [
-        ("foot_damping.gain_rad_per_ms", -1.0),
-        ("com_admittance_gain", f64::INFINITY),
-        ("handover_share", 0.3),
-    ] {
+    let bad: [(&str, fn(&mut WalkGains)); 3] = [
+        ("foot_damping.gain_rad_per_m_s = -1", |g| {
+            g.foot_damping.gain_rad_per_m_s = -1.0
+        }),
+        ("com_admittance_gain = inf", |g| {
+            g.com_admittance_gain = f64::INFINITY
+        }),
+        ("handover_share = 0.3", |g| g.handover_share = 0.3),
+    ];
+    for (name, set) in bad {
         let mut gains = WalkGains::default();
-        gains.set(name, bad).unwrap();
-        assert_eq!(new(gains), Some(WalkError::InvalidGains), "{name} = {bad}");
+        set(&mut gains);
+        assert_eq!(new(gains), Some(WalkError::InvalidGains), "{name}");
     }
     let mut gains = WalkGains::default();
-    gains.set("foot_damping.gain_rad_per_ms", 20.0).unwrap();
-    gains
-        .set("com_admittance_limit_m_s2", f64::INFINITY)
-        .unwrap();
+    gains.foot_damping.gain_rad_per_m_s = 20.0;
     assert_eq!(new(gains), None);
 }
 
@@ -410,7 +412,7 @@ fn in_double_support_both_soles_are_damped_the_toe_sole_in_roll_only() {
     let run = |gain: f64| {
         let gains = WalkGains {
             foot_damping: FootDampingGains {
-                double_support_gain_rad_per_ms: gain,
+                double_support_gain_rad_per_m_s: gain,
                 // No leak and no bound: what a tick adds stays.
                 leak_s: 1e6,
                 limit_rad: 10.0,
@@ -465,7 +467,7 @@ fn after_a_lift_off_the_support_soles_double_support_offsets_leak_at_their_own_r
     let (lift_off_leak, leak) = (0.1, 0.3);
     let gains = WalkGains {
         foot_damping: FootDampingGains {
-            double_support_gain_rad_per_ms: 5.0,
+            double_support_gain_rad_per_m_s: 5.0,
             leak_s: leak,
             lift_off_leak_s: lift_off_leak,
             limit_rad: 10.0,
@@ -535,8 +537,8 @@ fn the_foot_force_gain_starts_each_landing_from_its_landing_value() {
     // The fixture's static soles both carry 700 N: no measured touchdown,
     // the single support runs to its end.
     let gains = |landing| WalkGains {
-        foot_force_gain_m_per_ns: 2e-4,
-        foot_force_gain_landing_m_per_ns: landing,
+        foot_force_gain_m_per_n_s: 2e-4,
+        foot_force_gain_landing_m_per_n_s: landing,
         touchdown_force_n: 0.0,
         ..WalkGains::default()
     };

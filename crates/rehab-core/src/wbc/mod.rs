@@ -156,6 +156,11 @@ impl From<KinematicsError> for WbcError {
 
 /// PD gains of the tasks (see the table in the module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "settings",
+    derive(serde::Serialize, serde::Deserialize, schemars::JsonSchema),
+    serde(deny_unknown_fields)
+)]
 pub struct WbcGains {
     /// Sole pose stiffness (1/s^2), linear and angular rows.
     pub sole_kp: f64,
