@@ -346,9 +346,9 @@ fn bench_walk_tick_read(n: usize, dynamic: bool) -> Stats {
 }
 
 fn bench_walk_tick_with(n: usize, read: Option<bool>) -> Stats {
+    use rehab_control::walk_law::{WalkLaw, WalkPlan};
     use rehab_hal::exec::{ControlLaw, LawStep};
     use rehab_hal::msg::{JointCommand, JointState};
-    use rehab_hal::walk_law::{WalkLaw, WalkPlan};
     let dir = env!("CARGO_MANIFEST_DIR");
     let model = rehab_hal::load_model_file(format!("{dir}/assets/atalante.urdf")).expect("model");
     let gait = rehab_hal::NominalGait::read_csv(std::path::Path::new(&format!(

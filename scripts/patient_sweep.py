@@ -5,7 +5,7 @@ ten steps (and standing, on the rapier plant), summarised as a table.
 The sets are the ones docs/controller.md measures the patient-driven walk
 with ("Reading the patient", "A rate per step"):
 
-- ``stiff``: the 18 torque patients of session 14 (the alternating wish A
+- ``stiff``: the 18 stiff torque patients (the alternating wish A
   at push gains 200-400, C, D, G at 250 and 350, one pace throughout at
   300, A bounded at 50 N m), unbounded stiff velocity servos;
 - ``weak``: eight wishes (A, G, D, C, 0.6 then 1.0, 1.0, 0.8 and 0.6

@@ -1,7 +1,7 @@
 //! Fail-safe behaviour of the joint IO with the real processes: the plant
 //! process `rehab-sim` (rapier full-body plant) and the executive
 //! `rehab-exec` over iceoryx2 shared memory, killed, restarted and fed bad
-//! commands (issue 6).
+//! commands.
 //!
 //! Each test uses its own robot namespace; they run one at a time, and
 //! the processes under SCHED_FIFO where the machine allows it. They hold

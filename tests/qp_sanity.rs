@@ -1,5 +1,5 @@
 //! Sanity tests of the Clarabel QP oracle of Problem 1 (seed paper, section
-//! III-B) against the golden vectors of `notes/planner.md`, the exact LIP
+//! III-B) against the planner's golden vectors, the exact LIP
 //! transition of `rehab_core::lip`, and its own discretisation.
 mod common;
 

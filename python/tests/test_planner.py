@@ -1,6 +1,6 @@
 """Tests of the Python API of the step planner (Problem 1).
 
-Golden vectors from /work/shared/notes/planner.md (derived independently with
+Golden vectors of the planner (derived independently with
 an LP, a discretised QP and 40-digit integration). A 1-axis vector is put on
 x (or y) with the other axis at rest at 0 in the box [-0.05, 0.05], which adds
 nothing: that axis is feasible for every duration and costs no energy.

@@ -15,14 +15,14 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use clap::{Args, ValueEnum};
-use rehab_hal::balance_law::{ExecutiveLaw, LawKind};
+use rehab_control::executive::{ExecutiveLaw, LawKind};
+use rehab_control::walk_law::WalkPlan;
 use rehab_hal::clock::Clock;
 use rehab_hal::exec::{device_limits, run_executive, ExecConfig, ExecOutcome, FallLimits, Silent};
 use rehab_hal::exec_log::LogObserver;
 use rehab_hal::io::local::local_link;
 use rehab_hal::log::{install_interrupt_flag, LogConfig, Logger};
 use rehab_hal::plant_side::serve;
-use rehab_hal::walk_law::WalkPlan;
 use rehab_sim::rapier::{
     device_server_config, stance_config, standing_plant, FullBodyPlant, ScheduledPush, ServedPlant,
 };
@@ -47,7 +47,8 @@ pub struct ExecArgs {
     #[arg(long, default_value = "assets/atalante.urdf")]
     pub urdf: PathBuf,
     /// The control law.
-    #[arg(long, value_enum, default_value = "balance")]
+    /// `standing`, `balance` or `walk`.
+    #[arg(long, default_value = "balance")]
     pub law: LawKind,
     /// Pelvis push force (N, world) as FX,FY,FZ, 1 s into the run, for 0.2 s.
     #[arg(long, value_delimiter = ',', num_args = 1..)]

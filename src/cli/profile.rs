@@ -13,7 +13,7 @@
 //!   largest the plant's explicit swing-leg integration takes at 1 kHz),
 //!   through Eq. (5); `L` bounds the push (N m on every joint, default
 //!   none): a weaker patient.
-use rehab_hal::step_rates::StepRates;
+use rehab_control::step_rates::StepRates;
 use rehab_sim::lip::{Patient, SquareWave};
 
 /// Default gain of the torque patient (N m s/rad).
@@ -121,7 +121,7 @@ fn parse_steps(rest: &str) -> Result<Patient, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rehab_hal::step_rates::MAX_STEP_RATES;
+    use rehab_control::step_rates::MAX_STEP_RATES;
 
     #[test]
     fn good_profiles() {

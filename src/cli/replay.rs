@@ -134,14 +134,14 @@ pub fn replay(path: &std::path::Path) -> Result<ReplayReport, String> {
         PlantKind::Lip => build_controller(&cfg)?,
         PlantKind::Rapier => {
             let (_, gait) = super::walk::full_body_of(spec.patient.as_ref())?;
-            let plan = rehab_hal::walk_law::WalkPlan {
+            let plan = rehab_control::walk_law::WalkPlan {
                 steps: cfg.steps,
                 strategy: cfg.strategy,
                 rate_bounds: cfg.controller.rate_bounds,
                 reading_filter_s: cfg.controller.reading_filter_s,
                 ..Default::default()
             };
-            rehab_hal::walk_law::walk_controller(&gait, &plan).map_err(|e| e.to_string())?
+            rehab_control::walk_law::walk_controller(&gait, &plan).map_err(|e| e.to_string())?
         }
     };
     let mut out = Commands::default();

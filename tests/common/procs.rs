@@ -46,7 +46,7 @@ pub fn bin(name: &str) -> PathBuf {
             .expect("cargo build of the plant and executive");
         assert!(
             status.success(),
-            "cargo build -p rehab-hal -p rehab-sim --bins failed"
+            "cargo build --workspace --bins --tests failed"
         );
     });
     let path = bin_dir().join(name);

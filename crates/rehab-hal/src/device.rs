@@ -1,6 +1,6 @@
 //! Figures of the real device's joint trajectory follower, per leg in the
 //! joint order hip abduction, hip rotation, hip flexion, knee, ankle
-//! flexion, ankle inversion, both legs (`notes/exoskeleton.md`).
+//! flexion, ankle inversion, both legs (the device's published gains).
 
 use rehab_core::kinematics::JOINT_COUNT;
 

@@ -7,7 +7,6 @@
 //! loop ([`exec`]) and the plant side's watchdog ([`plant_side`]). The
 //! contract a hardware process implements: `docs/hardware.md`.
 
-pub mod balance_law;
 pub mod check;
 pub mod clock;
 pub mod device;
@@ -19,9 +18,7 @@ pub mod log;
 pub mod model;
 pub mod msg;
 pub mod plant_side;
-pub mod step_rates;
 pub mod urdf_gen;
-pub mod walk_law;
 
 pub use gait_gen::{generate_nominal_gait, GaitGenError, GaitShape, NominalGait};
 pub use model::{load_model_file, load_model_str, ModelError};

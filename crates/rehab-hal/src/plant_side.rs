@@ -231,7 +231,9 @@ pub fn serve<P: PlantIo, A: Actuated>(
     let mut last_valid = Instant::now();
     let mut hold_q = [0.0; JOINTS];
     let mut sequence = 0u64;
-    let mut status_bits = 0u32;
+    // The bits of the next state. The plant starts waiting, so the first
+    // state already reports `HOLDING` (see the waiting branch below).
+    let mut status_bits = status::HOLDING;
     let mut state = JointState::default();
     while !interrupt.load(Ordering::Relaxed) {
         if cfg.max_steps.is_some_and(|m| summary.steps >= m) {
@@ -326,6 +328,10 @@ pub fn serve<P: PlantIo, A: Actuated>(
         }
         if matches!(active, Active::Waiting) {
             // Nobody drives the plant yet: do not step, keep publishing.
+            // `torques` (which sets the law's bit) is skipped, so the
+            // waiting plant's `HOLDING` is set here; a refusal during this
+            // wait keeps its `COMMAND_REJECTED`.
+            status_bits |= status::HOLDING;
             pacer.wait();
             paced = true;
             continue;

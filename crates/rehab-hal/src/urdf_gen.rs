@@ -1,6 +1,7 @@
 //! URDF generator: the exoskeleton Atalante with a patient of given height
-//! H (m) and mass M (kg), from `notes/exoskeleton.md` (joint table, link
-//! masses, foot rectangle) and Winter's anthropometric tables (Table 4.1).
+//! H (m) and mass M (kg), from the exoskeleton's published figures (joint
+//! table, link masses, foot rectangle) and Winter's anthropometric tables
+//! (Table 4.1).
 //!
 //! # How exoskeleton and patient are split
 //!

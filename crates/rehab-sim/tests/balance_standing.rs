@@ -6,7 +6,7 @@
 mod common;
 
 use nalgebra::Vector3;
-use rehab_hal::balance_law::BalanceLaw;
+use rehab_control::balance_law::BalanceLaw;
 use rehab_hal::exec::{device_standing_law, ControlLaw};
 use rehab_hal::msg::{JointCommand, JointState};
 use rehab_hal::plant_side::Actuated;

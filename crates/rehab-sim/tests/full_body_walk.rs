@@ -38,6 +38,8 @@
 
 mod common;
 
+use rehab_control::step_rates::StepRates;
+use rehab_control::walk_law::{InjectedRate, Landing, WalkLaw, WalkPlan};
 use rehab_core::controller::flags;
 use rehab_core::gait::PhaseKind;
 use rehab_core::kinematics::mirror_leg;
@@ -48,9 +50,7 @@ use rehab_hal::exec::ControlLaw;
 use rehab_hal::gait_gen::patient_gait;
 use rehab_hal::msg::{JointCommand, JointState};
 use rehab_hal::plant_side::Actuated;
-use rehab_hal::step_rates::StepRates;
 use rehab_hal::urdf_gen::{generate_urdf, Patient};
-use rehab_hal::walk_law::{InjectedRate, Landing, WalkLaw, WalkPlan};
 use rehab_hal::NominalGait;
 use rehab_sim::lip::{patient_torque, Patient as Pusher};
 use rehab_sim::rapier::{command_torque, stance_config, FullBodyPlant, ServedPlant};

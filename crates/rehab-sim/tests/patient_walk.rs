@@ -106,7 +106,7 @@ fn a_patient_who_wants_seventy_percent_walks_ten_steps_at_that_pace() {
 /// rest state of the final transfer. The same walk swings every foot
 /// clear of the ground from 30 % to 85 % of its path (the report's
 /// `swing_drag`): the patient walks that fall drag a sole mid-swing for
-/// 0.13-0.25 s one or two steps before (docs/controller.md, session 16).
+/// 0.13-0.25 s one or two steps before (docs/controller.md, "How the walk falls").
 #[test]
 fn each_step_is_compared_with_its_own_nominal_end_state() {
     let r = walk_of(Patient::Nominal, WalkGains::default());

@@ -21,7 +21,7 @@ use crate::path::PathError;
 use crate::reference::Strategy;
 
 /// Device PD gains per leg joint (hip abduction, rotation, flexion, knee,
-/// ankle flexion, inversion), from `notes/exoskeleton.md`.
+/// ankle flexion, inversion): the device's published gains.
 pub const DEVICE_KP: [f64; 6] = [41000.0, 16000.0, 16000.0, 32000.0, 4500.0, 3500.0];
 /// See [`DEVICE_KP`] (N m s/rad).
 pub const DEVICE_KD: [f64; 6] = [500.0, 160.0, 120.0, 270.0, 15.0, 20.0];

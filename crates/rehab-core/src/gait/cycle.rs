@@ -24,7 +24,7 @@ use crate::lip::{omega_from_height, LipState};
 use crate::planner::{self, StepPlan, StepProblem};
 use crate::polygon::SupportPolygon;
 
-/// Figures of the nominal walk (defaults from `notes/exoskeleton.md`).
+/// Figures of the nominal walk (defaults: the exoskeleton's nominal gait).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GaitParams {
     /// Distance between consecutive footsteps along `x` (m).

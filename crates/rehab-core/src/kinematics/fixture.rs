@@ -1,6 +1,6 @@
 //! Compiled only under `#[cfg(test)]` (see `mod fixture;` in mod.rs).
-//! Test fixture: the note's kinematics (joint table of
-//! `notes/exoskeleton.md`) with simple mass properties, mirrored left to right.
+//! Test fixture: the exoskeleton's kinematics (its published joint table)
+//! with simple mass properties, mirrored left to right.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};

@@ -1,5 +1,5 @@
 //! Tests of the parent module, compiled only under `#[cfg(test)]` (see its `mod tests;`).
-//! Golden vectors of `notes/planner.md` (w = 3.3 unless noted) and the
+//! Golden vectors of the planner (derived independently; w = 3.3 unless noted) and the
 //! planner's contracts on them.
 use super::*;
 

@@ -216,7 +216,7 @@ pub fn run_walk_with(
     on_tick: &mut dyn FnMut(&TickData<'_>),
 ) -> Result<WalkReport, String> {
     if let Patient::Steps { rates } = &cfg.patient {
-        rehab_hal::step_rates::StepRates::new(rates).map_err(|e| e.to_string())?;
+        rehab_control::step_rates::StepRates::new(rates).map_err(|e| e.to_string())?;
     }
     if cfg.sensor_noise_seed.is_some() {
         return Err(

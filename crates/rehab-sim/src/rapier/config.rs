@@ -1,8 +1,8 @@
 //! Settings of the full-body plant: time step, solver, contact softness
 //! (natural frequency in Hz, damping ratio), joint armature (kg m^2),
 //! friction, initial joint configuration (rad), sensor noise standard
-//! deviations and delay (ticks). Defaults follow the measurements of
-//! `notes/rapier.md` (dt 1 ms, 4 solver iterations, 60 Hz / damping ratio 10
+//! deviations and delay (ticks). Defaults follow measurements of rapier on
+//! this robot (dt 1 ms, 4 solver iterations, 60 Hz / damping ratio 10
 //! ground contact, armature 0.08 kg m^2, friction 1.0).
 
 use rehab_core::kinematics::JOINT_COUNT;

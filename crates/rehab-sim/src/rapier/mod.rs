@@ -5,7 +5,7 @@
 //! ground, joint torques (N m) in, joint encoders (rad, rad/s), pelvis IMU,
 //! foot forces (N) and CoPs (m), CoM (m, m/s) out, at 1 kHz.
 //!
-//! Settings and pitfalls: `notes/rapier.md`. Units SI, world frame z up,
+//! Settings and their measurements: `config`. Units SI, world frame z up,
 //! ground at z = 0.
 
 mod build;

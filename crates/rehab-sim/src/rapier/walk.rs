@@ -20,6 +20,8 @@
 use std::time::Instant;
 
 use nalgebra::{Isometry3, Point3};
+use rehab_control::step_rates::StepRates;
+use rehab_control::walk_law::{InjectedRate, WalkLaw, WalkPlan};
 use rehab_core::gait::PhaseKind;
 use rehab_core::kinematics::{mirror_leg, Model, Side, JOINT_COUNT, LEG_JOINTS};
 use rehab_core::walking::WalkGains;
@@ -27,8 +29,6 @@ use rehab_hal::device::DEVICE_EFFORT_NM;
 use rehab_hal::exec::{ControlLaw, LawStep};
 use rehab_hal::msg::{JointCommand, JointState};
 use rehab_hal::plant_side::Actuated;
-use rehab_hal::step_rates::StepRates;
-use rehab_hal::walk_law::{InjectedRate, WalkLaw, WalkPlan};
 use rehab_hal::NominalGait;
 
 use super::{

@@ -12,7 +12,7 @@
 //!            [--gait assets/gait/nominal.csv --steps 10 --strategy op|tr]
 //! ```
 //! `--law walk` runs the seed's controller (`Controller::tick` inside the
-//! whole-body walk of `rehab_hal::walk_law`) on the nominal gait; start the
+//! whole-body walk of `rehab_control::walk_law`) on the nominal gait; start the
 //! plant in its stance (`rehab-sim --stance staggered`). It finishes 1 s
 //! after the schedule.
 use std::path::PathBuf;
@@ -20,7 +20,7 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use clap::Parser;
-use rehab_hal::balance_law::{ExecutiveLaw, LawKind};
+use rehab_control::executive::{ExecutiveLaw, LawKind};
 use rehab_hal::clock::request_real_time;
 use rehab_hal::exec::{device_limits, run_executive, ExecConfig, ExecOutcome, FallLimits, Silent};
 use rehab_hal::exec_log::LogObserver;
@@ -34,14 +34,15 @@ struct Args {
     #[arg(long, default_value = DEFAULT_NAMESPACE)]
     namespace: String,
     /// The robot's URDF.
-    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/atalante.urdf"))]
+    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/atalante.urdf"))]
     urdf: PathBuf,
     /// Plant time to stand (s) before finishing; with the walk law, the
     /// time it stands balancing after the walk.
     #[arg(long, default_value_t = 5.0)]
     duration_s: f64,
     /// The control law.
-    #[arg(long, value_enum, default_value = "standing")]
+    /// `standing`, `balance` or `walk`.
+    #[arg(long, default_value = "standing")]
     law: LawKind,
     /// Ramp from the measured posture to the standing posture (s).
     #[arg(long, default_value_t = 0.5)]
@@ -63,7 +64,7 @@ struct Args {
     #[arg(long)]
     realtime_priority: Option<i32>,
     /// The nominal gait of `--law walk`.
-    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/gait/nominal.csv"))]
+    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/gait/nominal.csv"))]
     gait: PathBuf,
     /// Steps of `--law walk`.
     #[arg(long, default_value_t = 10)]
@@ -111,13 +112,13 @@ fn main() -> ExitCode {
             .map_err(|e| format!("{}: {e}", args.gait.display()))
             .and_then(|gait| {
                 let rate = if args.step_rates.is_empty() {
-                    rehab_hal::walk_law::InjectedRate::NOMINAL
+                    rehab_control::walk_law::InjectedRate::NOMINAL
                 } else {
-                    let rates = rehab_hal::step_rates::StepRates::new(&args.step_rates)
+                    let rates = rehab_control::step_rates::StepRates::new(&args.step_rates)
                         .map_err(|e| format!("--step-rates: {e}"))?;
-                    rehab_hal::walk_law::InjectedRate::per_step(rates)
+                    rehab_control::walk_law::InjectedRate::per_step(rates)
                 };
-                let plan = rehab_hal::walk_law::WalkPlan {
+                let plan = rehab_control::walk_law::WalkPlan {
                     rate: Some(rate),
                     steps: args.steps,
                     strategy: match args.strategy {

@@ -4,12 +4,12 @@
 //! desired CoP stays on the feet, and the walk ends at rest.
 use std::path::Path;
 
+use rehab_control::walk_law::{walk_controller, InjectedRate, WalkPlan};
 use rehab_core::controller::{Commands, Sensors, Telemetry};
 use rehab_core::gait::PhaseKind;
 use rehab_core::kinematics::{mirror_leg, LEG_JOINTS};
 use rehab_core::lip::LipState;
 use rehab_core::reference::Strategy;
-use rehab_hal::walk_law::{walk_controller, InjectedRate, WalkPlan};
 use rehab_hal::NominalGait;
 
 fn gait() -> NominalGait {

@@ -25,11 +25,12 @@ use rehab_core::kinematics::{mirror_leg, Model, Side, JOINT_COUNT, LEG_JOINTS};
 use rehab_core::reference::Strategy;
 use rehab_core::walking::{PostureSchedule, WalkError, WalkGains, WalkOutput, WholeBodyWalk};
 
-use crate::balance_law::{balance_measurement, NOMINAL_PERIOD_S};
-use crate::device::{DEVICE_KD, DEVICE_KP};
-use crate::exec::{ControlLaw, LawStep};
-use crate::gait_gen::{GaitPhase, NominalGait, StaggeredStance};
-use crate::msg::{JointCommand, JointState};
+use rehab_hal::device::{DEVICE_KD, DEVICE_KP};
+use rehab_hal::exec::{ControlLaw, LawStep};
+use rehab_hal::gait_gen::{GaitPhase, NominalGait, StaggeredStance};
+use rehab_hal::msg::{JointCommand, JointState};
+
+use crate::measurement::{balance_measurement, NOMINAL_PERIOD_S};
 use crate::step_rates::StepRates;
 
 /// Sample period of the swing path handed to the controller (s).

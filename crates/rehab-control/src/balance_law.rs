@@ -12,19 +12,16 @@
 //! step fails holds the last good targets; [`BalanceLaw::fault_ticks`]
 //! counts them and [`BalanceLaw::last_output`] shows the reason.
 
-use rehab_core::balance::{
-    BalanceError, BalanceGains, BalanceMeasurement, BalanceOutput, StandingBalance,
-};
+use rehab_core::balance::{BalanceError, BalanceGains, BalanceOutput, StandingBalance};
 use rehab_core::kinematics::{
     Model, PostureError, STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M,
 };
 
-use crate::device::{DEVICE_KD, DEVICE_KP};
-use crate::exec::{ControlLaw, LawStep};
-use crate::msg::{JointCommand, JointState, JOINTS};
+use rehab_hal::device::{DEVICE_KD, DEVICE_KP};
+use rehab_hal::exec::{ControlLaw, LawStep};
+use rehab_hal::msg::{JointCommand, JointState, JOINTS};
 
-/// Nominal control period (s), used for the first tick.
-pub const NOMINAL_PERIOD_S: f64 = 1e-3;
+use crate::measurement::{balance_measurement, NOMINAL_PERIOD_S};
 
 /// Why a [`BalanceLaw`] could not be built.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -33,7 +30,8 @@ pub enum BalanceLawError {
     Posture(PostureError),
     /// The controller refused its settings.
     Balance(BalanceError),
-    /// [`LawKind::Walk`] needs a gait ([`ExecutiveLaw::walk`]).
+    /// [`crate::executive::LawKind::Walk`] needs a gait
+    /// ([`crate::executive::ExecutiveLaw::walk`]).
     NeedsGait,
 }
 
@@ -48,18 +46,6 @@ impl std::fmt::Display for BalanceLawError {
 }
 
 impl std::error::Error for BalanceLawError {}
-
-/// The measurement of the core controller from a wire state.
-pub fn balance_measurement(state: &JointState) -> BalanceMeasurement {
-    BalanceMeasurement {
-        q_rad: state.position_rad,
-        qd_rad_s: state.velocity_rad_s,
-        imu_quaternion_wxyz: state.imu_quaternion_wxyz,
-        gyro_rad_s: state.imu_gyro_rad_s,
-        foot_force_n: state.foot_force_n,
-        foot_cop_m: state.foot_cop_m,
-    }
-}
 
 /// Standing balance as an executive law (see the module docs).
 #[derive(Clone, Debug)]
@@ -210,91 +196,6 @@ impl ControlLaw for BalanceLaw {
     }
 }
 
-/// The control laws an executive can run, chosen at start-up.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum LawKind {
-    /// Joint PD to the standing posture ([`crate::exec::StandingLaw`]).
-    Standing,
-    /// DCM admittance and the stack of tasks SoT1 ([`BalanceLaw`]).
-    Balance,
-    /// The whole-body walk of the nominal gait
-    /// ([`crate::walk_law::WalkLaw`]); the plant must start in the gait's
-    /// staggered stance.
-    Walk,
-}
-
-/// A law of either kind.
-#[derive(Clone, Debug)]
-pub enum ExecutiveLaw {
-    /// See [`LawKind::Standing`].
-    Standing(crate::exec::StandingLaw),
-    /// See [`LawKind::Balance`].
-    Balance(Box<BalanceLaw>),
-    /// See [`LawKind::Walk`].
-    Walk(Box<crate::walk_law::WalkLaw>),
-}
-
-impl ExecutiveLaw {
-    /// The law of `kind` with the device's gains, for `duration_s` of plant
-    /// time (`ramp_s`: the standing law's ramp to the posture). A walk
-    /// needs its gait: [`Self::walk`]; asked here, it is refused.
-    pub fn device(
-        kind: LawKind,
-        model: &Model,
-        ramp_s: f64,
-        duration_s: f64,
-    ) -> Result<Self, BalanceLawError> {
-        Ok(match kind {
-            LawKind::Walk => return Err(BalanceLawError::NeedsGait),
-            LawKind::Standing => Self::Standing(
-                crate::exec::device_standing_law(model, ramp_s, duration_s)
-                    .map_err(BalanceLawError::Posture)?,
-            ),
-            LawKind::Balance => Self::Balance(Box::new(BalanceLaw::device(model, duration_s)?)),
-        })
-    }
-
-    /// The walk of `plan` on `gait` with the default gains.
-    ///
-    /// # Errors
-    /// The walk law's refusal, as text.
-    pub fn walk(
-        model: &Model,
-        gait: &crate::gait_gen::NominalGait,
-        plan: crate::walk_law::WalkPlan,
-    ) -> Result<Self, crate::walk_law::WalkLawError> {
-        crate::walk_law::WalkLaw::new(model, gait, plan, Default::default())
-            .map(|w| Self::Walk(Box::new(w)))
-    }
-
-    /// Ticks on which the balance or walk law held its targets after a
-    /// fault (0 for the standing law).
-    pub fn fault_ticks(&self) -> u64 {
-        match self {
-            Self::Standing(_) => 0,
-            Self::Balance(b) => b.fault_ticks(),
-            Self::Walk(w) => w.fault_ticks(),
-        }
-    }
-}
-
-impl ControlLaw for ExecutiveLaw {
-    fn start(&mut self, first: &JointState) {
-        match self {
-            Self::Standing(l) => l.start(first),
-            Self::Balance(l) => l.start(first),
-            Self::Walk(l) => l.start(first),
-        }
-    }
-    fn step(&mut self, state: &JointState, command: &mut JointCommand) -> LawStep {
-        match self {
-            Self::Standing(l) => l.step(state, command),
-            Self::Balance(l) => l.step(state, command),
-            Self::Walk(l) => l.step(state, command),
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -302,7 +203,7 @@ mod tests {
     #[test]
     fn a_repeated_instant_repeats_the_targets_without_a_fault() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/atalante.urdf");
-        let model = crate::load_model_file(path).unwrap();
+        let model = rehab_hal::load_model_file(path).unwrap();
         let q = model
             .standing_posture(STANDING_PELVIS_LOWERING_M, STANDING_PELVIS_FORWARD_M)
             .unwrap();
