@@ -492,4 +492,140 @@ mod tests {
         assert_ne!(bits & status::JOINT_LIMIT, 0);
         assert_ne!(bits & status::TORQUE_LIMIT, 0);
     }
+
+    // A waiting plant: every state it publishes carries `HOLDING`
+    // (docs/hardware.md, Status bits), the first one included; once a valid
+    // command drives the plant, `HOLDING` follows the commanded mode.
+    /// Steps served once connected: a `Run`, a `Hold`, two `Run`.
+    const STEPS: u64 = 4;
+
+    /// The server of [`config`] for the connected [`STEPS`], with a long
+    /// deadline: the answering thread shares two cores with other tests, and a
+    /// late answer would start the damping.
+    fn waiting_config() -> ServerConfig {
+        ServerConfig {
+            command_deadline: Duration::from_secs(2),
+            max_steps: Some(STEPS),
+            ..config()
+        }
+    }
+
+    fn next_state(exec: &mut crate::io::local::LocalExecutive) -> JointState {
+        exec.receive_state(Duration::from_secs(2))
+            .expect("link")
+            .expect("a state within 2 s")
+    }
+
+    fn answer(exec: &mut crate::io::local::LocalExecutive, state: &JointState, mode: Mode) {
+        exec.send_command(&JointCommand::passive(state.sequence, mode))
+            .expect("link");
+    }
+
+    /// The bits a waiting plant may publish: `HOLDING`, and `COMMAND_REJECTED`
+    /// after a refused (here: late) answer.
+    fn assert_waiting(s: &JointState) {
+        assert_eq!(
+            s.status & !status::COMMAND_REJECTED,
+            status::HOLDING,
+            "state {} published while waiting has status {:#x}",
+            s.sequence,
+            s.status
+        );
+    }
+
+    #[test]
+    fn a_waiting_plant_reports_holding_until_a_command_drives_it() {
+        let (mut exec, mut plant_io) = local_link();
+        let cfg = waiting_config();
+        let server = std::thread::spawn(move || {
+            let mut toy = Toy {
+                q: [0.0; JOINTS],
+                qd: [0.0; JOINTS],
+                last_tau: [0.0; JOINTS],
+            };
+            let mut events = Vec::new();
+            let summary = serve(
+                &mut plant_io,
+                &mut toy,
+                &cfg,
+                &AtomicBool::new(false),
+                |e| events.push(*e),
+            );
+            (summary, events)
+        });
+
+        // Unanswered: the plant waits and publishes; the first state is 1 (a
+        // full in-process channel drops the newest state, never the oldest).
+        for k in 1..=5 {
+            let s = next_state(&mut exec);
+            assert_eq!(s.sequence, k);
+            assert_eq!(
+                s.status,
+                status::HOLDING,
+                "state {k} published while waiting has status {:#x}",
+                s.status
+            );
+        }
+
+        // Connect with `Run`: answer the newest state until an answer comes in
+        // time (while waiting the plant publishes every 1 ms, and an answer to
+        // an older state is refused as late). The state after the first step
+        // no longer carries `HOLDING`.
+        let give_up = Instant::now() + Duration::from_secs(5);
+        let connected = loop {
+            assert!(Instant::now() < give_up, "no answer accepted in 5 s");
+            let mut s = next_state(&mut exec);
+            while s.status & status::HOLDING != 0 {
+                assert_waiting(&s);
+                match exec.receive_state(Duration::ZERO).expect("link") {
+                    Some(newer) => s = newer,
+                    None => break,
+                }
+            }
+            if s.status & status::HOLDING == 0 {
+                break s;
+            }
+            answer(&mut exec, &s, Mode::Run);
+        };
+        // A `Run` step with no limit reached sets no bit; a late answer sent
+        // before the accepted one may still show as `COMMAND_REJECTED`.
+        assert_eq!(
+            connected.status & !status::COMMAND_REJECTED,
+            0,
+            "state {} after the first Run step has status {:#x}",
+            connected.sequence,
+            connected.status
+        );
+
+        // Driven by `Hold`: `HOLDING` again; then by `Run`: cleared.
+        answer(&mut exec, &connected, Mode::Hold);
+        let held = next_state(&mut exec);
+        assert_eq!(held.sequence, connected.sequence + 1);
+        assert_eq!(held.status, status::HOLDING, "after a Hold step");
+        answer(&mut exec, &held, Mode::Run);
+        let run = next_state(&mut exec);
+        assert_eq!(run.sequence, held.sequence + 1);
+        assert_eq!(run.status, 0, "after a Run step");
+        answer(&mut exec, &run, Mode::Run);
+
+        let (summary, events) = server.join().expect("server thread");
+        let summary = summary.expect("server run");
+        assert_eq!(summary.steps, STEPS);
+        assert_eq!(summary.commands, STEPS);
+        assert_eq!(summary.missed_deadlines, 0);
+        assert_eq!(
+            events
+                .iter()
+                .filter(|e| matches!(e, ServerEvent::Connected { step: 0 }))
+                .count(),
+            1,
+            "{events:?}"
+        );
+        assert!(
+            !events
+                .iter()
+                .any(|e| matches!(e, ServerEvent::Damping { .. })),
+            "{events:?}"
+        );
+    }
 }
