@@ -553,3 +553,65 @@ fn gait_for_another_patient_moves_the_lip_or_says_why_not() {
     assert!(!o.status.success());
     assert!(err.contains("outside"), "{err}");
 }
+
+/// The binaries carry the committed model and gait: copied outside the
+/// checkout and run from there, `rehab` walks the full body and
+/// `rehab-exec` loads its walk (and, with no plant, gives up with exit 3,
+/// not a missing file's 2); no help text names the build tree.
+#[test]
+fn the_binaries_run_from_a_copy_outside_the_checkout() {
+    let d = scratch("outside");
+    let tree = env!("CARGO_MANIFEST_DIR");
+    for (name, built) in [
+        ("rehab", env!("CARGO_BIN_EXE_rehab")),
+        ("rehab-exec", env!("CARGO_BIN_EXE_rehab-exec")),
+    ] {
+        let copy = d.join(name);
+        std::fs::copy(built, &copy).unwrap();
+        let help: Vec<&[&str]> = if name == "rehab" {
+            vec![&["walk", "--help"], &["exec", "--help"]]
+        } else {
+            vec![&["--help"]]
+        };
+        for args in help {
+            let o = Command::new(&copy)
+                .args(args)
+                .current_dir(&d)
+                .output()
+                .unwrap();
+            let text = String::from_utf8_lossy(&o.stdout);
+            assert!(o.status.success(), "{name} {args:?}");
+            assert!(
+                !text.contains(tree),
+                "{name} {args:?} names the build tree:\n{text}"
+            );
+        }
+    }
+    let o = Command::new(d.join("rehab"))
+        .args(["walk", "--plant", "rapier", "--steps", "1", "--json"])
+        .current_dir(&d)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["steps_completed"], 1, "{v}");
+    let o = Command::new(d.join("rehab-exec"))
+        .args([
+            "--law",
+            "walk",
+            "--namespace",
+            &format!("nobody-{}", std::process::id()),
+            "--connect-timeout-s",
+            "0.2",
+        ])
+        .current_dir(&d)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

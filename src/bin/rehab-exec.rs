@@ -33,9 +33,9 @@ struct Args {
     /// Robot namespace of the iceoryx2 services.
     #[arg(long, default_value = DEFAULT_NAMESPACE)]
     namespace: String,
-    /// The robot's URDF.
-    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/atalante.urdf"))]
-    urdf: PathBuf,
+    /// The robot's URDF (default: the committed model, built in).
+    #[arg(long)]
+    urdf: Option<PathBuf>,
     /// Plant time to stand (s) before finishing; with the walk law, the
     /// time it stands balancing after the walk.
     #[arg(long, default_value_t = 5.0)]
@@ -64,8 +64,9 @@ struct Args {
     #[arg(long)]
     realtime_priority: Option<i32>,
     /// The nominal gait of `--law walk`.
-    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/gait/nominal.csv"))]
-    gait: PathBuf,
+    /// (Default: the committed gait, built in.)
+    #[arg(long)]
+    gait: Option<PathBuf>,
     /// Steps of `--law walk`.
     #[arg(long, default_value_t = 10)]
     steps: usize,
@@ -103,33 +104,31 @@ fn main() -> ExitCode {
     if !times_ok || !durations_ok {
         return fail("timeouts must be positive and durations finite");
     }
-    let model = match rehab_hal::load_model_file(&args.urdf) {
+    let model = match rehab_hal::assets::model(args.urdf.as_deref()) {
         Ok(m) => m,
-        Err(e) => return fail(&format!("{}: {e}", args.urdf.display())),
+        Err(e) => return fail(&e),
     };
     let built = match args.law {
-        LawKind::Walk => rehab_hal::NominalGait::read_csv(&args.gait)
-            .map_err(|e| format!("{}: {e}", args.gait.display()))
-            .and_then(|gait| {
-                let rate = if args.step_rates.is_empty() {
-                    rehab_control::walk_law::InjectedRate::NOMINAL
-                } else {
-                    let rates = rehab_control::step_rates::StepRates::new(&args.step_rates)
-                        .map_err(|e| format!("--step-rates: {e}"))?;
-                    rehab_control::walk_law::InjectedRate::per_step(rates)
-                };
-                let plan = rehab_control::walk_law::WalkPlan {
-                    rate: Some(rate),
-                    steps: args.steps,
-                    strategy: match args.strategy {
-                        StrategyArg::Op => rehab_core::reference::Strategy::OnlinePlanning,
-                        StrategyArg::Tr => rehab_core::reference::Strategy::TimeRescaling,
-                    },
-                    hold_s: args.duration_s,
-                    ..Default::default()
-                };
-                ExecutiveLaw::walk(&model, &gait, plan).map_err(|e| e.to_string())
-            }),
+        LawKind::Walk => rehab_hal::assets::gait(args.gait.as_deref()).and_then(|gait| {
+            let rate = if args.step_rates.is_empty() {
+                rehab_control::walk_law::InjectedRate::NOMINAL
+            } else {
+                let rates = rehab_control::step_rates::StepRates::new(&args.step_rates)
+                    .map_err(|e| format!("--step-rates: {e}"))?;
+                rehab_control::walk_law::InjectedRate::per_step(rates)
+            };
+            let plan = rehab_control::walk_law::WalkPlan {
+                rate: Some(rate),
+                steps: args.steps,
+                strategy: match args.strategy {
+                    StrategyArg::Op => rehab_core::reference::Strategy::OnlinePlanning,
+                    StrategyArg::Tr => rehab_core::reference::Strategy::TimeRescaling,
+                },
+                hold_s: args.duration_s,
+                ..Default::default()
+            };
+            ExecutiveLaw::walk(&model, &gait, plan).map_err(|e| e.to_string())
+        }),
         kind => ExecutiveLaw::device(kind, &model, args.ramp_s, args.duration_s)
             .map_err(|e| e.to_string()),
     };

@@ -44,8 +44,9 @@ pub struct ExecArgs {
     #[arg(long, value_enum, default_value = "rapier")]
     pub plant: ExecPlant,
     /// The robot's URDF.
-    #[arg(long, default_value = "assets/atalante.urdf")]
-    pub urdf: PathBuf,
+    /// (Default: the committed model, built in.)
+    #[arg(long)]
+    pub urdf: Option<PathBuf>,
     /// The control law.
     /// `standing`, `balance` or `walk`.
     #[arg(long, default_value = "balance")]
@@ -100,8 +101,7 @@ pub fn run(a: &ExecArgs) -> Result<(), String> {
     if !(a.duration_s.is_finite() && a.duration_s > 0.0) {
         return Err("--duration-s must be positive".into());
     }
-    let model =
-        rehab_hal::load_model_file(&a.urdf).map_err(|e| format!("{}: {e}", a.urdf.display()))?;
+    let model = rehab_hal::assets::model(a.urdf.as_deref())?;
     if a.plant == ExecPlant::Lip {
         return run_lip(a);
     }

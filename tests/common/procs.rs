@@ -11,7 +11,7 @@ use std::os::unix::process::CommandExt;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
-use std::sync::OnceLock;
+use std::sync::{Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
@@ -49,9 +49,30 @@ pub fn bin(name: &str) -> PathBuf {
             "cargo build --workspace --bins --tests failed"
         );
     });
-    let path = bin_dir().join(name);
-    assert!(path.exists(), "{} missing", path.display());
-    path
+    let built = bin_dir().join(name);
+    assert!(built.exists(), "{} missing", built.display());
+    // Run a copy outside the checkout, as on a robot's computer: the
+    // binaries carry their model and gait (`rehab_hal::assets`). Copied
+    // once per test process (a rename: a copy another test process runs
+    // keeps its file), into one folder that later runs overwrite.
+    static COPIED: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    let copy = outside_dir().join(name);
+    let mut copied = COPIED.lock().unwrap_or_else(|e| e.into_inner());
+    if !copied.iter().any(|n| n == name) {
+        let part = outside_dir().join(format!("{name}.{}.part", std::process::id()));
+        std::fs::copy(&built, &part).expect("copy the binary outside the checkout");
+        std::fs::rename(&part, &copy).expect("the copied binary");
+        copied.push(name.to_string());
+    }
+    copy
+}
+
+/// The folder outside the checkout where the binaries run from (and their
+/// working directory).
+pub fn outside_dir() -> PathBuf {
+    let d = std::env::temp_dir().join("rehab-bins");
+    std::fs::create_dir_all(&d).expect("a folder for the binaries");
+    d
 }
 
 /// A unique namespace per test and process.
@@ -84,6 +105,7 @@ impl Proc {
             });
         }
         let mut child = command
+            .current_dir(outside_dir())
             .args(args)
             .stdout(Stdio::piped())
             .stderr(Stdio::null())

@@ -7,6 +7,7 @@
 //! loop ([`exec`]) and the plant side's watchdog ([`plant_side`]). The
 //! contract a hardware process implements: `docs/hardware.md`.
 
+pub mod assets;
 pub mod check;
 pub mod clock;
 pub mod device;

@@ -45,9 +45,9 @@ struct Args {
     /// Robot namespace of the iceoryx2 services.
     #[arg(long, default_value = DEFAULT_NAMESPACE)]
     namespace: String,
-    /// The robot's URDF.
-    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/atalante.urdf"))]
-    urdf: PathBuf,
+    /// The robot's URDF (default: the committed model, built in).
+    #[arg(long)]
+    urdf: Option<PathBuf>,
     /// Pacing of the plant.
     #[arg(long, value_enum, default_value = "lockstep")]
     clock: ClockArg,
@@ -83,8 +83,9 @@ struct Args {
     #[arg(long, value_enum, default_value = "standing")]
     stance: StanceArg,
     /// The nominal gait whose stance `--stance staggered` takes.
-    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/gait/nominal.csv"))]
-    gait: PathBuf,
+    /// (Default: the committed gait, built in.)
+    #[arg(long)]
+    gait: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -106,9 +107,9 @@ fn main() -> ExitCode {
     if !(args.deadline_ms.is_finite() && args.deadline_ms > 0.0) {
         return fail("--deadline-ms must be positive");
     }
-    let model = match rehab_hal::load_model_file(&args.urdf) {
+    let model = match rehab_hal::assets::model(args.urdf.as_deref()) {
         Ok(m) => m,
-        Err(e) => return fail(&format!("{}: {e}", args.urdf.display())),
+        Err(e) => return fail(&e),
     };
     let noise = match args.noise.as_deref() {
         None => SensorNoise::default(),
@@ -133,13 +134,11 @@ fn main() -> ExitCode {
             ..PlantConfig::default()
         })
         .map_err(|e| e.to_string()),
-        StanceArg::Staggered => rehab_hal::NominalGait::read_csv(&args.gait)
-            .map_err(|e| format!("{}: {e}", args.gait.display()))
-            .and_then(|g| {
-                g.staggered_stance()
-                    .map(|s| stance_config(&s))
-                    .ok_or_else(|| "the gait has no double support".to_string())
-            }),
+        StanceArg::Staggered => rehab_hal::assets::gait(args.gait.as_deref()).and_then(|g| {
+            g.staggered_stance()
+                .map(|s| stance_config(&s))
+                .ok_or_else(|| "the gait has no double support".to_string())
+        }),
     };
     let posture = match posture {
         Ok(p) => p,
