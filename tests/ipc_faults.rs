@@ -382,7 +382,13 @@ mod multi_process {
             let footstep = touchdown["footstep_m"][k].as_f64().unwrap();
             assert!((landed - footstep).abs() < 0.05, "{touchdown}");
         }
-        assert_standing(plant);
+        // The walk law's start (longer than the waiting plant's 1 ms) does
+        // not make the first command late.
+        let summary = plant_summary(plant);
+        assert_eq!(summary["rejected_late"], 0, "{summary}");
+        assert_eq!(summary["rejected"], 0, "{summary}");
+        assert_eq!(summary["fallen"], false, "{summary}");
+        assert!(f(&summary, "pelvis_height_m") > 0.9, "{summary}");
     }
 
     /// A schedule per step over two processes (`rehab-exec --step-rates`):

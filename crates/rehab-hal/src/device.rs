@@ -4,16 +4,23 @@
 
 use rehab_core::kinematics::JOINT_COUNT;
 
-/// Device position gains, both legs (N m/rad).
-pub const DEVICE_KP: [f64; JOINT_COUNT] = [
-    41000.0, 16000.0, 16000.0, 32000.0, 4500.0, 3500.0, //
-    41000.0, 16000.0, 16000.0, 32000.0, 4500.0, 3500.0,
-];
-/// Device velocity gains, both legs (N m s/rad).
-pub const DEVICE_KD: [f64; JOINT_COUNT] = [
-    500.0, 160.0, 120.0, 270.0, 15.0, 20.0, //
-    500.0, 160.0, 120.0, 270.0, 15.0, 20.0,
-];
+/// The same per-leg figures on both legs.
+const fn both_legs(leg: [f64; 6]) -> [f64; JOINT_COUNT] {
+    let mut out = [0.0; JOINT_COUNT];
+    let mut j = 0;
+    while j < JOINT_COUNT {
+        out[j] = leg[j % 6];
+        j += 1;
+    }
+    out
+}
+
+/// Device position gains, both legs (N m/rad): the controller's per-leg
+/// [`rehab_core::controller::DEVICE_KP`].
+pub const DEVICE_KP: [f64; JOINT_COUNT] = both_legs(rehab_core::controller::DEVICE_KP);
+/// Device velocity gains, both legs (N m s/rad): the controller's per-leg
+/// [`rehab_core::controller::DEVICE_KD`].
+pub const DEVICE_KD: [f64; JOINT_COUNT] = both_legs(rehab_core::controller::DEVICE_KD);
 /// Device torque limits, both legs (N m), as in the model.
 pub const DEVICE_EFFORT_NM: [f64; JOINT_COUNT] = [
     350.0, 180.0, 219.0, 219.0, 184.0, 82.0, //

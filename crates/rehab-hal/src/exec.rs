@@ -283,8 +283,14 @@ pub fn run_executive<I: ExecutiveIo, L: ControlLaw, O: ExecObserver>(
         }
         last_valid = Instant::now();
         if !started {
+            // A law's start may take longer than the waiting plant's period
+            // (the walk law builds its controller, over 1 ms): the state it
+            // started from is stale by then. Answer the newest one instead;
+            // a waiting plant does not step, so it measures the same robot.
             law.start(&state);
             started = true;
+            last_valid = Instant::now();
+            continue;
         }
         if let Some(reason) = detect_fall(model, &state, &cfg.fall) {
             let damp = JointCommand::passive(state.sequence, Mode::Damp);

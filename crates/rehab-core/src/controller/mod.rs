@@ -29,7 +29,7 @@ pub mod blend;
 mod params;
 mod tick;
 
-pub use params::{ControllerError, ControllerParams, DoubleSupportCop};
+pub use params::{ControllerError, ControllerParams, DoubleSupportCop, DEVICE_KD, DEVICE_KP};
 pub use tick::{Controller, MAX_PLAN_RESIDUAL_M};
 
 use crate::gait::PhaseKind;

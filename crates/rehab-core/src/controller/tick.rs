@@ -63,13 +63,6 @@ pub struct Controller {
     swing_landed: bool,
 }
 
-fn other(side: Side) -> Side {
-    match side {
-        Side::Left => Side::Right,
-        Side::Right => Side::Left,
-    }
-}
-
 fn leg(q: &[f64; 12], side: Side) -> [f64; LEG_JOINTS] {
     let o = side.index() * LEG_JOINTS;
     core::array::from_fn(|j| q.get(o + j).copied().unwrap_or(0.0))
@@ -295,7 +288,7 @@ impl Controller {
     ) -> (Reference, bool) {
         let dt = self.params.dt_s;
         let nominal = self.cycle.params.single_support_s;
-        let swing = other(phase.support);
+        let swing = phase.support.other();
         let mirror = swing == Side::Right;
         let oriented = |q: [f64; LEG_JOINTS]| if mirror { mirror_leg(&q) } else { q };
         let (q, q_dot) = (oriented(leg(&s.q, swing)), oriented(leg(&s.q_dot, swing)));

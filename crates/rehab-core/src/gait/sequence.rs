@@ -170,13 +170,6 @@ fn side_sign(side: Side) -> f64 {
     }
 }
 
-fn other(side: Side) -> Side {
-    match side {
-        Side::Left => Side::Right,
-        Side::Right => Side::Left,
-    }
-}
-
 impl WalkSchedule {
     /// `steps` steps of the nominal cycle, the right foot supporting first
     /// (the left leg swings first), starting from standing at rest with the
@@ -236,7 +229,7 @@ impl WalkSchedule {
                 Stance::SideBySide if k < steps => k as f64 * l,
                 Stance::SideBySide => (k - 1) as f64 * l,
             };
-            let swing = other(support);
+            let swing = support.other();
             if let Some(f) = s.footsteps.get_mut(k + 1) {
                 *f = [x, sole_y(swing)];
             }
@@ -341,7 +334,7 @@ impl WalkSchedule {
                 terminal: oriented(&cycle.single_end, support),
                 duration: p.single_support_s,
             });
-            let swing = other(support);
+            let swing = support.other();
             let landing_centre = foot_origin(k + 1);
             let end_single = oriented(&cycle.single_end, support);
             let dc = double_origin(support);
@@ -610,7 +603,7 @@ mod tests {
             assert_eq!(ph.step, count);
             let c = cost_origin(&s, &cycle, ph.step);
             assert!(near(ph.origin, c), "step {}", ph.step);
-            expected = other(expected);
+            expected = expected.other();
         }
         assert_eq!(count, 10);
         // The nominal double supports are those of the nominal cycle.

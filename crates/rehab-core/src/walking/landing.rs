@@ -160,7 +160,7 @@ impl LandingCorrection {
             return Ok(());
         }
         let o = swing.first_joint();
-        let support = super::other(swing);
+        let support = swing.other();
         // The swing sole in the support sole's frame.
         let relative = |q: &[f64; JOINT_COUNT]| {
             model.forward(&Isometry3::identity(), q).map(|kin| {

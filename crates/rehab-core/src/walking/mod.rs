@@ -496,18 +496,11 @@ pub struct WholeBodyWalk {
     swing_momentum: SwingMomentum,
 }
 
-fn other(side: Side) -> Side {
-    match side {
-        Side::Left => Side::Right,
-        Side::Right => Side::Left,
-    }
-}
-
 /// The soles the robot stands on: the support one while the other swings
 /// or rises on its toes, else both.
 fn contact_of(swing: Option<Side>, toe_off: Option<Side>) -> Contact {
     match swing.or(toe_off) {
-        Some(s) => Contact::Only(other(s)),
+        Some(s) => Contact::Only(s.other()),
         None => Contact::Both,
     }
 }
@@ -528,7 +521,7 @@ fn loaded_contact(planned: Contact, force_n: &[f64; 2], min_n: f64) -> Contact {
             (true, false) => Contact::Only(Side::Left),
             _ => Contact::Both,
         },
-        Contact::Only(s) if !loaded(s) && loaded(other(s)) => Contact::Only(other(s)),
+        Contact::Only(s) if !loaded(s) && loaded(s.other()) => Contact::Only(s.other()),
         c => c,
     }
 }
@@ -994,7 +987,7 @@ impl WholeBodyWalk {
         // Handover: the landed sole, settled and loaded, carries the
         // estimate from here, anchored where the kinematics put it.
         if let (Some(c), None) = (self.carrier, self.swing) {
-            let landed = other(c);
+            let landed = c.other();
             let share = force_share(&m.foot_force_n).map(|left| match landed {
                 Side::Left => left,
                 Side::Right => 1.0 - left,
@@ -1073,7 +1066,7 @@ impl WholeBodyWalk {
                 *a = flat(reference.foot_pose(landed), l.ground_z_m);
             }
             out.landed = Some((landed, [sole.translation.x, sole.translation.y]));
-            self.carrier = self.gains.anchor_at_handover.then_some(other(landed));
+            self.carrier = self.gains.anchor_at_handover.then_some(landed.other());
             self.landing = (self.gains.landing_search_m_s > 0.0).then_some((landed, 0.0));
         }
         // The phase and the anchors are the plant's facts: kept even if the
@@ -1084,7 +1077,7 @@ impl WholeBodyWalk {
             // Lifting off before the handover: the landed sole takes the
             // estimate now.
             if self.carrier.take() == Some(lifting) {
-                self.reanchor(model, m, &e, &mut l, other(lifting))?;
+                self.reanchor(model, m, &e, &mut l, lifting.other())?;
                 self.latched = Some(l);
             }
         }
@@ -1159,7 +1152,7 @@ impl WholeBodyWalk {
             self.landing_correction.reset();
         } else if let Some(s) = swing {
             let footstep = self.controller.schedule().footsteps().get(tel.step + 1);
-            let support = other(s);
+            let support = s.other();
             let sole = l.estimator.anchor().get(support.index());
             if let (Some(footstep), Some(posture), Some(sole)) =
                 (footstep, self.posture.as_ref(), sole)
@@ -1220,7 +1213,7 @@ impl WholeBodyWalk {
         };
         let stack = match swing {
             Some(s) => {
-                let support = other(s);
+                let support = s.other();
                 let anchor = l
                     .sot_anchor
                     .get(support.index())
@@ -1487,7 +1480,7 @@ impl WholeBodyWalk {
         if !(g.gain_rad_per_m_s > 0.0) {
             return Ok(());
         }
-        let loaded = t.swing.map(other).filter(|s| {
+        let loaded = t.swing.map(Side::other).filter(|s| {
             t.m.foot_force_n
                 .get(s.index())
                 .is_some_and(|f| *f > g.min_force_n)
@@ -1624,7 +1617,7 @@ impl WholeBodyWalk {
         }
         let pitch = g.toe_off_rad * r * r * (3.0 - 2.0 * r);
         let rate = g.toe_off_rad * 6.0 * r * (1.0 - r) / g.toe_off_s;
-        Some((other(tel.support), pitch, rate))
+        Some((tel.support.other(), pitch, rate))
     }
 
     /// The posture level's target this tick (see [`PostureSchedule`]).

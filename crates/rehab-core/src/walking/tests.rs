@@ -275,7 +275,7 @@ fn landed_sole_height_after(gains: WalkGains, force_n: f64) -> f64 {
         q = out.joint_position_target_rad;
     }
     let kin = m.forward(&Isometry3::identity(), &q).unwrap();
-    let support = other(landed);
+    let support = landed.other();
     kin.foot_pose(landed).translation.z - kin.foot_pose(support).translation.z
 }
 
@@ -456,7 +456,7 @@ fn in_double_support_both_soles_are_damped_the_toe_sole_in_roll_only() {
         a * d[0] + b * d[1]
     };
     // The landed sole carries the next step; the other rises on its toe.
-    let (front, toe) = (turn(landed), turn(other(landed)));
+    let (front, toe) = (turn(landed), turn(landed.other()));
     assert!(front.x.abs() > 1e-4 && front.y.abs() > 1e-4, "{front:?}");
     assert!(toe.x.abs() > 1e-4, "{toe:?}");
     assert!(toe.y.abs() < 1e-3 * toe.x.abs(), "{toe:?}");
@@ -497,7 +497,7 @@ fn after_a_lift_off_the_support_soles_double_support_offsets_leak_at_their_own_r
     assert!(lifted, "the next single support never came");
     // The rear sole in the air.
     let mut swinging = meas;
-    swinging.foot_force_n[other(landed).index()] = 0.0;
+    swinging.foot_force_n[landed.other().index()] = 0.0;
     assert_eq!(w.step(&m, &swinging, 1.0, 1e-3).fault, None);
     let start = w.double_support_damping_rad();
     assert!(start.iter().flatten().all(|o| o.abs() > 1e-5), "{start:?}");
@@ -508,7 +508,7 @@ fn after_a_lift_off_the_support_soles_double_support_offsets_leak_at_their_own_r
     let end = w.double_support_damping_rad();
     // The landed sole carries the step: its offsets leak at their own
     // rate, the lifted sole's at the shared one.
-    for (side, t_leak) in [(landed, lift_off_leak), (other(landed), leak)] {
+    for (side, t_leak) in [(landed, lift_off_leak), (landed.other(), leak)] {
         let decay = (1.0 - 1e-3 / t_leak).powi(ticks);
         for j in 0..2 {
             let (a, b) = (start[side.index()][j], end[side.index()][j]);
@@ -615,7 +615,7 @@ fn a_swing_leg_on_its_set_point_reads_as_on_the_path() {
         .fold(0.0, f64::max);
     assert!(off > 1e-3, "{off}");
     // The stance leg is read as measured.
-    let stance = other(s).first_joint();
+    let stance = s.other().first_joint();
     assert_eq!(
         q[stance..stance + LEG_JOINTS],
         meas.q_rad[stance..stance + LEG_JOINTS]
