@@ -567,7 +567,11 @@ fn the_binaries_run_from_a_copy_outside_the_checkout() {
         ("rehab-exec", env!("CARGO_BIN_EXE_rehab-exec")),
     ] {
         let copy = d.join(name);
-        std::fs::copy(built, &copy).unwrap();
+        // A hard link where the scratch folder shares the build's file
+        // system (nothing written), else a copy.
+        if std::fs::hard_link(built, &copy).is_err() {
+            std::fs::copy(built, &copy).unwrap();
+        }
         let help: Vec<&[&str]> = if name == "rehab" {
             vec![&["walk", "--help"], &["exec", "--help"]]
         } else {

@@ -60,7 +60,17 @@ pub fn bin(name: &str) -> PathBuf {
     let mut copied = COPIED.lock().unwrap_or_else(|e| e.into_inner());
     if !copied.iter().any(|n| n == name) {
         let part = outside_dir().join(format!("{name}.{}.part", std::process::id()));
-        std::fs::copy(&built, &part).expect("copy the binary outside the checkout");
+        let _ = std::fs::remove_file(&part);
+        // A hard link where the folder shares the build's file system
+        // (nothing to write); else a copy, flushed before any deadline is
+        // measured (the multi-process tests hold 5-50 ms deadlines, and a
+        // 100 MB write back stalled them).
+        if std::fs::hard_link(&built, &part).is_err() {
+            std::fs::copy(&built, &part).expect("copy the binary outside the checkout");
+            std::fs::File::open(&part)
+                .and_then(|f| f.sync_all())
+                .expect("flush the copied binary");
+        }
         std::fs::rename(&part, &copy).expect("the copied binary");
         copied.push(name.to_string());
     }

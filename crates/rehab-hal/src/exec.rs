@@ -282,15 +282,28 @@ pub fn run_executive<I: ExecutiveIo, L: ControlLaw, O: ExecObserver>(
             }
         }
         last_valid = Instant::now();
+        let mut state = state;
         if !started {
-            // A law's start may take longer than the waiting plant's period
-            // (the walk law builds its controller, over 1 ms): the state it
-            // started from is stale by then. Answer the newest one instead;
-            // a waiting plant does not step, so it measures the same robot.
             law.start(&state);
             started = true;
             last_valid = Instant::now();
-            continue;
+            // A law's start may take longer than the waiting plant's period
+            // (the walk law builds its controller, over 1 ms): the state it
+            // started from is stale by then, and its answer would be refused
+            // as late. Answer the newest state instead; a waiting plant does
+            // not step, so it measures the same robot.
+            while let Some(s) = io.receive_state(Duration::ZERO).unwrap_or(None) {
+                match validate_state(&s, &mut states) {
+                    Ok(()) => {
+                        summary.skipped_states += 1;
+                        state = s;
+                    }
+                    Err(e) => {
+                        summary.rejected.record(&e);
+                        observer.rejected(&e);
+                    }
+                }
+            }
         }
         if let Some(reason) = detect_fall(model, &state, &cfg.fall) {
             let damp = JointCommand::passive(state.sequence, Mode::Damp);
