@@ -54,7 +54,7 @@ start_bg() {
 
 # stop_bg PID: asks a tracked process to stop with SIGINT (a plant prints its
 # summary and exits 0), kills it if it is still running 5 s later, reaps it
-# and stops tracking it. Its exit status is not checked (as before).
+# and stops tracking it. Its exit status is not checked.
 stop_bg() {
   local pid=$1 i p
   local -a keep=()

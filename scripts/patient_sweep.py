@@ -3,7 +3,7 @@
 ten steps (and standing, on the rapier plant), summarised as a table.
 
 The sets are the ones docs/controller.md measures the patient-driven walk
-with ("Reading the patient", "A rate per step"):
+with ("Reading the patient", "Online planner (Problem 1) and time rescaling"):
 
 - ``stiff``: the 18 stiff torque patients (the alternating wish A
   at push gains 200-400, C, D, G at 250 and 350, one pace throughout at

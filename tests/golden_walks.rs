@@ -6,7 +6,9 @@
 //! the wall-clock tick times and the echo of the settings given) and a
 //! digest of its `/telemetry` and `/sensors` records (FNV-1a over every
 //! message's bytes, in log order) are compared with the files in
-//! `tests/golden/`, recorded from the code before the reorganisation.
+//! `tests/golden/` (recorded with `REHAB_GOLDEN_RECORD=1`). The digests pin
+//! the floating-point bits of rapier and of the system's `libm`: another
+//! architecture or libm may need its own recording.
 //!
 //! A change that is meant to move a walk regenerates them:
 //! `REHAB_GOLDEN_RECORD=1 cargo test --test golden_walks`, and says why in
@@ -169,6 +171,7 @@ fn behaviour(name: &str, args: &[&str]) -> serde_json::Value {
     }
     let records = records_digest(&log);
     let _ = std::fs::remove_file(&log);
+    let _ = std::fs::remove_dir(&dir);
     serde_json::json!({"summary": summary, "records": records})
 }
 

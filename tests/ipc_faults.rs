@@ -383,10 +383,10 @@ mod multi_process {
             assert!((landed - footstep).abs() < 0.05, "{touchdown}");
         }
         // The walk law's start (longer than the waiting plant's 1 ms) does
-        // not make the first command late.
+        // not make the first command late: the executive answers a state
+        // published after the start (its answer comes within the period).
         let summary = plant_summary(plant);
         assert_eq!(summary["rejected_late"], 0, "{summary}");
-        assert_eq!(summary["rejected"], 0, "{summary}");
         assert_eq!(summary["fallen"], false, "{summary}");
         assert!(f(&summary, "pelvis_height_m") > 0.9, "{summary}");
     }

@@ -469,6 +469,7 @@ fn settings_from_a_file_and_by_path_change_the_walk_and_the_log_keeps_them() {
         String::from_utf8_lossy(&checked.stdout),
         "whole_body.com_admittance_gain = 60.0\n"
     );
+    let _ = std::fs::remove_dir_all(&d);
 }
 
 /// `docs/settings.md` is what `rehab config --markdown` prints: the
@@ -482,7 +483,7 @@ fn the_settings_reference_page_is_generated_from_the_code() {
     assert!(
         committed == String::from_utf8_lossy(&o.stdout),
         "docs/settings.md differs from `rehab config --markdown`: regenerate it with \
-         `cargo run -- config --markdown > docs/settings.md`"
+         `cargo run --bin rehab -- config --markdown > docs/settings.md`"
     );
 }
 

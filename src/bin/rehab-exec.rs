@@ -7,10 +7,11 @@
 //! touchdown before it.
 //!
 //! ```text
-//! rehab-exec [--namespace atalante] [--urdf assets/atalante.urdf]
+//! rehab-exec [--namespace atalante] [--urdf FILE.urdf]
 //!            [--law standing|balance|walk] [--duration-s 5] [--log run.mcap] [--state-timeout-ms 1.5]
-//!            [--gait assets/gait/nominal.csv --steps 10 --strategy op|tr]
+//!            [--gait FILE.csv --steps 10 --strategy op|tr]
 //! ```
+//! Without `--urdf` and `--gait`, the committed model and gait, built in.
 //! `--law walk` runs the seed's controller (`Controller::tick` inside the
 //! whole-body walk of `rehab_control::walk_law`) on the nominal gait; start the
 //! plant in its stance (`rehab-sim --stance staggered`). It finishes 1 s

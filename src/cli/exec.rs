@@ -61,9 +61,10 @@ pub struct ExecArgs {
     /// MCAP log of the executive.
     #[arg(long)]
     pub log: Option<PathBuf>,
-    /// The nominal gait of `--law walk`.
-    #[arg(long, default_value = "assets/gait/nominal.csv")]
-    pub gait: PathBuf,
+    /// The nominal gait of `--law walk` (default: the committed gait, built
+    /// in).
+    #[arg(long)]
+    pub gait: Option<PathBuf>,
     /// Steps of `--law walk`.
     #[arg(long, default_value_t = 10)]
     pub steps: usize,
@@ -107,8 +108,7 @@ pub fn run(a: &ExecArgs) -> Result<(), String> {
     }
     let mut law = match a.law {
         LawKind::Walk => {
-            let gait = rehab_hal::NominalGait::read_csv(&a.gait)
-                .map_err(|e| format!("{}: {e}", a.gait.display()))?;
+            let gait = rehab_hal::assets::gait(a.gait.as_deref())?;
             let plan = WalkPlan {
                 steps: a.steps,
                 strategy: a.strategy.strategy(),

@@ -41,9 +41,9 @@ pub struct GaitArgs {
     /// Constant forward pitch of the pelvis (deg).
     #[arg(long, default_value_t = gait_gen::NOMINAL_PELVIS_PITCH_DEG, allow_negative_numbers = true)]
     pub pelvis_pitch: f64,
-    /// The model.
-    #[arg(long, default_value = "assets/atalante.urdf")]
-    pub model: PathBuf,
+    /// The model (default: the committed one, built in).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
     /// Another patient's height (m), with `--patient-mass`: the gait of the
     /// exoskeleton with that patient, built on this command's gait for
     /// `--model` (its LIP moved to the patient's CoM, see
@@ -59,7 +59,7 @@ pub struct GaitArgs {
 }
 
 pub fn run(a: &GaitArgs) -> Result<(), String> {
-    let model = rehab_hal::load_model_file(&a.model).map_err(|e| e.to_string())?;
+    let model = rehab_hal::assets::model(a.model.as_deref())?;
     let params = GaitParams {
         step_length_m: a.step_length,
         single_support_s: a.single_support,

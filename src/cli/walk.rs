@@ -490,7 +490,8 @@ impl WalkSpec {
             let (name, value) = item
                 .split_once('=')
                 .ok_or_else(|| format!("log metadata: gain '{item}' is not NAME=VALUE"))?;
-            // Those names' units were renamed with the tree.
+            // Logs of gains by name spell these units `_rad_per_ms` and
+            // `_m_per_ns`.
             let name = name
                 .replace("_rad_per_ms", "_rad_per_m_s")
                 .replace("_m_per_ns", "_m_per_n_s");

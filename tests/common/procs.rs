@@ -72,6 +72,8 @@ pub fn bin(name: &str) -> PathBuf {
                 .expect("flush the copied binary");
         }
         std::fs::rename(&part, &copy).expect("the copied binary");
+        // A rename onto a link of the same file does nothing: drop the name.
+        let _ = std::fs::remove_file(&part);
         copied.push(name.to_string());
     }
     copy

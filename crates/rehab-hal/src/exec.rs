@@ -200,6 +200,27 @@ pub fn enforce_limits(command: &mut JointCommand, limits: &CommandLimits) {
     }
 }
 
+/// Longest wait, after a law's start, for a state newer than those queued
+/// during it (two periods of a plant that waits for its first command).
+pub const FRESH_STATE_WAIT: Duration = Duration::from_millis(2);
+
+/// Validates `state` in sequence; a refusal is counted and reported.
+fn accept_state<O: ExecObserver>(
+    state: &JointState,
+    states: &mut SequenceCheck,
+    summary: &mut ExecSummary,
+    observer: &mut O,
+) -> bool {
+    match validate_state(state, states) {
+        Ok(()) => true,
+        Err(e) => {
+            summary.rejected.record(&e);
+            observer.rejected(&e);
+            false
+        }
+    }
+}
+
 /// Runs `law` over `io` until it finishes, the plant is lost or falls, or
 /// `interrupt` is set.
 pub fn run_executive<I: ExecutiveIo, L: ControlLaw, O: ExecObserver>(
@@ -286,24 +307,37 @@ pub fn run_executive<I: ExecutiveIo, L: ControlLaw, O: ExecObserver>(
         if !started {
             law.start(&state);
             started = true;
-            last_valid = Instant::now();
-            // A law's start may take longer than the waiting plant's period
-            // (the walk law builds its controller, over 1 ms): the state it
-            // started from is stale by then, and its answer would be refused
-            // as late. Answer the newest state instead; a waiting plant does
-            // not step, so it measures the same robot.
+            // A law's start may take longer than the plant's period (the
+            // walk law builds its controller, over 1 ms): the state it
+            // started from is stale by then, and so may be the states queued
+            // meanwhile; an answer to either would be refused as late. So
+            // the queue is dropped (each state validated and counted) and
+            // the first state published after it is answered, as soon as it
+            // comes; if none comes within [`FRESH_STATE_WAIT`], the newest
+            // queued one. A plant that waits for its first command holds
+            // still, so the law starts from the robot it will command.
+            let mut queued = None;
             while let Some(s) = io.receive_state(Duration::ZERO).unwrap_or(None) {
-                match validate_state(&s, &mut states) {
-                    Ok(()) => {
-                        summary.skipped_states += 1;
-                        state = s;
-                    }
-                    Err(e) => {
-                        summary.rejected.record(&e);
-                        observer.rejected(&e);
-                    }
+                if accept_state(&s, &mut states, &mut summary, observer) {
+                    queued = Some(s);
                 }
             }
+            // A waiting plant publishes every 1 ms: wait two periods at most.
+            let fresh = match io.receive_state(cfg.state_timeout.min(FRESH_STATE_WAIT)) {
+                Ok(Some(s)) if accept_state(&s, &mut states, &mut summary, observer) => Some(s),
+                Err(crate::io::ReceiveError::Disconnected) => {
+                    break ExecOutcome::PlantLost {
+                        silent_for: last_valid.elapsed(),
+                    }
+                }
+                _ => None,
+            };
+            // Each newer state skips the one before it.
+            for s in [queued, fresh].into_iter().flatten() {
+                summary.skipped_states += 1;
+                state = s;
+            }
+            last_valid = Instant::now();
         }
         if let Some(reason) = detect_fall(model, &state, &cfg.fall) {
             let damp = JointCommand::passive(state.sequence, Mode::Damp);

@@ -1,7 +1,7 @@
 //! The double support's foot damping on the full-body rapier plant
 //! (`FootDampingGains::double_support_gain_rad_per_m_s`, off by default;
-//! `rehab walk --plant rapier --gain
-//! foot_damping.double_support_gain_rad_per_m_s=5`): both soles' ankles
+//! `rehab walk --plant rapier --set
+//! whole_body.foot_damping.double_support_gain_rad_per_m_s=5`): both soles' ankles
 //! steer each sole's own CoP to its share of `u_d`, the sole on its toe
 //! about the roll axis only. Without it each double support ends with the
 //! DCM 1.4-2.0 cm outside its reference, the robot's lateral margin at

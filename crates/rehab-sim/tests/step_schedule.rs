@@ -5,7 +5,7 @@
 //! walks them ten steps and stands, each step lasting its nominal duration
 //! over its rate; time rescaling falls after three steps: the seed's
 //! contrast, on the whole robot, for the changes of pace of its 10-step
-//! walk (docs/controller.md, "A rate per step").
+//! walk (docs/controller.md, "Online planner (Problem 1) and time rescaling").
 
 mod common;
 

@@ -93,7 +93,8 @@ impl fmt::Display for SettingsError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::Read { path, reason } => write!(f, "{}: {reason}", path.display()),
-            Self::Syntax { origin, reason } => write!(f, "{origin}: not TOML: {reason}"),
+            // The caller names the origin (`--config FILE: ...`).
+            Self::Syntax { reason, .. } => write!(f, "not TOML: {reason}"),
             Self::UnknownSetting { path, known } => write!(
                 f,
                 "no setting '{path}'; the settings there are: {}",
