@@ -14,11 +14,6 @@
 #[cfg(test)]
 extern crate std;
 
-// The settings feature's JSON schemas (docs of every setting) allocate; the
-// controller itself never does.
-#[cfg(feature = "settings")]
-extern crate alloc;
-
 pub mod admittance;
 pub mod balance;
 pub mod controller;

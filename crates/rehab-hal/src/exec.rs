@@ -278,17 +278,11 @@ pub fn run_executive<I: ExecutiveIo, L: ControlLaw, O: ExecObserver>(
         let mut newest = None;
         let mut next = received;
         while let Some(s) = next {
-            match validate_state(&s, &mut states) {
-                Ok(()) => {
-                    if newest.is_some() {
-                        summary.skipped_states += 1;
-                    }
-                    newest = Some(s);
+            if accept_state(&s, &mut states, &mut summary, observer) {
+                if newest.is_some() {
+                    summary.skipped_states += 1;
                 }
-                Err(e) => {
-                    summary.rejected.record(&e);
-                    observer.rejected(&e);
-                }
+                newest = Some(s);
             }
             next = io.receive_state(Duration::ZERO).unwrap_or(None);
         }

@@ -114,8 +114,6 @@ fn names_of(s: &Json) -> Option<Vec<String>> {
 /// Every setting and group, in the tree's order.
 fn walk_schema() -> (Vec<SettingDoc>, Vec<GroupDoc>) {
     let root = schema();
-    let defaults: std::collections::HashMap<String, toml::Value> =
-        tree::flatten(&Settings::default()).into_iter().collect();
     let mut settings = Vec::new();
     let mut groups = Vec::new();
     // The tree's order is the fields' order: follow the flattened defaults.
@@ -162,7 +160,7 @@ fn walk_schema() -> (Vec<SettingDoc>, Vec<GroupDoc>) {
         let leaf = resolve(&root, node);
         let choices = names_of(leaf).unwrap_or_default();
         let name = path.rsplit('.').next().unwrap_or(&path);
-        let default = defaults.get(&path).unwrap_or(&value).to_string();
+        let default = value.to_string();
         settings.push(SettingDoc {
             unit: unit_of(name),
             path,
