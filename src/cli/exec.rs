@@ -27,7 +27,8 @@ use rehab_sim::rapier::{
     device_server_config, stance_config, standing_plant, FullBodyPlant, ScheduledPush, ServedPlant,
 };
 
-use super::walk::{summary_json, walk, PlantKind, StrategyArg, WalkSpec};
+use super::walk::walk;
+use rehab_walk::{summary_json, PlantKind, StrategyKind, WalkSpec};
 
 /// Plants the executive can run in-process.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -69,8 +70,8 @@ pub struct ExecArgs {
     #[arg(long, default_value_t = 10)]
     pub steps: usize,
     /// Strategy of `--law walk`.
-    #[arg(long, value_enum, default_value_t = StrategyArg::Op)]
-    pub strategy: StrategyArg,
+    #[arg(long, value_enum, default_value_t = StrategyKind::Op)]
+    pub strategy: StrategyKind,
 }
 
 /// The reduced plant's walk, through `rehab walk`'s code.
@@ -85,7 +86,7 @@ fn run_lip(a: &ExecArgs) -> Result<(), String> {
         profile: "nominal".into(),
         loss_m: 0.0,
         planner_aware: false,
-        reading: super::walk::ReadingArg::Eq5,
+        reading: rehab_walk::Reading::Eq5,
         noise_seed: None,
         settings: rehab_control::Settings::default(),
         patient: None,

@@ -13,8 +13,8 @@ use rehab_hal::log::PARAMETERS_METADATA;
 use rehab_sim::lip::{build_controller, PlantSample};
 use serde_json::Value;
 
-use super::records::{SensorsRecord, TickRecord};
-use super::walk::{PlantKind, WalkSpec};
+use rehab_walk::records::{SensorsRecord, TickRecord};
+use rehab_walk::{PlantKind, WalkSpec};
 
 #[derive(Args, Clone, Debug)]
 pub struct ReplayArgs {
@@ -133,7 +133,7 @@ pub fn replay(path: &std::path::Path) -> Result<ReplayReport, String> {
     let mut ctrl = match spec.plant {
         PlantKind::Lip => build_controller(&cfg)?,
         PlantKind::Rapier => {
-            let (_, gait) = super::walk::full_body_of(spec.patient.as_ref())?;
+            let (_, gait) = rehab_walk::full_body_of(spec.patient.as_ref())?;
             let plan = rehab_control::walk_law::WalkPlan {
                 steps: cfg.steps,
                 strategy: cfg.strategy,

@@ -24,7 +24,8 @@ use super::replay::replay;
 use super::stability::{self, CellResult, Outcome, Protocol};
 use rehab_control::Settings;
 
-use super::walk::{walk, PlantKind, StrategyArg, WalkSpec};
+use super::walk::walk;
+use rehab_walk::{PlantKind, StrategyKind, WalkSpec};
 
 /// The profile of the 60 % walks: the whole single support at 0.6.
 pub const SIXTY: &str = "square:level=0.6,start=0,length=10";
@@ -94,11 +95,11 @@ pub struct ResultsArgs {
     pub no_rapier: bool,
 }
 
-fn spec(strategy: StrategyArg, profile: &str) -> WalkSpec {
+fn spec(strategy: StrategyKind, profile: &str) -> WalkSpec {
     spec_on(PlantKind::Lip, strategy, profile)
 }
 
-fn spec_on(plant: PlantKind, strategy: StrategyArg, profile: &str) -> WalkSpec {
+fn spec_on(plant: PlantKind, strategy: StrategyKind, profile: &str) -> WalkSpec {
     WalkSpec {
         plant,
         strategy,
@@ -106,7 +107,7 @@ fn spec_on(plant: PlantKind, strategy: StrategyArg, profile: &str) -> WalkSpec {
         profile: profile.to_string(),
         loss_m: 0.0,
         planner_aware: false,
-        reading: super::walk::ReadingArg::Eq5,
+        reading: rehab_walk::Reading::Eq5,
         noise_seed: None,
         settings: Settings::default(),
         patient: None,
@@ -146,14 +147,14 @@ fn walk_row(name: &str, r: &WalkReport, full_body: bool) -> String {
     format!(
         "| {name} | {} | {} | {} | {} |{landing} {} |\n",
         r.steps_completed,
-        super::walk::fall_reason(&r.fall).unwrap_or_else(|| "no".into()),
+        rehab_walk::fall_reason(&r.fall).unwrap_or_else(|| "no".into()),
         cm(excess),
         cm(max_err),
         durs.join(", ")
     )
 }
 
-fn map_table(results: &[CellResult], s: StrategyArg, levels: &[f64], lengths: &[f64]) -> String {
+fn map_table(results: &[CellResult], s: StrategyKind, levels: &[f64], lengths: &[f64]) -> String {
     let mut t = String::from("| level \\ length (s) |");
     for l in lengths {
         let _ = write!(t, " {l} |");
@@ -182,7 +183,7 @@ fn map_table(results: &[CellResult], s: StrategyArg, levels: &[f64], lengths: &[
 
 fn critical_table(
     results: &[CellResult],
-    s: StrategyArg,
+    s: StrategyKind,
     aware: usize,
     levels: &[f64],
     lengths: &[f64],
@@ -212,7 +213,7 @@ fn critical_table(
     t
 }
 
-fn counts(results: &[CellResult], s: StrategyArg) -> String {
+fn counts(results: &[CellResult], s: StrategyKind) -> String {
     let n = |o: Outcome| {
         results
             .iter()
@@ -230,7 +231,7 @@ fn counts(results: &[CellResult], s: StrategyArg) -> String {
 
 /// Lowest level at which every feasible cell of a strategy is stable, and
 /// the same restricted to lengths <= 0.3 s.
-fn boundary(results: &[CellResult], s: StrategyArg, max_len: f64) -> Option<f64> {
+fn boundary(results: &[CellResult], s: StrategyKind, max_len: f64) -> Option<f64> {
     let mut levels: Vec<f64> = results
         .iter()
         .filter(|r| r.cell.strategy == s)
@@ -284,26 +285,26 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
     // 1. 60 % walks.
     eprintln!("== 60 % walks");
     let tr60 = walk(
-        &spec(StrategyArg::Tr, SIXTY),
+        &spec(StrategyKind::Tr, SIXTY),
         Some(&logs.join("tr_60.mcap")),
         false,
     )?;
     let op60 = walk(
-        &spec(StrategyArg::Op, SIXTY),
+        &spec(StrategyKind::Op, SIXTY),
         Some(&logs.join("op_60.mcap")),
         false,
     )?;
     // 2. Patient walk.
     eprintln!("== patient walk");
     let pat = walk(
-        &spec(StrategyArg::Op, &a.patient),
+        &spec(StrategyKind::Op, &a.patient),
         Some(&logs.join("op_patient.mcap")),
         false,
     )?;
     // 3. Determinism and replay.
     eprintln!("== determinism and replay");
     let twice = logs.join("op_60_again.mcap.tmp");
-    walk(&spec(StrategyArg::Op, SIXTY), Some(&twice), false)?;
+    walk(&spec(StrategyKind::Op, SIXTY), Some(&twice), false)?;
     let same = std::fs::read(logs.join("op_60.mcap")).map_err(|e| e.to_string())?
         == std::fs::read(&twice).map_err(|e| e.to_string())?;
     let _ = std::fs::remove_file(&twice);
@@ -314,7 +315,7 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
     // 4. Maps.
     let levels = stability::parse_range(&a.levels, "levels")?;
     let lengths = stability::parse_range(&a.lengths, "lengths")?;
-    let both = [StrategyArg::Tr, StrategyArg::Op];
+    let both = [StrategyKind::Tr, StrategyKind::Op];
     let p0 = Protocol {
         start_s: 0.0,
         steps: 10,
@@ -460,7 +461,7 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
             let sp = WalkSpec {
                 loss_m: loss,
                 planner_aware: true,
-                ..spec(StrategyArg::Op, SIXTY)
+                ..spec(StrategyKind::Op, SIXTY)
             };
             sp.config()
                 .and_then(|c| rehab_sim::lip::build_controller(&c))
@@ -477,10 +478,10 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
         }
         let pairs: Vec<(f64, f64)> = map0
             .iter()
-            .filter(|r| r.cell.strategy == StrategyArg::Tr)
+            .filter(|r| r.cell.strategy == StrategyKind::Tr)
             .filter_map(|r| {
                 let op = map0.iter().find(|o| {
-                    o.cell.strategy == StrategyArg::Op
+                    o.cell.strategy == StrategyKind::Op
                         && o.cell.level == r.cell.level
                         && o.cell.length_s == r.cell.length_s
                 })?;
@@ -519,7 +520,7 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
         durs.iter().copied().fold(f64::INFINITY, f64::min),
         durs.iter().copied().fold(0.0, f64::max),
     );
-    let rates: Vec<f64> = match super::profile::parse_profile(&a.patient)? {
+    let rates: Vec<f64> = match rehab_walk::profile::parse_profile(&a.patient)? {
         rehab_sim::lip::Patient::Torque { rates, .. } => rates,
         _ => Vec::new(),
     };
@@ -539,7 +540,7 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
         100.0 * (rmin - 1.0),
         100.0 * (rmax - 1.0),
         pat.steps_completed,
-        super::walk::fall_reason(&pat.fall).unwrap_or_else(|| "no fall".into()),
+        rehab_walk::fall_reason(&pat.fall).unwrap_or_else(|| "no fall".into()),
         100.0 * (dmin / nominal - 1.0),
         100.0 * (dmax / nominal - 1.0),
         durs.iter().map(|d| format!("{d:.2}")).collect::<Vec<_>>().join(", "),
@@ -647,7 +648,7 @@ fn level_text(b: Option<f64>) -> String {
 
 /// `N of 10 steps, no fall` or `..., fell`.
 fn walk_outcome(r: &WalkReport) -> String {
-    let fell = super::walk::fall_reason(&r.fall).map_or("no fall", |_| "fell");
+    let fell = rehab_walk::fall_reason(&r.fall).map_or("no fall", |_| "fell");
     format!("{} of 10 steps, {fell}", r.steps_completed)
 }
 
@@ -673,12 +674,12 @@ fn claim_cells(c: &Claims<'_>) -> [String; 5] {
     [
         format!(
             "TR stable {}",
-            level_text(boundary(c.map, StrategyArg::Tr, 10.0))
+            level_text(boundary(c.map, StrategyKind::Tr, 10.0))
         ),
         format!(
             "OP stable {}; {} for drops <= 0.3 s",
-            level_text(boundary(c.map, StrategyArg::Op, 10.0)),
-            level_text(boundary(c.map, StrategyArg::Op, 0.3))
+            level_text(boundary(c.map, StrategyKind::Op, 10.0)),
+            level_text(boundary(c.map, StrategyKind::Op, 0.3))
         ),
         format!(
             "{} after the first step, {} at most ({})",
@@ -752,7 +753,7 @@ fn weak_patient() -> String {
 /// The settings of the weak patient read clean (`--reading dynamic`) with
 /// `--set whole_body.foot_damping.double_support_gain_rad_per_m_s=`[`DOUBLE_SUPPORT_DAMPING`].
 fn double_support_damped() -> Settings {
-    let mut s = WalkSpec::default_settings(super::walk::ReadingArg::Dynamic);
+    let mut s = WalkSpec::default_settings(rehab_walk::Reading::Dynamic);
     s.whole_body.foot_damping.double_support_gain_rad_per_m_s = DOUBLE_SUPPORT_DAMPING;
     s
 }
@@ -767,25 +768,25 @@ fn noise_table(md: &mut String, scheduled: &str) -> Result<String, String> {
     let gradual = format!("steps:rates={GRADUAL_RATES}");
     let weak = weak_patient();
     let damped = double_support_damped();
-    let dynamic = super::walk::ReadingArg::Dynamic;
-    let eq5 = super::walk::ReadingArg::Eq5;
+    let dynamic = rehab_walk::Reading::Dynamic;
+    let eq5 = rehab_walk::Reading::Eq5;
     let plain = WalkSpec::default_settings;
     // (row, strategy, profile, reading, settings, how the claims' note
     // names it, if it does)
     let walks = [
         (
             "OP, nominal",
-            StrategyArg::Op,
+            StrategyKind::Op,
             "nominal",
             eq5,
             plain(eq5),
             None,
         ),
-        ("TR, 60 %", StrategyArg::Tr, SIXTY, eq5, plain(eq5), None),
-        ("OP, 60 %", StrategyArg::Op, SIXTY, eq5, plain(eq5), None),
+        ("TR, 60 %", StrategyKind::Tr, SIXTY, eq5, plain(eq5), None),
+        ("OP, 60 %", StrategyKind::Op, SIXTY, eq5, plain(eq5), None),
         (
             "OP, the alternating patient pushing at 350",
-            StrategyArg::Op,
+            StrategyKind::Op,
             pushing.as_str(),
             eq5,
             plain(eq5),
@@ -793,7 +794,7 @@ fn noise_table(md: &mut String, scheduled: &str) -> Result<String, String> {
         ),
         (
             "OP, its wishes injected per step",
-            StrategyArg::Op,
+            StrategyKind::Op,
             scheduled,
             eq5,
             plain(eq5),
@@ -801,7 +802,7 @@ fn noise_table(md: &mut String, scheduled: &str) -> Result<String, String> {
         ),
         (
             "OP, gradual changes of pace injected per step",
-            StrategyArg::Op,
+            StrategyKind::Op,
             gradual.as_str(),
             eq5,
             plain(eq5),
@@ -809,7 +810,7 @@ fn noise_table(md: &mut String, scheduled: &str) -> Result<String, String> {
         ),
         (
             "OP, the same wishes by a weak patient (gain 300, 25 N m), read clean",
-            StrategyArg::Op,
+            StrategyKind::Op,
             weak.as_str(),
             dynamic,
             plain(dynamic),
@@ -817,7 +818,7 @@ fn noise_table(md: &mut String, scheduled: &str) -> Result<String, String> {
         ),
         (
             "the same, with the double support's foot damping",
-            StrategyArg::Op,
+            StrategyKind::Op,
             weak.as_str(),
             dynamic,
             damped,
@@ -887,23 +888,23 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
         )
     };
     eprintln!("== full body: walks");
-    let nominal = on(StrategyArg::Op, "nominal", "op_nominal")?;
-    let tr60 = on(StrategyArg::Tr, SIXTY, "tr_60")?;
-    let op60 = on(StrategyArg::Op, SIXTY, "op_60")?;
-    let pat = on(StrategyArg::Op, &a.rapier_patient, "op_patient")?;
-    let pat_once = on(StrategyArg::Op, RAPIER_PATIENT_ONCE, "op_patient_once")?;
-    let pat_steady = on(StrategyArg::Op, RAPIER_PATIENT_STEADY, "op_patient_steady")?;
+    let nominal = on(StrategyKind::Op, "nominal", "op_nominal")?;
+    let tr60 = on(StrategyKind::Tr, SIXTY, "tr_60")?;
+    let op60 = on(StrategyKind::Op, SIXTY, "op_60")?;
+    let pat = on(StrategyKind::Op, &a.rapier_patient, "op_patient")?;
+    let pat_once = on(StrategyKind::Op, RAPIER_PATIENT_ONCE, "op_patient_once")?;
+    let pat_steady = on(StrategyKind::Op, RAPIER_PATIENT_STEADY, "op_patient_steady")?;
     // The patient's wishes as a schedule per step, without the push.
     let scheduled = format!("steps:rates={RAPIER_PATIENT_RATES}");
-    let op_steps = on(StrategyArg::Op, &scheduled, "op_steps")?;
-    let tr_steps = on(StrategyArg::Tr, &scheduled, "tr_steps")?;
+    let op_steps = on(StrategyKind::Op, &scheduled, "op_steps")?;
+    let tr_steps = on(StrategyKind::Tr, &scheduled, "tr_steps")?;
     // The same wishes by a weak patient, read clean, with the double
     // support's foot damping (the demo's patient walk, noiseless).
     let weak = walk(
         &WalkSpec {
-            reading: super::walk::ReadingArg::Dynamic,
+            reading: rehab_walk::Reading::Dynamic,
             settings: double_support_damped(),
-            ..spec_on(PlantKind::Rapier, StrategyArg::Op, &weak_patient())
+            ..spec_on(PlantKind::Rapier, StrategyKind::Op, &weak_patient())
         },
         Some(&logs.join("op_weak_damped.mcap")),
         false,
@@ -911,7 +912,7 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
     eprintln!("== full body: stability map");
     let levels = stability::parse_range(&a.rapier_levels, "rapier-levels")?;
     let lengths = stability::parse_range(&a.rapier_lengths, "rapier-lengths")?;
-    let both = [StrategyArg::Tr, StrategyArg::Op];
+    let both = [StrategyKind::Tr, StrategyKind::Op];
     let p = Protocol {
         start_s: 0.0,
         steps: 10,
@@ -1013,7 +1014,7 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
     for g in RAPIER_PATIENT_GAINS {
         let profile = format!("torque:rates={RAPIER_PATIENT_RATES},gain={g}");
         let r = walk(
-            &spec_on(PlantKind::Rapier, StrategyArg::Op, &profile),
+            &spec_on(PlantKind::Rapier, StrategyKind::Op, &profile),
             None,
             false,
         )?;
@@ -1026,7 +1027,7 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
             md,
             "| {g} | {} | {} | {} | {} |",
             r.steps_completed,
-            super::walk::fall_reason(&r.fall).unwrap_or_else(|| "no".into()),
+            rehab_walk::fall_reason(&r.fall).unwrap_or_else(|| "no".into()),
             cm(r.steps
                 .iter()
                 .map(|s| s.end_state_error)
@@ -1070,7 +1071,7 @@ fn full_body_section(a: &ResultsArgs, md: &mut String, jobs: usize) -> Result<Fu
         timing.jobs,
         timing.outcome_s
     );
-    for (s, name) in [(StrategyArg::Tr, "TR"), (StrategyArg::Op, "OP")] {
+    for (s, name) in [(StrategyKind::Tr, "TR"), (StrategyKind::Op, "OP")] {
         let _ = writeln!(md, "**{name}**: {}\n", counts(&map, s));
         md.push_str(&map_table(&map, s, &levels, &lengths));
         md.push('\n');

@@ -40,7 +40,7 @@ use clap::{Args, ValueEnum};
 use rehab_core::gait::GaitParams;
 use rehab_sim::lip::{run_walk, Patient, SquareWave, WalkConfig};
 
-use super::walk::{PlantKind, StrategyArg};
+use rehab_walk::{PlantKind, StrategyKind};
 
 /// Extra reachable CoP per side that stands in for the practitioner's help (m).
 pub const HELP_REACH_M: f64 = 0.01;
@@ -126,7 +126,7 @@ impl Outcome {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Cell {
     /// Strategy.
-    pub strategy: StrategyArg,
+    pub strategy: StrategyKind,
     /// Level of the wave.
     pub level: f64,
     /// Length of the wave (s).
@@ -228,7 +228,7 @@ fn full_body() -> Result<
     static BODY: std::sync::OnceLock<
         Result<(rehab_core::kinematics::Model, rehab_hal::NominalGait), String>,
     > = std::sync::OnceLock::new();
-    match BODY.get_or_init(super::walk::full_body) {
+    match BODY.get_or_init(rehab_walk::full_body) {
         Ok((m, g)) => Ok((m, g)),
         Err(e) => Err(e.clone()),
     }
@@ -331,7 +331,7 @@ pub struct MapTiming {
 
 /// Maps the cells of `strategies` x `levels` x `lengths`.
 pub fn map(
-    strategies: &[StrategyArg],
+    strategies: &[StrategyKind],
     levels: &[f64],
     lengths: &[f64],
     p: &Protocol,
@@ -425,11 +425,11 @@ pub fn write_csv(path: &Path, results: &[CellResult], critical: bool) -> Result<
 }
 
 /// The strategies of a choice, TR first.
-pub fn strategies(c: StrategyChoice) -> Vec<StrategyArg> {
+pub fn strategies(c: StrategyChoice) -> Vec<StrategyKind> {
     match c {
-        StrategyChoice::Tr => vec![StrategyArg::Tr],
-        StrategyChoice::Op => vec![StrategyArg::Op],
-        StrategyChoice::Both => vec![StrategyArg::Tr, StrategyArg::Op],
+        StrategyChoice::Tr => vec![StrategyKind::Tr],
+        StrategyChoice::Op => vec![StrategyKind::Op],
+        StrategyChoice::Both => vec![StrategyKind::Tr, StrategyKind::Op],
     }
 }
 
@@ -453,8 +453,8 @@ pub fn prepare(a: &StabilityArgs) -> Result<(Protocol, Vec<f64>, Vec<f64>), Stri
     if !(a.start.is_finite() && a.start >= 0.0) {
         return Err(format!("--start must be >= 0, got {}", a.start));
     }
-    if a.steps == 0 || a.steps > super::walk::MAX_STEPS {
-        return Err(format!("--steps must be in 1..={}", super::walk::MAX_STEPS));
+    if a.steps == 0 || a.steps > rehab_walk::MAX_STEPS {
+        return Err(format!("--steps must be in 1..={}", rehab_walk::MAX_STEPS));
     }
     if !(a.loss.is_finite() && a.loss > -0.02 && a.loss < 0.03) {
         return Err(format!("--loss must be in (-0.02, 0.03) m, got {}", a.loss));
@@ -560,7 +560,7 @@ mod tests {
             plant: PlantKind::Lip,
         };
         let c = |level, length_s| Cell {
-            strategy: StrategyArg::Op,
+            strategy: StrategyKind::Op,
             level,
             length_s,
         };
