@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Every test of the project, Rust and Python, from a fresh checkout.
-# Installs what it needs: a virtual environment in .venv with maturin, numpy,
-# pytest, mcap and matplotlib, and the rehab wheel built from this tree.
+# Installs what it needs: a virtual environment in .venv with the packages of
+# python/requirements-test.txt (maturin, numpy, pytest, mcap, matplotlib,
+# pyarrow, ray, tqdm), and the rehab wheel built from this tree.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -25,5 +26,8 @@ if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
 .venv/bin/pip install --quiet --disable-pip-version-check -r python/requirements-test.txt
-.venv/bin/pip install --quiet --disable-pip-version-check --force-reinstall --no-deps .
+# The wheel in the test profile's build (the one `cargo test` just made):
+# one build profile for the whole run. `pip install .` alone builds release.
+MATURIN_PEP517_ARGS="--profile dev" \
+  .venv/bin/pip install --quiet --disable-pip-version-check --force-reinstall --no-deps .
 .venv/bin/python -m pytest -q python/tests

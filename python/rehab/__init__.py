@@ -26,6 +26,7 @@ from ._rehab import (
 )
 from .gait import JOINT_NAMES, load_gait
 from .log import read_events, read_log, read_metadata
+from .walking import PHASES, TICK_COLUMNS, WalkResult, walk
 
 # The figure functions need matplotlib: imported on first use, so that
 # ``import rehab`` stays numpy-only.
@@ -60,5 +61,9 @@ __all__ = [
     "StepPlan",
     "feasible_durations",
     "plan_step",
+    "PHASES",
+    "TICK_COLUMNS",
+    "WalkResult",
+    "walk",
     "__version__",
 ]

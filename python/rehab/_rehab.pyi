@@ -114,3 +114,21 @@ def feasible_durations(
     the LIP from ``x0`` to ``xf``: sorted, disjoint ``(lo, hi)`` intervals,
     ``hi`` possibly ``inf``, possibly empty. Closed form. Raises ``ValueError``
     naming the argument for invalid input."""
+
+def walk(
+    *,
+    plant: str = ...,
+    strategy: str = ...,
+    profile: str = ...,
+    patient: Optional[list[float]] = ...,
+    noise_seed: Optional[int] = ...,
+    settings: Union[None, str, Mapping[str, Any]] = ...,
+    steps: int = ...,
+    log: Optional[str] = ...,
+    loss: float = ...,
+    planner_aware: bool = ...,
+    reading: str = ...,
+    ticks: bool = ...,
+) -> Tuple[str, Optional[dict[str, np.ndarray]]]:
+    """One walk of ``rehab walk`` (see ``rehab.walk``): its JSON summary as
+    text and the per-tick columns (``None`` without ``ticks``)."""

@@ -6,6 +6,7 @@
 
 mod convert;
 mod step_plan;
+mod walk;
 
 use convert::{scalar, to_py_err, vector, InfeasibleStepError, Inputs};
 use pyo3::prelude::*;
@@ -81,6 +82,7 @@ fn feasible_durations(
 fn _rehab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan_step, m)?)?;
     m.add_function(wrap_pyfunction!(feasible_durations, m)?)?;
+    m.add_function(wrap_pyfunction!(walk::walk, m)?)?;
     m.add_class::<PyStepPlan>()?;
     m.add(
         "InfeasibleStepError",
