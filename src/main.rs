@@ -34,6 +34,8 @@ enum Command {
     Exec(cli::exec::ExecArgs),
     /// The settings tree: every setting with its default, doc and unit (TOML or Markdown), or check a file.
     Config(cli::config::ConfigArgs),
+    /// Campaigns: many walks over factors (patients, protocols, noise seeds, settings), locally or on Ray; `rehab campaign --help`.
+    Campaign(cli::campaign::CampaignArgs),
 }
 
 fn main() {
@@ -48,6 +50,7 @@ fn main() {
         Command::Results(a) => cli::results::run(&a),
         Command::Exec(a) => cli::exec::run(&a),
         Command::Config(a) => cli::config::run(&a),
+        Command::Campaign(a) => cli::campaign::run(&a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

@@ -1,4 +1,5 @@
 //! One module per subcommand.
+pub mod campaign;
 pub mod config;
 pub mod exec;
 pub mod gait;

@@ -1,4 +1,5 @@
-//! Calling `python -m rehab.figures` for the PNGs: the interpreter is
+//! Calling Python modules of the wheel (`python -m rehab.figures` for the
+//! PNGs, `python -m rehab.campaign` for campaigns): the interpreter is
 //! `$REHAB_PYTHON`, else `.venv/bin/python` of the working directory or of
 //! the source tree, else `python3`; `python/` of the same tree is put on
 //! `PYTHONPATH`. Without matplotlib the command to run is printed instead.
@@ -50,10 +51,31 @@ fn command(python: &str, tree: &Option<PathBuf>) -> Command {
 /// Runs `python -m rehab.figures ARGS`; `Ok(false)` (with the command
 /// printed on stderr) when no interpreter with matplotlib is found.
 pub fn figures(args: &[&str]) -> Result<bool, String> {
+    let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
+    match module("rehab.figures", "import matplotlib, rehab.figures", &args)? {
+        None => {
+            eprintln!("no python with matplotlib and rehab found (set REHAB_PYTHON); run: python -m rehab.figures {}", args.join(" "));
+            Ok(false)
+        }
+        Some(0) => Ok(true),
+        Some(code) => Err(format!(
+            "python -m rehab.figures {} failed (exit status {code})",
+            args.join(" ")
+        )),
+    }
+}
+
+/// Runs `python -m MODULE ARGS` with the first interpreter for which
+/// `probe` (a Python statement) succeeds: its exit status, or `None` when
+/// there is none.
+///
+/// # Errors
+/// The interpreter cannot be started.
+pub fn module(name: &str, probe: &str, args: &[String]) -> Result<Option<i32>, String> {
     let (python, tree) = interpreter();
     let usable = |tree: &Option<PathBuf>| {
         command(&python, tree)
-            .args(["-c", "import matplotlib, rehab.figures"])
+            .args(["-c", probe])
             .output()
             .map(|o| o.status.success())
             .unwrap_or(false)
@@ -66,21 +88,15 @@ pub fn figures(args: &[&str]) -> Result<bool, String> {
     } else if usable(&tree) {
         tree
     } else {
-        eprintln!("no python with matplotlib and rehab found (set REHAB_PYTHON); run: python -m rehab.figures {}", args.join(" "));
-        return Ok(false);
+        return Ok(None);
     };
     let status = command(&python, &tree)
-        .args(["-m", "rehab.figures"])
+        .args(["-m", name])
         .args(args)
         .status()
         .map_err(|e| format!("cannot run {python}: {e}"))?;
-    if !status.success() {
-        return Err(format!(
-            "python -m rehab.figures {} failed ({status})",
-            args.join(" ")
-        ));
-    }
-    Ok(true)
+    // A signal (Ctrl-C) reads as the shell's 128 + 2.
+    Ok(Some(status.code().unwrap_or(130)))
 }
 
 /// `path` as an argument.

@@ -52,11 +52,7 @@ fn toml_value(path: &str, value: &Bound<'_, PyAny>) -> PyResult<String> {
 }
 
 /// Every leaf of `dict` as `path=value`, nested tables and dotted keys alike.
-fn assignments(
-    prefix: &str,
-    dict: &Bound<'_, PyDict>,
-    out: &mut Vec<String>,
-) -> PyResult<()> {
+fn assignments(prefix: &str, dict: &Bound<'_, PyDict>, out: &mut Vec<String>) -> PyResult<()> {
     for (key, value) in dict.iter() {
         let key: String = key
             .extract()
@@ -231,9 +227,9 @@ pub fn walk<'py>(
     let reading: Reading = choice("reading", reading)?;
     let noise_seed = match noise_seed {
         None => None,
-        Some(s) => Some(
-            u64::try_from(s).map_err(|_| bad("noise_seed", format!("in 0..2^64, got {s}")))?,
-        ),
+        Some(s) => {
+            Some(u64::try_from(s).map_err(|_| bad("noise_seed", format!("in 0..2^64, got {s}")))?)
+        }
     };
     if !(1..=MAX_STEPS as i64).contains(&steps) {
         return Err(bad("steps", format!("in 1..={MAX_STEPS}, got {steps}")));
