@@ -7,6 +7,7 @@
 //! walk_tick: n=100000 min=… median=… p99=… p999=… max=…
 //! walk_tick_read_eq5: n=100000 min=… median=… p99=… p999=… max=…
 //! walk_tick_read_dynamic: n=100000 min=… median=… p99=… p999=… max=…
+//! fullbody_rtf: solver_iterations=4 n=3 simulated_s=… wall_s=… rtf=… controller=…% plant=…%
 //! ```
 //!
 //! `walk_tick` is the whole-body tick of the executive's walk law: the
@@ -32,6 +33,56 @@ mod ipc;
 #[path = "../tests/common/qp.rs"]
 #[allow(dead_code)]
 mod qp;
+
+/// The nominal ten-step walk on the full-body plant, `runs` times at each
+/// of rapier's solver iterations in `iterations`, one core: simulated
+/// seconds per wall second (the median run), and the shares of the
+/// controller's ticks and of the rest (the plant's step, the walk's
+/// bookkeeping) in the wall time.
+fn bench_fullbody_rtf(iterations: &[u32], runs: usize) {
+    for &it in iterations {
+        let mut spec = rehab_walk::WalkSpec {
+            plant: rehab_walk::PlantKind::Rapier,
+            strategy: rehab_walk::StrategyKind::Op,
+            steps: 10,
+            profile: "nominal".into(),
+            loss_m: 0.0,
+            planner_aware: false,
+            reading: rehab_walk::Reading::Eq5,
+            noise_seed: None,
+            settings: rehab_control::Settings::default(),
+            patient: None,
+            pushes: Vec::new(),
+        };
+        spec.settings.plant.solver_iterations = it;
+        let mut results = Vec::with_capacity(runs);
+        for _ in 0..runs {
+            let t0 = Instant::now();
+            let report = match rehab_walk::walk(&spec, None, &mut |_| {}) {
+                Ok(r) => r,
+                Err(e) => {
+                    println!("fullbody_rtf: solver_iterations={it} failed: {e}");
+                    return;
+                }
+            };
+            let wall = t0.elapsed().as_secs_f64();
+            let simulated = report.ticks as f64 * 1e-3;
+            results.push((
+                simulated / wall,
+                simulated,
+                wall,
+                report.tick_total_ns as f64 * 1e-9,
+            ));
+        }
+        results.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (rtf, simulated, wall, controller) = results[results.len() / 2];
+        println!(
+            "fullbody_rtf: solver_iterations={it} n={runs} simulated_s={simulated:.1} wall_s={wall:.2} rtf={rtf:.2} controller={:.0}% plant={:.0}%",
+            100.0 * controller / wall,
+            100.0 * (1.0 - controller / wall)
+        );
+    }
+}
 
 /// Summary of a set of samples (ns).
 struct Stats {
@@ -422,6 +473,9 @@ fn main() {
             "walk_tick_read_dynamic",
             &bench_walk_tick_read(100_000, true),
         );
+    }
+    if on("fullbody_rtf") {
+        bench_fullbody_rtf(&[4, 2], 3);
     }
     if on("planner_warm") || on("planner_clarabel") {
         let (warm, problems) = bench_warm(1_000_000, 2_000);

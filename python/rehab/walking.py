@@ -98,6 +98,7 @@ def walk(
     loss: float = 0.0,
     planner_aware: bool = False,
     reading: str = "eq5",
+    pushes: Sequence[Union[str, Sequence[float]]] = (),
     ticks: bool = True,
 ) -> WalkResult:
     """Runs one walk and returns its :class:`WalkResult`.
@@ -117,6 +118,10 @@ def walk(
       byte the one ``rehab walk --log`` writes;
     - ``loss``, ``planner_aware``: the reduced plant's CoP loss (m);
       ``reading``: ``"eq5"`` or ``"dynamic"`` (full body);
+    - ``pushes``: pushes of the pelvis (full body), each
+      ``"FORCE_N,DIRECTION_DEG,AT_S[,DURATION_S]"`` or the same numbers as a
+      tuple (horizontal, world: 0 deg forward, 90 deg left; 0.2 s if no
+      duration);
     - ``ticks``: keep the per-tick arrays (a full-body walk's are about
       16,000 rows).
     """
@@ -127,6 +132,12 @@ def walk(
             raise ValueError(f"patient: (height_m, mass_kg[, step_m]) numbers: {e}") from None
     if log is not None:
         log = str(log)
+    if isinstance(pushes, str):
+        pushes = [pushes]
+    try:
+        pushes = [p if isinstance(p, str) else ",".join(repr(float(x)) for x in p) for p in pushes]
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"pushes: each a text or (force_n, direction_deg, at_s[, duration_s]): {e}") from None
     summary, columns = _rehab.walk(
         plant=plant,
         strategy=strategy,
@@ -139,6 +150,7 @@ def walk(
         loss=loss,
         planner_aware=planner_aware,
         reading=reading,
+        pushes=pushes,
         ticks=ticks,
     )
     return WalkResult(json.loads(summary), columns or {})

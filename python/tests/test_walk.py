@@ -127,3 +127,19 @@ def test_settings_as_text_nested_or_dotted_are_the_same():
 def test_bad_input_raises_value_error_naming_it(kwargs, name):
     with pytest.raises(ValueError, match=name):
         rehab.walk(**kwargs)
+
+
+def test_a_push_moves_the_robot_and_a_large_one_is_a_fall_not_an_exception():
+    kw = dict(plant="rapier", steps=1, ticks=True)
+    calm = rehab.walk(**kw)
+    pushed = rehab.walk(**kw, pushes=["60,90,1.0,0.2"])
+    assert pushed.pushes == [{"force_n": 60.0, "direction_deg": 90.0, "at_s": 1.0, "duration_s": 0.2}]
+    # Pushed to the left (+y), the CoM moves left of where it went unpushed.
+    k = int(np.searchsorted(calm.ticks["time_s"], 1.4))
+    assert pushed.ticks["com"][k, 1] - calm.ticks["com"][k, 1] > 1e-3
+    floored = rehab.walk(**kw, pushes=[(1500.0, 0.0, 1.0, 0.3)])
+    assert floored.fell and floored.fall_reason.startswith("body")
+    with pytest.raises(ValueError, match="pushes"):
+        rehab.walk(plant="rapier", pushes=["50,0"])
+    with pytest.raises(ValueError, match="needs --plant rapier"):
+        rehab.walk(plant="lip", pushes=["50,0,1"])

@@ -90,6 +90,7 @@ fn run_lip(a: &ExecArgs) -> Result<(), String> {
         noise_seed: None,
         settings: rehab_control::Settings::default(),
         patient: None,
+        pushes: Vec::new(),
     };
     let report = walk(&spec, a.log.as_deref(), true)?;
     println!("{}", summary_json(&spec, &report));

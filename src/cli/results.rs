@@ -111,6 +111,7 @@ fn spec_on(plant: PlantKind, strategy: StrategyKind, profile: &str) -> WalkSpec 
         noise_seed: None,
         settings: Settings::default(),
         patient: None,
+        pushes: Vec::new(),
     }
 }
 

@@ -13,7 +13,7 @@ use clap::Args;
 use rehab_control::Settings;
 use rehab_sim::lip::WalkReport;
 use rehab_walk::{
-    fall_reason, summary_json, PatientBody, PlantKind, Reading, StrategyKind, WalkSpec,
+    fall_reason, summary_json, PatientBody, PlantKind, Push, Reading, StrategyKind, WalkSpec,
 };
 
 /// One `--set PATH=VALUE`: a setting of the tree
@@ -89,6 +89,11 @@ pub struct WalkArgs {
     /// and the JSON summary keep it.
     #[arg(long, value_name = "HEIGHT,MASS[,STEP]", value_parser = parse_patient)]
     pub patient: Option<PatientBody>,
+    /// Full body only: push the pelvis, `FORCE_N,DIRECTION_DEG,AT_S[,DURATION_S]`
+    /// (horizontal, world frame: 0 deg forward, 90 deg to the left; from
+    /// AT_S after the start, 0.2 s if no duration; repeatable).
+    #[arg(long, value_name = "FORCE_N,DIRECTION_DEG,AT_S[,DURATION_S]", value_parser = parse_push)]
+    pub push: Vec<Push>,
 }
 
 /// The spec of `rehab walk` arguments.
@@ -122,7 +127,13 @@ pub fn spec_of_args(a: &WalkArgs) -> Result<WalkSpec, String> {
         noise_seed: a.noise_seed,
         settings,
         patient: a.patient,
+        pushes: a.push.clone(),
     })
+}
+
+/// `--push`'s parser: [`Push::parse`] with the flag named.
+fn parse_push(text: &str) -> Result<Push, String> {
+    Push::parse(text).map_err(|e| format!("--push {text}: {e}"))
 }
 
 /// `--patient`'s parser: [`PatientBody::parse`] with the flag named.

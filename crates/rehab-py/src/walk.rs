@@ -12,7 +12,7 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
 use rehab_control::Settings;
 use rehab_core::gait::PhaseKind;
 use rehab_sim::lip::TickData;
-use rehab_walk::{PatientBody, PlantKind, Reading, StrategyKind, WalkSpec, MAX_STEPS};
+use rehab_walk::{PatientBody, PlantKind, Push, Reading, StrategyKind, WalkSpec, MAX_STEPS};
 
 /// A `ValueError` naming the argument `name`.
 fn bad(name: &str, message: impl std::fmt::Display) -> PyErr {
@@ -206,7 +206,7 @@ impl Columns {
 #[pyo3(signature = (
     *, plant = "lip", strategy = "op", profile = "nominal", patient = None,
     noise_seed = None, settings = None, steps = 10, log = None, loss = 0.0,
-    planner_aware = false, reading = "eq5", ticks = true
+    planner_aware = false, reading = "eq5", pushes = Vec::new(), ticks = true
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn walk<'py>(
@@ -222,6 +222,7 @@ pub fn walk<'py>(
     loss: f64,
     planner_aware: bool,
     reading: &str,
+    pushes: Vec<String>,
     ticks: bool,
 ) -> PyResult<(String, Option<Bound<'py, PyDict>>)> {
     let reading: Reading = choice("reading", reading)?;
@@ -245,6 +246,10 @@ pub fn walk<'py>(
         noise_seed,
         settings: settings_of(reading, settings)?,
         patient: patient_of(patient)?,
+        pushes: pushes
+            .iter()
+            .map(|p| Push::parse(p).map_err(|e| bad("pushes", e)))
+            .collect::<PyResult<_>>()?,
     };
     spec.config().map_err(|e| bad("walk", e))?;
     let mut columns = Columns::default();

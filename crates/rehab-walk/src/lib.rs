@@ -25,5 +25,5 @@ pub mod summary;
 
 pub use body::{full_body, full_body_of};
 pub use run::{fall_reason, run_on, walk};
-pub use spec::{PatientBody, PlantKind, Reading, StrategyKind, WalkSpec, MAX_STEPS};
+pub use spec::{PatientBody, PlantKind, Push, Reading, StrategyKind, WalkSpec, MAX_STEPS};
 pub use summary::summary_json;

@@ -197,6 +197,130 @@ pub struct WalkSpec {
     pub settings: Settings,
     /// Another patient in the exoskeleton (full body only).
     pub patient: Option<PatientBody>,
+    /// Pushes of the pelvis during the walk (full body only).
+    pub pushes: Vec<Push>,
+}
+
+impl Default for WalkSpec {
+    /// The nominal ten steps with online planning on the reduced plant.
+    fn default() -> Self {
+        Self {
+            plant: PlantKind::Lip,
+            strategy: StrategyKind::Op,
+            steps: 10,
+            profile: "nominal".into(),
+            loss_m: 0.0,
+            planner_aware: false,
+            reading: Reading::Eq5,
+            noise_seed: None,
+            settings: Settings::default(),
+            patient: None,
+            pushes: Vec::new(),
+        }
+    }
+}
+
+/// A horizontal push of the pelvis: `force_n` newtons towards
+/// `direction_deg` (world frame: 0 forward, +x; 90 to the left, +y),
+/// from `at_s` seconds after the walk's start, for `duration_s`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Push {
+    /// Force (N), 0 to [`MAX_PUSH_N`].
+    pub force_n: f64,
+    /// Direction in the ground plane (deg, world; 0 = +x, 90 = +y).
+    pub direction_deg: f64,
+    /// Start (s from the walk's start).
+    pub at_s: f64,
+    /// Duration (s), 0 to [`MAX_PUSH_S`].
+    pub duration_s: f64,
+}
+
+/// The largest push force (N).
+pub const MAX_PUSH_N: f64 = 2000.0;
+/// The longest push (s).
+pub const MAX_PUSH_S: f64 = 2.0;
+/// A push's duration when its text names none (s).
+pub const DEFAULT_PUSH_S: f64 = 0.2;
+
+impl Push {
+    /// `FORCE_N,DIRECTION_DEG,AT_S[,DURATION_S]` (the duration
+    /// [`DEFAULT_PUSH_S`] when not given).
+    ///
+    /// # Errors
+    /// Not three or four numbers, or a number out of its range, in words.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let format_error =
+            || format!("expected FORCE_N,DIRECTION_DEG,AT_S[,DURATION_S], got '{text}'");
+        let f: Vec<f64> = text
+            .split(',')
+            .map(|x| x.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| format_error())?;
+        let push = match f[..] {
+            [force_n, direction_deg, at_s] => Self {
+                force_n,
+                direction_deg,
+                at_s,
+                duration_s: DEFAULT_PUSH_S,
+            },
+            [force_n, direction_deg, at_s, duration_s] => Self {
+                force_n,
+                direction_deg,
+                at_s,
+                duration_s,
+            },
+            _ => return Err(format_error()),
+        };
+        push.check()?;
+        Ok(push)
+    }
+
+    /// Whether the numbers are in range.
+    ///
+    /// # Errors
+    /// The first out of range, in words.
+    pub fn check(&self) -> Result<(), String> {
+        if !(self.force_n.is_finite() && (0.0..=MAX_PUSH_N).contains(&self.force_n)) {
+            return Err(format!(
+                "push force must be in 0..={MAX_PUSH_N} N, got {}",
+                self.force_n
+            ));
+        }
+        if !self.direction_deg.is_finite() {
+            return Err(format!(
+                "push direction must be a number of degrees, got {}",
+                self.direction_deg
+            ));
+        }
+        if !(self.at_s.is_finite() && self.at_s >= 0.0) {
+            return Err(format!("push start must be >= 0 s, got {}", self.at_s));
+        }
+        if !(self.duration_s.is_finite() && (0.0..=MAX_PUSH_S).contains(&self.duration_s)) {
+            return Err(format!(
+                "push duration must be in 0..={MAX_PUSH_S} s, got {}",
+                self.duration_s
+            ));
+        }
+        Ok(())
+    }
+
+    /// `FORCE_N,DIRECTION_DEG,AT_S,DURATION_S`, as [`Self::parse`] reads it.
+    pub fn text(&self) -> String {
+        format!(
+            "{:?},{:?},{:?},{:?}",
+            self.force_n, self.direction_deg, self.at_s, self.duration_s
+        )
+    }
+
+    /// The plant's push: the force as a world vector (N).
+    pub fn plant_push(&self) -> rehab_sim::lip::PelvisPush {
+        let a = self.direction_deg.to_radians();
+        rehab_sim::lip::PelvisPush {
+            at_s: self.at_s,
+            force_n: [self.force_n * a.cos(), self.force_n * a.sin(), 0.0],
+            duration_s: self.duration_s,
+        }
+    }
 }
 
 /// Most steps of a walk.
@@ -258,6 +382,14 @@ impl WalkSpec {
                     .to_string(),
             );
         }
+        if self.plant == PlantKind::Lip && !self.pushes.is_empty() {
+            return Err(
+                "--push pushes the full body's pelvis: it needs --plant rapier".to_string(),
+            );
+        }
+        for p in &self.pushes {
+            p.check()?;
+        }
         if self.steps == 0 || self.steps > MAX_STEPS {
             return Err(format!(
                 "--steps must be in 1..={MAX_STEPS}, got {}",
@@ -297,6 +429,8 @@ impl WalkSpec {
             controller,
             reachable_loss_m: self.loss_m,
             sensor_noise_seed: self.noise_seed,
+            plant: self.settings.plant,
+            pushes: self.pushes.iter().map(Push::plant_push).collect(),
             ..WalkConfig::default()
         })
     }
@@ -316,6 +450,10 @@ impl WalkSpec {
         }
         if let Some(p) = &self.patient {
             m.insert("patient".into(), p.text());
+        }
+        if !self.pushes.is_empty() {
+            let texts: Vec<String> = self.pushes.iter().map(Push::text).collect();
+            m.insert("pushes".into(), texts.join(";"));
         }
         if self.plant == PlantKind::Rapier {
             m.insert("settings".into(), self.settings.to_toml());
@@ -408,6 +546,67 @@ impl WalkSpec {
                 None => None,
                 Some(p) => Some(PatientBody::parse(p).map_err(|e| format!("log metadata: {e}"))?),
             },
+            // Logs without it had no push.
+            pushes: match m.get("pushes") {
+                None => Vec::new(),
+                Some(list) => list
+                    .split(';')
+                    .map(|p| Push::parse(p).map_err(|e| format!("log metadata: {e}")))
+                    .collect::<Result<_, _>>()?,
+            },
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_push_reads_back_and_refuses_what_is_out_of_range() {
+        let p = Push::parse("50,90,4.2").unwrap();
+        assert_eq!(p.duration_s, DEFAULT_PUSH_S);
+        assert_eq!(Push::parse(&p.text()).unwrap(), p);
+        let f = p.plant_push().force_n;
+        assert!(f[0].abs() < 1e-12 && (f[1] - 50.0).abs() < 1e-12 && f[2] == 0.0);
+        for (text, want) in [
+            ("50,90", "expected FORCE_N"),
+            ("50,90,1,0.2,3", "expected FORCE_N"),
+            ("fifty,90,1", "expected FORCE_N"),
+            ("-1,0,1", "push force"),
+            ("3000,0,1", "push force"),
+            ("50,inf,1", "push direction"),
+            ("50,0,-1", "push start"),
+            ("50,0,1,3", "push duration"),
+            ("50,0,NaN", "push start"),
+        ] {
+            let e = Push::parse(text).unwrap_err();
+            assert!(e.contains(want), "{text}: {e}");
+        }
+    }
+
+    #[test]
+    fn pushes_need_the_full_body_and_are_kept_in_the_metadata() {
+        let pushes = vec![
+            Push::parse("50,0,3.1").unwrap(),
+            Push::parse("80,270,6,0.1").unwrap(),
+        ];
+        let lip = WalkSpec {
+            pushes: pushes.clone(),
+            ..WalkSpec::default()
+        };
+        assert!(lip.config().unwrap_err().contains("needs --plant rapier"));
+        let rapier = WalkSpec {
+            plant: PlantKind::Rapier,
+            ..lip
+        };
+        let cfg = rapier.config().unwrap();
+        assert_eq!(cfg.pushes.len(), 2);
+        assert!((cfg.pushes[1].force_n[1] + 80.0).abs() < 1e-9);
+        let back = WalkSpec::from_metadata(&rapier.metadata()).unwrap();
+        assert_eq!(back, rapier);
+        let mut m = rapier.metadata();
+        m.remove("pushes");
+        assert!(WalkSpec::from_metadata(&m).unwrap().pushes.is_empty());
     }
 }

@@ -23,6 +23,12 @@ pub fn summary_json(spec: &WalkSpec, r: &WalkReport) -> serde_json::Value {
             "mass_kg": p.mass_kg,
             "step_m": p.step_m,
         })),
+        "pushes": spec.pushes.iter().map(|p| serde_json::json!({
+            "force_n": p.force_n,
+            "direction_deg": p.direction_deg,
+            "at_s": p.at_s,
+            "duration_s": p.duration_s,
+        })).collect::<Vec<_>>(),
         "settings": spec
             .settings_changed()
             .into_iter()

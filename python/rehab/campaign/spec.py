@@ -29,7 +29,9 @@ A factor names an argument of ``rehab.walk`` (``strategy``, ``plant``,
 ``profile``, ``patient``, ``noise_seed``, ``steps``, ``reading``, ``loss``,
 ``planner_aware``), a field of the profile (``profile.level``,
 ``profile.rates`` as a list, ``profile.gain``...), or a setting
-(``settings.`` and its path in ``docs/settings.md``). Rows are the product
+(``settings.`` and its path in ``docs/settings.md``), or ``push``: one
+push of the pelvis, ``"FORCE_N,DIRECTION_DEG,AT_S[,DURATION_S]"``
+(``pushes``: a list of them). Rows are the product
 of the factors (over ``[walk]``), then the ``[[rows]]``, each over
 ``[walk]`` too.
 """
@@ -61,6 +63,7 @@ WALK_ARGUMENTS = (
     "loss",
     "planner_aware",
     "reading",
+    "pushes",
 )
 
 #: Factors that repeat a cell rather than define it: the aggregation counts
@@ -175,6 +178,8 @@ def _apply(walk: Dict[str, Any], name: str, value: Any) -> None:
         settings = dict(walk.get("settings") or {})
         settings[name[len("settings."):]] = value
         walk["settings"] = settings
+    elif name == "push":
+        walk["pushes"] = [value]
     elif name in WALK_ARGUMENTS:
         walk[name] = value
     else:

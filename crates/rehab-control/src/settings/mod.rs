@@ -13,6 +13,9 @@
 //! - one assignment ([`Settings::set`], `--set PATH=VALUE`);
 //! - code (`Settings { whole_body: WalkGains { .. }, .. }`).
 //!
+//! The `plant` group holds the simulated plant's own settings
+//! ([`PlantSettings`]), which a robot does not have.
+//!
 //! Every way in checks the path (an unknown one lists its neighbours), the
 //! type (a number for a gain, `true`/`false` for a switch, a name for a
 //! choice), and leaves the settings as they were when it fails. Whether the
@@ -43,6 +46,27 @@ pub struct Settings {
     /// admittance (Eq. 7), the stack of tasks (Appendix A), the soles'
     /// foot damping, touchdown and landing, the floating-base estimator.
     pub whole_body: WalkGains,
+    /// The simulated full-body plant (`rehab_sim::rapier`): settings of
+    /// the simulation, not of the controller; a robot has none.
+    pub plant: PlantSettings,
+}
+
+/// Settings of the simulated full-body plant.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlantSettings {
+    /// Rapier's solver iterations per 1 ms step (substeps; a count, 1 to
+    /// 16). The plant's cost is about linear in it; see
+    /// docs/decisions.md, "Solver iterations of the full-body plant".
+    pub solver_iterations: u32,
+}
+
+impl Default for PlantSettings {
+    fn default() -> Self {
+        Self {
+            solver_iterations: 4,
+        }
+    }
 }
 
 /// Why settings could not be read or set. The settings are unchanged.

@@ -42,6 +42,10 @@ fn every_setting_round_trips_through_its_path() {
         let value = match s.default.as_str() {
             "true" => "false".to_string(),
             "false" => "true".to_string(),
+            // A count (an integer setting) takes an integer.
+            text if s.choices.is_empty() && text.parse::<u64>().is_ok() => {
+                format!("{}", text.parse::<u64>().unwrap() + 1)
+            }
             text if s.choices.is_empty() => {
                 let x: f64 = text
                     .parse()

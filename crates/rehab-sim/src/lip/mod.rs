@@ -20,6 +20,6 @@ pub use patient::{Patient, SquareWave};
 pub use plant::{FallReason, LipPlant, LipPlantConfig};
 pub use swing::synthetic_swing;
 pub use walk::{
-    build_controller, patient_torque, run_walk, run_walk_with, step_record, PlantSample,
-    StepRecord, TickData, WalkConfig, WalkReport,
+    build_controller, patient_torque, run_walk, run_walk_with, step_record, PelvisPush,
+    PlantSample, StepRecord, TickData, WalkConfig, WalkReport,
 };

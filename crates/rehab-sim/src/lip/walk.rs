@@ -35,6 +35,11 @@ pub struct WalkConfig {
     /// `None`: exact sensors. The reduced plant has no sensors to make
     /// noisy and refuses it.
     pub sensor_noise_seed: Option<u64>,
+    /// The full-body plant's own settings (its solver iterations); the
+    /// reduced plant has none and refuses any but the defaults.
+    pub plant: rehab_control::PlantSettings,
+    /// Pushes of the full body's pelvis; the reduced plant refuses any.
+    pub pushes: Vec<PelvisPush>,
     /// Keep every tick's telemetry and plant state in the report.
     pub record: bool,
 }
@@ -49,9 +54,22 @@ impl Default for WalkConfig {
             controller: ControllerParams::default(),
             reachable_loss_m: 0.0,
             sensor_noise_seed: None,
+            plant: rehab_control::PlantSettings::default(),
+            pushes: Vec::new(),
             record: false,
         }
     }
+}
+
+/// A push of the full body's pelvis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PelvisPush {
+    /// Start (s from the walk's start).
+    pub at_s: f64,
+    /// Force (N, world).
+    pub force_n: [f64; 3],
+    /// Duration (s).
+    pub duration_s: f64,
 }
 
 /// One single support, as it happened.
@@ -110,6 +128,8 @@ pub struct WalkReport {
     pub tick_median_ns: u64,
     /// See `tick_median_ns`.
     pub tick_max_ns: u64,
+    /// The controller's time summed over every tick (ns).
+    pub tick_total_ns: u64,
     /// Ticks whose telemetry had a fallback flag.
     pub fallback_ticks: usize,
     /// Every tick's telemetry and plant sample, if `record`.
@@ -132,6 +152,7 @@ impl WalkReport {
             ticks: 0,
             tick_median_ns: 0,
             tick_max_ns: 0,
+            tick_total_ns: 0,
             fallback_ticks: 0,
             telemetry: Vec::new(),
             landing_errors_m: Vec::new(),
@@ -160,6 +181,7 @@ impl WalkReport {
     pub fn set_tick_times(&mut self, mut times: Vec<u64>) {
         self.ticks = times.len();
         self.tick_max_ns = times.iter().copied().max().unwrap_or(0);
+        self.tick_total_ns = times.iter().sum();
         times.sort_unstable();
         self.tick_median_ns = times.get(times.len() / 2).copied().unwrap_or(0);
     }
@@ -223,6 +245,12 @@ pub fn run_walk_with(
             "the reduced plant has no sensors to make noisy (sensor noise is the full body's)"
                 .into(),
         );
+    }
+    if !cfg.pushes.is_empty() {
+        return Err("the reduced plant takes no push (pushes are the full body's)".into());
+    }
+    if cfg.plant != rehab_control::PlantSettings::default() {
+        return Err("the reduced plant has no plant settings (they are the full body's)".into());
     }
     let mut ctrl = build_controller(cfg)?;
     let cycle = *ctrl.cycle();

@@ -32,7 +32,8 @@ use rehab_hal::plant_side::Actuated;
 use rehab_hal::NominalGait;
 
 use super::{
-    joint_pd, stance_config, FootBox, FullBodyPlant, PlantState, SensorNoise, ServedPlant,
+    joint_pd, stance_config, FootBox, FullBodyPlant, PlantState, ScheduledPush, SensorNoise,
+    ServedPlant,
 };
 use crate::lip::{
     patient_torque, step_record, FallReason, Patient, PlantSample, SoleEdge, SwingDrag, TickData,
@@ -159,13 +160,23 @@ pub fn run_full_body_walk_with_gains(
     }
     let mut law = WalkLaw::new(model, gait, plan_of(cfg)?, gains).map_err(|e| e.to_string())?;
     let mut plant_config = stance_config(law.stance());
+    plant_config.solver_iterations = cfg.plant.solver_iterations as usize;
     if let Some(seed) = cfg.sensor_noise_seed {
         plant_config.noise = SensorNoise::DEVICE;
         plant_config.noise_seed = seed;
     }
     let plant = FullBodyPlant::new(model, &plant_config).map_err(|e| e.to_string())?;
     let dt = plant.config().dt_s;
-    let mut served = ServedPlant::new(plant, Vec::new());
+    let pushes = cfg
+        .pushes
+        .iter()
+        .map(|p| ScheduledPush {
+            at_step: (p.at_s / dt).round() as u64,
+            force_n: p.force_n,
+            duration_s: p.duration_s,
+        })
+        .collect();
+    let mut served = ServedPlant::new(plant, pushes);
     let mut state = JointState::default();
     let mut command = JointCommand::default();
     let mut report = WalkReport::empty(cfg.steps);
