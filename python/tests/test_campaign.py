@@ -47,15 +47,24 @@ def comparable(table):
     return sorted(out, key=lambda r: r["id"])
 
 
-def test_a_spec_expands_to_its_product_then_its_rows_with_stable_ids():
-    text = SMALL + '\n[[rows]]\nstrategy = "op"\nprofile = "torque:rates=0.6,1.0,gain=350"\n'
-    c = campaign.parse(text)
-    assert len(c.rows) == 2 * 2 * 2 * 2 + 1
+def test_a_spec_expands_to_its_product_and_its_rows_times_the_factors_with_stable_ids():
+    c = campaign.parse(SMALL)
+    assert len(c.rows) == 2 * 2 * 2 * 2
     assert c.rows[0].walk["profile"] == "square:start=0.2,level=0.5,length=0.3"
-    assert c.rows[-1].walk["profile"] == "torque:rates=0.6,1.0,gain=350"
-    assert c.cell_factors == ["strategy", "profile.level", "profile.length", "loss", "profile"]
-    assert [r.id for r in campaign.parse(text).rows] == [r.id for r in c.rows]
+    assert c.cell_factors == ["strategy", "profile.level", "profile.length", "loss"]
+    assert [r.id for r in campaign.parse(SMALL).rows] == [r.id for r in c.rows]
     assert len({r.id for r in c.rows}) == len(c.rows)
+    listed = campaign.parse(
+        '[walk]\nplant = "rapier"\n[factors]\nnoise_seed = [1, 2]\n'
+        '[[rows]]\nlabel = "C350"\nprofile = "torque:rates=0.65,1.0,gain=350"\n'
+        '[[rows]]\nprofile = "nominal"\nstrategy = "tr"\n'
+    )
+    assert [(r.factors.get("label"), r.walk["noise_seed"]) for r in listed.rows] == [
+        ("C350", 1), ("C350", 2), (None, 1), (None, 2)]
+    assert listed.cell_factors == ["label", "profile", "strategy"]
+    assert "label" not in listed.rows[0].walk
+    only_rows = campaign.parse('[[rows]]\nplant = "lip"\n[[rows]]\nplant = "rapier"\n')
+    assert [r.walk["plant"] for r in only_rows.rows] == ["lip", "rapier"]
     seeds = campaign.parse(SMALL.replace("loss = [0.0, 0.03]", "noise_seed = {first = 3, count = 4}"))
     assert sorted({r.walk["noise_seed"] for r in seeds.rows}) == [3, 4, 5, 6]
     assert "noise_seed" not in seeds.cell_factors

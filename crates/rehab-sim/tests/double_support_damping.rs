@@ -9,8 +9,8 @@
 //! under the device's sensor noise (docs/controller.md, "The double
 //! support's soles").
 //!
-//! The patients here are the weak ones of `scripts/patient_sweep.py weak
-//! --gain 300 --limit 25 -- --reading dynamic`: a push of gain 300 N m s/rad
+//! The patients here are the weak ones of `campaigns/patients_weak.toml`
+//! (read by the dynamic reading): a push of gain 300 N m s/rad
 //! bounded at 25 N m, read by the dynamic reading. Measured over noise
 //! seeds 1-6: 45 of 48 walks of the eight wishes stand with the damping,
 //! 27 of 48 without; the alternating wish 5 of 6 with it, none without.

@@ -21,9 +21,26 @@ are done, and a row's noise seed is part of its definition::
     noise_seed = { first = 1, count = 10 }
     "settings.whole_body.toe_off_rad" = [0.03, 0.04]
 
-    [[rows]]                   # and/or rows given one by one
-    strategy = "op"
-    profile = "torque:rates=0.6,1.0,gain=350"
+or rows given one by one, each times the factors::
+
+    [walk]
+    plant = "rapier"
+
+    [factors]
+    noise_seed = { first = 1, count = 3 }
+
+    [[rows]]
+    label = "C350"             # (optional) its name in the tables
+    profile = "torque:rates=0.65,1.0,gain=350"
+
+    [[rows]]
+    label = "K06"
+    profile = "torque:rates=0.6,gain=300"
+
+Without ``[[rows]]`` the walks are the product of the factors over
+``[walk]``; with them, each row (over ``[walk]``) times the product of the
+factors (an empty product is one walk): rows of patients times noise seeds,
+say. A row's ``label`` names it in the tables and is not part of the walk.
 
 A factor names an argument of ``rehab.walk`` (``strategy``, ``plant``,
 ``profile``, ``patient``, ``noise_seed``, ``steps``, ``reading``, ``loss``,
@@ -31,9 +48,7 @@ A factor names an argument of ``rehab.walk`` (``strategy``, ``plant``,
 ``profile.rates`` as a list, ``profile.gain``...), or a setting
 (``settings.`` and its path in ``docs/settings.md``), or ``push``: one
 push of the pelvis, ``"FORCE_N,DIRECTION_DEG,AT_S[,DURATION_S]"``
-(``pushes``: a list of them). Rows are the product
-of the factors (over ``[walk]``), then the ``[[rows]]``, each over
-``[walk]`` too.
+(``pushes``: a list of them).
 """
 
 from __future__ import annotations
@@ -246,22 +261,33 @@ def parse(text: str, origin: str = "campaign") -> Campaign:
         raise SpecError(f"{origin}: no [factors] and no [[rows]]: nothing to run")
     names = list(factors)
     values = [_values(n, factors[n]) for n in names]
+    listed_rows: List[Tuple[Dict[str, Any], Dict[str, Any]]] = []
+    for given in listed:
+        given = dict(given)
+        made: Dict[str, Any] = {}
+        if "label" in given:
+            # A row's name for the tables: a factor, not an argument of the walk.
+            made["label"] = str(given.pop("label"))
+        made.update(given)
+        listed_rows.append((given, made))
+    extra = []
+    for _, made in listed_rows:
+        for n in made:
+            if n not in names and n not in extra:
+                extra.append(n)
+    if "label" in extra:
+        extra.remove("label")
+        extra.insert(0, "label")
     rows: List[Row] = []
-    if factors:
+    for given, made in listed_rows or [({}, {})]:
         for combo in itertools.product(*values):
             walk = dict(base)
+            for n, v in given.items():
+                _apply(walk, n, v)
             for n, v in zip(names, combo):
                 _apply(walk, n, v)
-            rows.append(Row(row_id(walk), _canonical(walk), dict(zip(names, combo))))
-    for i, given in enumerate(listed):
-        walk = dict(base)
-        made = {}
-        for n, v in given.items():
-            _apply(walk, n, v)
-            made[n] = v
-            if n not in names:
-                names.append(n)
-        rows.append(Row(row_id(walk), _canonical(walk), made))
+            rows.append(Row(row_id(walk), _canonical(walk), {**made, **dict(zip(names, combo))}))
+    names = extra + names
     seen: Dict[str, int] = {}
     for i, r in enumerate(rows):
         if r.id in seen:

@@ -14,7 +14,9 @@ the campaign's ``timeout_s``, ``crashed``: its process died); ``error``;
 ``wall_s`` (the walk's wall time, s); the walk's own figures (``fell``,
 ``steps_completed``, ``fall_reason``, ``max_cop_excess_m``,
 ``max_landing_error_m``, ``max_end_state_error_m``, ``step_duration_min_s``,
-``step_duration_max_s``, ``ticks``, ``fallback_ticks``); ``summary`` (the
+``step_duration_max_s``, ``swing_drag_max_s``: the longest swing-sole drag
+of a step, ``support_edge_longest_max_s``: the longest roll on a sole's
+edge, ``ticks``, ``fallback_ticks``); ``summary`` (the
 JSON summary of ``rehab walk --json``) and ``walk`` (the arguments, JSON).
 """
 
@@ -45,6 +47,8 @@ FIGURES = {
     "max_end_state_error_m": pa.float64(),
     "step_duration_min_s": pa.float64(),
     "step_duration_max_s": pa.float64(),
+    "swing_drag_max_s": pa.float64(),
+    "support_edge_longest_max_s": pa.float64(),
     "ticks": pa.int64(),
     "fallback_ticks": pa.int64(),
 }
@@ -71,6 +75,8 @@ def figures(summary: Optional[dict]) -> Dict[str, Any]:
         "max_end_state_error_m": max(ends, default=0.0),
         "step_duration_min_s": min(durations, default=math.nan),
         "step_duration_max_s": max(durations, default=math.nan),
+        "swing_drag_max_s": max(summary.get("swing_drag_s") or [], default=0.0),
+        "support_edge_longest_max_s": max(summary.get("support_edge_longest_s") or [], default=0.0),
         "ticks": int(summary["ticks"]),
         "fallback_ticks": int(summary["fallback_ticks"]),
     }
