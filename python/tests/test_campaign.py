@@ -196,3 +196,21 @@ def test_the_report_counts_per_cell_and_draws_the_heat_map(tmp_path):
     assert all(p.stat().st_size > 10_000 for p in pngs)
     t = pq.read_table(tmp_path / "table.parquet")
     assert t.num_rows == 16 and not math.isnan(t.column("step_duration_max_s")[0].as_py())
+
+
+def test_rehab_stability_with_seeds_is_a_campaign(rehab_bin, tmp_path):
+    env = {**os.environ, "REHAB_PYTHON": sys.executable}
+    args = [str(rehab_bin), "stability", "--plant", "rapier", "--strategy", "both",
+            "--levels", "0.6:0.6:0.1", "--lengths", "0.3:0.3:0.1", "--steps", "1",
+            "--seeds", "2", "--out", str(tmp_path)]
+    p = subprocess.run(args, capture_output=True, text=True, env=env)
+    assert p.returncode == 0, p.stderr
+    t = campaign.load_table(tmp_path / "campaign")
+    assert t.num_rows == 4
+    assert sorted(zip(t.column("strategy").to_pylist(), t.column("noise_seed").to_pylist())) == [
+        ("op", 1), ("op", 2), ("tr", 1), ("tr", 2)]
+    assert all('"profile": "square:start=0.0,level=0.6,length=0.3"' in w for w in t.column("walk").to_pylist())
+    cells = (tmp_path / "campaign" / "report" / "cells.csv").read_text().splitlines()
+    assert len(cells) == 3, cells
+    lip = subprocess.run(args[:3] + ["lip"] + args[4:], capture_output=True, text=True, env=env)
+    assert lip.returncode == 2 and "needs --plant rapier" in lip.stderr

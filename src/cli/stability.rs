@@ -95,6 +95,12 @@ pub struct StabilityArgs {
     /// Do not draw stability.png.
     #[arg(long)]
     pub no_png: bool,
+    /// Full body only: walk every cell under the device's sensor noise,
+    /// seeds 1 to N, as a campaign (`rehab campaign`, docs/campaigns.md):
+    /// OUT/campaign holds the walks (a rerun resumes) and its report the
+    /// probability of standing per cell with its 95 % interval.
+    #[arg(long, value_name = "N")]
+    pub seeds: Option<u64>,
 }
 
 /// Outcome of a cell.
@@ -474,10 +480,90 @@ pub fn prepare(a: &StabilityArgs) -> Result<(Protocol, Vec<f64>, Vec<f64>), Stri
     ))
 }
 
+/// The campaign of the map over noise seeds `1..=seeds`: one row per
+/// feasible cell, times the seeds.
+pub fn campaign_spec(
+    a: &StabilityArgs,
+    p: &Protocol,
+    levels: &[f64],
+    lengths: &[f64],
+    seeds: u64,
+) -> String {
+    let mut t = format!(
+        "# rehab stability --plant {} --seeds {seeds}: the seed's Fig. 6 protocol\n\
+         # (the rate at a level for a length from {:?} s into every single support)\n\
+         # under the device's sensor noise.\n\
+         [campaign]\nname = \"stability-{}\"\ntimeout_s = 900\n\n\
+         [walk]\nplant = \"{}\"\nsteps = {}\nprofile = \"square:start={:?}\"\n\n\
+         [factors]\nnoise_seed = {{ first = 1, count = {seeds} }}\n",
+        a.plant.name(),
+        p.start_s,
+        a.plant.name(),
+        a.plant.name(),
+        p.steps,
+        p.start_s,
+    );
+    for s in strategies(a.strategy) {
+        for &level in levels {
+            for &length_s in lengths {
+                let c = Cell {
+                    strategy: s,
+                    level,
+                    length_s,
+                };
+                if feasible(&c, p) {
+                    t.push_str(&format!(
+                        "\n[[rows]]\nstrategy = \"{}\"\n\"profile.level\" = {level:?}\n\"profile.length\" = {length_s:?}\n",
+                        s.name()
+                    ));
+                }
+            }
+        }
+    }
+    t
+}
+
+/// `--seeds`: the map as a campaign, run by the campaign engine.
+fn run_seeded(
+    a: &StabilityArgs,
+    p: &Protocol,
+    levels: &[f64],
+    lengths: &[f64],
+    seeds: u64,
+) -> Result<(), String> {
+    if a.plant != PlantKind::Rapier {
+        return Err("--seeds draws the full body's sensor noise: it needs --plant rapier".into());
+    }
+    if seeds == 0 {
+        return Err("--seeds must be >= 1".into());
+    }
+    let spec = a.out.join("campaign.toml");
+    std::fs::write(&spec, campaign_spec(a, p, levels, lengths, seeds))
+        .map_err(|e| format!("cannot write {}: {e}", spec.display()))?;
+    let mut args = vec![
+        "run".to_string(),
+        spec.display().to_string(),
+        "--out".to_string(),
+        a.out.join("campaign").display().to_string(),
+    ];
+    if let Some(j) = a.jobs {
+        args.extend(["--workers".to_string(), j.to_string()]);
+    }
+    let probe = "import pyarrow, tqdm, rehab._rehab, rehab.campaign";
+    match super::python::module("rehab.campaign", probe, &args)? {
+        None => Err("--seeds runs a campaign: no python with the rehab wheel, pyarrow and tqdm found (`pip install .[campaign]`, or set REHAB_PYTHON)".into()),
+        Some(0) => Ok(()),
+        Some(code) => Err(format!("the campaign ended with exit status {code} (its table is in {})", a.out.join("campaign").display())),
+    }
+}
+
 pub fn run(a: &StabilityArgs) -> Result<(), String> {
     let (p, levels, lengths) = prepare(a)?;
     std::fs::create_dir_all(&a.out)
         .map_err(|e| format!("cannot create {}: {e}", a.out.display()))?;
+    if let Some(seeds) = a.seeds {
+        return run_seeded(a, &p, &levels, &lengths, seeds);
+    }
     let jobs = a.jobs.unwrap_or_else(default_jobs);
     let (results, timing) = map(
         &strategies(a.strategy),
