@@ -99,6 +99,9 @@ pub struct WalkPlan {
     pub reading_filter_s: f64,
     /// Standing time after the schedule (s).
     pub hold_s: f64,
+    /// OP: Problem 1's polygon shrunk by this while it replans (m;
+    /// [`ControllerParams::replan_margin_m`]).
+    pub replan_margin_m: f64,
 }
 
 impl Default for WalkPlan {
@@ -110,6 +113,7 @@ impl Default for WalkPlan {
             rate_bounds: ControllerParams::default().rate_bounds,
             reading_filter_s: ControllerParams::default().reading_filter_s,
             hold_s: 1.0,
+            replan_margin_m: ControllerParams::default().replan_margin_m,
         }
     }
 }
@@ -204,6 +208,7 @@ pub fn walk_controller(gait: &NominalGait, plan: &WalkPlan) -> Result<Controller
         double_support_cop: DoubleSupportCop::Continuous,
         rate_bounds: plan.rate_bounds,
         reading_filter_s: plan.reading_filter_s,
+        replan_margin_m: plan.replan_margin_m,
         ..ControllerParams::default()
     };
     let path = left_path(gait);

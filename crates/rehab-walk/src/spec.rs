@@ -430,6 +430,7 @@ impl WalkSpec {
             reachable_loss_m: self.loss_m,
             sensor_noise_seed: self.noise_seed,
             plant: self.settings.plant,
+            planner: self.settings.planner,
             pushes: self.pushes.iter().map(Push::plant_push).collect(),
             ..WalkConfig::default()
         })

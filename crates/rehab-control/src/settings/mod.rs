@@ -49,6 +49,27 @@ pub struct Settings {
     /// The simulated full-body plant (`rehab_sim::rapier`): settings of
     /// the simulation, not of the controller; a robot has none.
     pub plant: PlantSettings,
+    /// The online planner (Problem 1) of the full-body walk.
+    pub planner: PlannerSettings,
+}
+
+/// Settings of the full-body walk's planner.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlannerSettings {
+    /// OP: Problem 1's single-support polygon shrunk by this on every side
+    /// while it replans (m; the nominal cycle keeps the gait's margin). 0
+    /// plans over the sole less the gait's margin; larger asks less of
+    /// the sole's edges and takes longer steps where the patient slows.
+    pub replan_margin_m: f64,
+}
+
+impl Default for PlannerSettings {
+    fn default() -> Self {
+        Self {
+            replan_margin_m: 0.0,
+        }
+    }
 }
 
 /// Settings of the simulated full-body plant.

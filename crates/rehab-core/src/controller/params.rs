@@ -12,6 +12,7 @@
 //! | `double_support_bounds` | 1 | [0.5, 3.0] | range of a double support's duration, times its nominal |
 //! | `stance` | | side by side | how the feet stand at the start and the end of the walk (`gait::Stance`) |
 //! | `blend_window_fraction`, `blend_lead_s` | 1, s | 0.5, 0.05 | the continuous CoP's windows (fraction of the phase, at least the nominal double support) and how early it reaches the next support |
+//! | `replan_margin_m` | m | 0 | OP: Problem 1's polygon shrunk by this on every side while it replans a single support (the nominal cycle keeps the gait's): the CoP the robot can put under a rolling sole is smaller than the sole; larger picks longer steps that ask less of the sole's edges |
 //! | `double_support_cop` | | planned | the double support's `u*`: Problem 1's plan, or that plan made continuous with the phases around it (`blend`); the whole-body walk needs the latter |
 
 use crate::admittance::{AdmittanceError, AdmittanceGains};
@@ -58,6 +59,9 @@ pub struct ControllerParams {
     /// With [`DoubleSupportCop::Continuous`]: how long before the end of
     /// the phase the CoP reaches the next support (s).
     pub blend_lead_s: f64,
+    /// OP: Problem 1's single-support polygon shrunk by this while it
+    /// replans (m, on every side; 0: the phase's polygon as it is).
+    pub replan_margin_m: f64,
 }
 
 /// The reference CoP `u*` of a double support.
@@ -97,6 +101,7 @@ impl Default for ControllerParams {
             double_support_cop: DoubleSupportCop::Planned,
             blend_window_fraction: 0.5,
             blend_lead_s: 0.05,
+            replan_margin_m: 0.0,
         }
     }
 }
@@ -115,6 +120,8 @@ pub enum ControllerError {
     /// `blend_window_fraction` not in `(0, 1]` or `blend_lead_s` not finite
     /// and >= 0.
     InvalidBlend,
+    /// `replan_margin_m` not finite or not in `[0, 0.05]`.
+    InvalidReplanMargin,
     /// The Virtual-Guide gains are invalid.
     Guide(GuideError),
     /// The admittance gains are invalid.
@@ -147,6 +154,9 @@ impl core::fmt::Display for ControllerError {
                 f,
                 "blend_window_fraction must be in (0, 1] and blend_lead_s finite and >= 0"
             ),
+            Self::InvalidReplanMargin => {
+                write!(f, "replan_margin_m must be finite and in [0, 0.05] m")
+            }
             Self::Guide(e) => write!(f, "virtual guide: {e}"),
             Self::Admittance(e) => write!(f, "admittance: {e}"),
             Self::Path(e) => write!(f, "swing path: {e}"),
@@ -185,6 +195,10 @@ impl ControllerParams {
         if !(w.is_finite() && w > 0.0 && w <= 1.0 && lead.is_finite() && lead >= 0.0) {
             return Err(ControllerError::InvalidBlend);
         }
+        let m = self.replan_margin_m;
+        if !(m.is_finite() && (0.0..=0.05).contains(&m)) {
+            return Err(ControllerError::InvalidReplanMargin);
+        }
         self.guide.validate().map_err(ControllerError::Guide)?;
         self.admittance
             .validate()
@@ -197,6 +211,22 @@ impl ControllerParams {
 mod tests {
     use super::*;
     use std::string::ToString;
+
+    #[test]
+    fn the_replan_margin_must_be_finite_and_in_range() {
+        for bad in [f64::NAN, f64::INFINITY, -1e-3, 0.051] {
+            let p = ControllerParams {
+                replan_margin_m: bad,
+                ..ControllerParams::default()
+            };
+            assert_eq!(p.validate(), Err(ControllerError::InvalidReplanMargin));
+        }
+        let ok = ControllerParams {
+            replan_margin_m: 0.02,
+            ..ControllerParams::default()
+        };
+        assert_eq!(ok.validate(), Ok(()));
+    }
 
     #[test]
     fn the_reading_filter_must_be_finite_and_not_negative() {

@@ -393,12 +393,17 @@ impl Controller {
         let dt = self.params.dt_s;
         let target = reference::target_duration(remaining, target_rate);
         t.target_duration_s = target;
-        let problem = phase.problem(
+        let mut problem = phase.problem(
             self.next_reference,
             self.cycle.omega,
             target.min(planner::LIMIT),
             [0.0, f64::INFINITY],
         );
+        if self.params.replan_margin_m > 0.0 {
+            if let Some(p) = problem.polygon.shrunk(self.params.replan_margin_m) {
+                problem.polygon = p;
+            }
+        }
         // A plan that misses its own initial state (the solver's best effort)
         // would make the reference jump: it is a failure like any other.
         let plan = self

@@ -38,6 +38,10 @@ pub struct WalkConfig {
     /// The full-body plant's own settings (its solver iterations); the
     /// reduced plant has none and refuses any but the defaults.
     pub plant: rehab_control::PlantSettings,
+    /// The full body's planner settings (its polygon's margin); the
+    /// reduced plant's margin is `gait.cop_margin_m`, and it refuses any
+    /// but the defaults here.
+    pub planner: rehab_control::PlannerSettings,
     /// Pushes of the full body's pelvis; the reduced plant refuses any.
     pub pushes: Vec<PelvisPush>,
     /// Keep every tick's telemetry and plant state in the report.
@@ -55,6 +59,7 @@ impl Default for WalkConfig {
             reachable_loss_m: 0.0,
             sensor_noise_seed: None,
             plant: rehab_control::PlantSettings::default(),
+            planner: rehab_control::PlannerSettings::default(),
             pushes: Vec::new(),
             record: false,
         }
@@ -249,7 +254,9 @@ pub fn run_walk_with(
     if !cfg.pushes.is_empty() {
         return Err("the reduced plant takes no push (pushes are the full body's)".into());
     }
-    if cfg.plant != rehab_control::PlantSettings::default() {
+    if cfg.plant != rehab_control::PlantSettings::default()
+        || cfg.planner != rehab_control::PlannerSettings::default()
+    {
         return Err("the reduced plant has no plant settings (they are the full body's)".into());
     }
     let mut ctrl = build_controller(cfg)?;

@@ -85,6 +85,7 @@ fn plan_of(cfg: &WalkConfig) -> Result<WalkPlan, String> {
         rate_bounds: cfg.controller.rate_bounds,
         reading_filter_s: cfg.controller.reading_filter_s,
         hold_s: STAND_AFTER_S,
+        replan_margin_m: cfg.planner.replan_margin_m,
     })
 }
 
