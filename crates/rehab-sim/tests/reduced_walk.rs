@@ -219,3 +219,49 @@ fn a_schedule_with_a_bad_rate_is_refused() {
         assert!(err.contains("must be finite and > 0"), "{bad}: {err}");
     }
 }
+
+/// OP's replanning margin keeps the planned CoP that much further inside
+/// the support sole in every single support, and the walk still walks.
+#[test]
+fn the_replanning_margin_keeps_the_planned_cop_off_the_sole_edges() {
+    use rehab_core::controller::ControllerParams;
+    use rehab_core::gait::{GaitParams, PhaseKind};
+    let gait = GaitParams::default();
+    let lateral_reach = |margin: f64| {
+        let r = run_walk(&WalkConfig {
+            steps: 6,
+            strategy: Strategy::OnlinePlanning,
+            patient: Patient::Injected(SquareWave {
+                level: 0.6,
+                start_s: 0.3,
+                length_s: 0.5,
+            }),
+            controller: ControllerParams {
+                replan_margin_m: margin,
+                ..ControllerParams::default()
+            },
+            record: true,
+            ..WalkConfig::default()
+        })
+        .unwrap();
+        assert!(!r.fell(), "margin {margin}: {:?}", r.fall);
+        // The planned CoP's farthest distance from the support sole's
+        // centre line, over the single supports' planned ticks.
+        r.telemetry
+            .iter()
+            .filter(|(t, _)| t.phase == Some(PhaseKind::Single) && t.duration_s.is_finite())
+            .map(|(t, p)| {
+                let centre = 0.5 * (p.support_box[1] + p.support_box[3]);
+                (t.reference_cop[1] - centre).abs()
+            })
+            .fold(0.0_f64, f64::max)
+    };
+    let half_width = 0.5 * (gait.foot.max[1] - gait.foot.min[1]);
+    let (wide, narrow) = (lateral_reach(0.0), lateral_reach(0.02));
+    assert!(wide <= half_width - gait.cop_margin_m + 1e-9, "{wide}");
+    assert!(
+        narrow <= half_width - gait.cop_margin_m - 0.02 + 1e-9,
+        "{narrow} of {half_width}"
+    );
+    assert!(narrow < wide - 0.01, "{narrow} vs {wide}");
+}
