@@ -8,5 +8,6 @@ pub mod plan;
 pub mod python;
 pub mod replay;
 pub mod results;
+pub mod results_campaigns;
 pub mod stability;
 pub mod walk;

@@ -93,6 +93,10 @@ pub struct ResultsArgs {
     /// Skip the full-body plant.
     #[arg(long)]
     pub no_rapier: bool,
+    /// Print section 7 alone (the committed campaigns' reports under
+    /// `--dir`/campaigns; it runs nothing) and exit.
+    #[arg(long)]
+    pub campaigns_section: bool,
 }
 
 fn spec(strategy: StrategyKind, profile: &str) -> WalkSpec {
@@ -259,6 +263,10 @@ fn rel(p: &Path, base: &Path) -> String {
 }
 
 pub fn run(a: &ResultsArgs) -> Result<(), String> {
+    if a.campaigns_section {
+        print!("{}", super::results_campaigns::section(&a.dir));
+        return Ok(());
+    }
     let dir = &a.dir;
     let logs = a.logs.clone();
     std::fs::create_dir_all(&logs).map_err(|e| format!("cannot create {}: {e}", logs.display()))?;
@@ -593,6 +601,7 @@ pub fn run(a: &ResultsArgs) -> Result<(), String> {
     } else {
         Some(full_body_section(a, &mut md, jobs)?)
     };
+    md.push_str(&super::results_campaigns::section(dir));
     claims_table(
         &mut md,
         &Claims {
