@@ -25,8 +25,14 @@ fn totals(csv: &str) -> Vec<(String, u64, u64)> {
         // Cells are numbers and names: no quoted commas.
         let f: Vec<&str> = line.split(',').collect();
         let key = strategy.and_then(|i| f.get(i)).unwrap_or(&"").to_string();
-        let n = f.get(walks).and_then(|x| x.parse::<u64>().ok()).unwrap_or(0);
-        let k = f.get(stood).and_then(|x| x.parse::<u64>().ok()).unwrap_or(0);
+        let n = f
+            .get(walks)
+            .and_then(|x| x.parse::<u64>().ok())
+            .unwrap_or(0);
+        let k = f
+            .get(stood)
+            .and_then(|x| x.parse::<u64>().ok())
+            .unwrap_or(0);
         match out.iter_mut().find(|(s, _, _)| *s == key) {
             Some(t) => {
                 t.1 += n;
@@ -69,11 +75,17 @@ pub fn section(dir: &Path) -> String {
          Campaigns of walks (`rehab campaign`, docs/campaigns.md): per cell the walks that ran, the walks \
          that stood, and the probability of standing with its 95 % Wilson interval. Each is copied from \
          `rehab campaign report` of the spec shown; a campaign cut short covers its cells evenly (the \
-         noise seed is its outermost factor), so the counts per cell can be below the spec's seeds.\n"
+         noise seed is its outermost factor), so the counts per cell can be below the spec's seeds. In the Fig. 6 \
+         campaign the cells with `level x length` above the single support's 0.65 s after the wave's start \
+         are the seed's white cells (the wave outlasts the nominal single support); they are run, not \
+         left out.\n"
     );
     for p in names {
         let spec = std::fs::read_to_string(p.join("campaign.toml")).unwrap_or_default();
-        let folder = p.file_name().map(|f| f.to_string_lossy().to_string()).unwrap_or_default();
+        let folder = p
+            .file_name()
+            .map(|f| f.to_string_lossy().to_string())
+            .unwrap_or_default();
         let name = name_of(&spec).unwrap_or_else(|| folder.clone());
         let cells = std::fs::read_to_string(p.join("report/cells.md")).unwrap_or_default();
         let csv = std::fs::read_to_string(p.join("report/cells.csv")).unwrap_or_default();
@@ -91,7 +103,11 @@ pub fn section(dir: &Path) -> String {
             let parts: Vec<String> = t
                 .iter()
                 .map(|(s, n, k)| {
-                    let who = if s.is_empty() { "all".to_string() } else { s.to_uppercase() };
+                    let who = if s.is_empty() {
+                        "all".to_string()
+                    } else {
+                        s.to_uppercase()
+                    };
                     format!("{who} stood in {k} of {n} walks")
                 })
                 .collect();
@@ -126,7 +142,10 @@ mod tests {
             totals(csv),
             vec![("op".to_string(), 5, 3), ("tr".to_string(), 3, 3)]
         );
-        assert_eq!(totals("label,walks,stood\nA,3,2\nB,3,0\n"), vec![(String::new(), 6, 2)]);
+        assert_eq!(
+            totals("label,walks,stood\nA,3,2\nB,3,0\n"),
+            vec![(String::new(), 6, 2)]
+        );
         assert!(totals("").is_empty());
         assert_eq!(name_of("[campaign]\nname = \"x\"\n").as_deref(), Some("x"));
     }
