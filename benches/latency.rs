@@ -43,16 +43,7 @@ fn bench_fullbody_rtf(iterations: &[u32], runs: usize) {
     for &it in iterations {
         let mut spec = rehab_walk::WalkSpec {
             plant: rehab_walk::PlantKind::Rapier,
-            strategy: rehab_walk::StrategyKind::Op,
-            steps: 10,
-            profile: "nominal".into(),
-            loss_m: 0.0,
-            planner_aware: false,
-            reading: rehab_walk::Reading::Eq5,
-            noise_seed: None,
-            settings: rehab_control::Settings::default(),
-            patient: None,
-            pushes: Vec::new(),
+            ..rehab_walk::WalkSpec::default()
         };
         spec.settings.plant.solver_iterations = it;
         let mut results = Vec::with_capacity(runs);

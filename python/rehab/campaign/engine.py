@@ -17,7 +17,7 @@ import pyarrow as pa
 
 from .runners import LocalRunner, RayRunner
 from .spec import Campaign, load, parse
-from .store import Store, read_rows
+from .store import Store, read_rows, record
 
 
 @dataclass(frozen=True)
@@ -96,8 +96,6 @@ def run(
         bar = tqdm(total=len(todo), unit="walk", file=sys.stderr, dynamic_ncols=True)
     interrupted = False
     try:
-        from .store import record
-
         for row, status, summary, error, wall_s in runner.run(todo, limit):
             store.write(record(row, status, summary, error, wall_s))
             ran[status] += 1
