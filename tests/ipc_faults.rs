@@ -89,11 +89,28 @@ mod multi_process {
         (summary, lines)
     }
 
-    /// Stops the plant: the robot did not fall and its pelvis is up.
+    /// The safe end of a run: the executive has exited, and the plant, left
+    /// alone for 3 s (its watchdog damps the joints; without the executive
+    /// it steps in real time after 100 ms), still has the robot up, carried
+    /// by its hoist. Stops the plant.
     fn assert_standing(plant: Proc) {
-        let summary = &plant_summary(plant);
+        std::thread::sleep(Duration::from_secs(3));
+        let (summary, lines) = plant_lines(plant);
         assert_eq!(summary["fallen"], false, "{summary}");
-        assert!(f(summary, "pelvis_height_m") > 0.9, "{summary}");
+        assert_eq!(summary["supported"], true, "{summary}");
+        assert!(f(&summary, "pelvis_height_m") > 0.9, "{summary}");
+        let requested = lines
+            .iter()
+            .any(|v| v["event"] == "support_request" && v["requested"] == true);
+        assert!(requested, "{lines:?}");
+    }
+
+    /// The executive's summary tells the hand-over: it began, and the
+    /// support came after it.
+    fn assert_handed_over(summary: &serde_json::Value) {
+        let began = f(summary, "hand_over_at_s");
+        let supported = f(summary, "supported_at_s");
+        assert!(supported > began, "{summary}");
     }
 
     /// Interrupts the plant; its `summary` line and every line it printed.
@@ -285,7 +302,9 @@ mod multi_process {
             "--clock",
             "realtime",
             "--duration-s",
-            "1.5",
+            "2.5",
+            "--support-delay-s",
+            "0.2",
         ]);
         let exec = standing_executive(&ns, "1.0");
         let (code, lines) = exec.finish(LONG);
@@ -299,7 +318,7 @@ mod multi_process {
         // The plant ran out its --duration-s by itself. Absolute deadlines: the mean period cannot be shorter than 1 ms.
         let mean = f(summary, "period_mean_ms");
         assert!(mean >= 0.99, "mean period {mean} ms");
-        assert!(f(summary, "steps") >= 1400.0, "{summary}");
+        assert!(f(summary, "steps") >= 2400.0, "{summary}");
     }
 
     #[test]
@@ -316,6 +335,7 @@ mod multi_process {
         let exec = executive(&ns, "3", "50", &["--law", "balance"]);
         let (summary, _) = finished_run(exec);
         assert!(f(&summary, "ticks") >= 3000.0, "{summary}");
+        assert_handed_over(&summary);
         let summary = &plant_summary(plant);
         assert_eq!(summary["fallen"], false, "{summary}");
         assert!(f(summary, "pelvis_tilt_rad") < 0.05, "{summary}");
@@ -391,6 +411,37 @@ mod multi_process {
         assert!(f(&summary, "pelvis_height_m") > 0.9, "{summary}");
     }
 
+    // The operator's Ctrl-C in the middle of a step ends the task, not the
+    // balance: the walk finishes its step, the executive hands over to the
+    // plant's hoist and exits 0; the robot is still up 3 s later. (Before
+    // the safe end of run the first Ctrl-C damped the robot at once.)
+    #[test]
+    fn an_interrupted_walk_finishes_its_step_and_hands_over() {
+        let _serial = serial();
+        let ns = namespace("interrupt");
+        let (plant, mut exec) = walk(&ns, "50", "1", "30");
+        exec.wait_for("phase", "Single", LONG)
+            .expect("the executive reaches the single support");
+        exec.interrupt();
+        let (summary, lines) = finished_run(exec);
+        assert_eq!(summary["outcome"], "finished", "{summary}");
+        assert_handed_over(&summary);
+        let cause: Vec<_> = lines
+            .iter()
+            .filter(|v| v["event"] == "hand_over")
+            .map(|v| v["cause"].clone())
+            .collect();
+        assert_eq!(cause, ["interrupted"], "{lines:?}");
+        assert!(
+            lines.iter().any(|v| v["event"] == "touchdown"),
+            "the step was finished: {lines:?}"
+        );
+        // The 30 s of standing after the walk were cut short by the
+        // interrupt: 2.1 s of walk, 1.5 s of hand-over.
+        assert!(f(&summary, "supported_at_s") < 10.0, "{summary}");
+        assert_standing(plant);
+    }
+
     /// A schedule per step over two processes (`rehab-exec --step-rates`):
     /// the nominal step, then one at 60 %, whose single support lasts
     /// 0.95 s / 0.6 = 1.58 s of plant time (the phase events' times), and
@@ -430,11 +481,11 @@ mod multi_process {
         assert!(!o.status.success() && err.contains("--step-rates"), "{err}");
     }
 
-    /// The nominal walk over two processes: ten steps, each foot
-    /// within 1 cm of its footstep (measured 0.2-0.8 cm, the in-process
-    /// walk's landings), back to rest, and 3 s of standing balance before the
-    /// executive finishes (the plant then damps); the robot is up when the
-    /// plant stops.
+    /// The nominal walk over two processes: ten steps, each foot within
+    /// 1 cm of its footstep (measured 0.2-0.8 cm, the in-process walk's
+    /// landings), back to rest, 3 s of standing balance, then the hand-over
+    /// to the plant's hoist; the robot is still up 3 s after the executive
+    /// exited.
     #[test]
     fn the_walk_law_over_iceoryx2_walks_ten_steps_and_stands() {
         let _serial = serial();
@@ -442,6 +493,7 @@ mod multi_process {
         let (plant, exec) = walk(&ns, "50", "10", "3");
         let (summary, lines) = finished_run(exec);
         assert_eq!(summary["outcome"], "finished", "{summary}");
+        assert_handed_over(&summary);
         let touchdowns: Vec<_> = lines.iter().filter(|v| v["event"] == "touchdown").collect();
         assert_eq!(touchdowns.len(), 10, "{lines:?}");
         for t in &touchdowns {

@@ -1,10 +1,13 @@
 //! `rehab-exec`: the executive process. Connects to a plant process (the
 //! simulator `rehab-sim`, or hardware) over iceoryx2, runs the control law
 //! at the plant's pace, logs to MCAP, and exits with the code of its
-//! outcome (0 finished, 3 plant lost or never connected, 4 fall, 5 IO
-//! error, 130 interrupted; 2 bad arguments). Prints one JSON summary line
-//! on stdout, last; with `--law walk`, a JSON line per phase change and
-//! touchdown before it.
+//! outcome (0 finished with the robot supported, 3 plant lost or never
+//! connected, 4 fall, 5 IO error, 130 emergency stop; 2 bad arguments).
+//! Prints one JSON summary line on stdout, last; a `hand_over` line when
+//! the task is over (or the first Ctrl-C ended it) and the executive
+//! balances until the plant reports the robot supported; with
+//! `--law walk`, a JSON line per phase change and touchdown. A second
+//! Ctrl-C is the emergency stop: it damps, supported or not.
 //!
 //! ```text
 //! rehab-exec [--namespace atalante] [--urdf FILE.urdf]
@@ -23,10 +26,14 @@ use std::time::Duration;
 use clap::Parser;
 use rehab_control::executive::{ExecutiveLaw, LawKind};
 use rehab_hal::clock::request_real_time;
-use rehab_hal::exec::{device_limits, run_executive, ExecConfig, ExecOutcome, FallLimits, Silent};
+use rehab_hal::exec::{
+    device_limits, run_executive, ExecConfig, ExecObserver, ExecOutcome, FallLimits, HandOverCause,
+    Silent,
+};
 use rehab_hal::exec_log::LogObserver;
 use rehab_hal::io::ipc::{IpcExecutive, DEFAULT_NAMESPACE};
 use rehab_hal::log::{install_interrupt_flag, LogConfig, Logger};
+use rehab_hal::msg::{JointCommand, JointState, MessageError};
 
 #[derive(Parser, Debug)]
 #[command(version, about = "rehab executive: control law over iceoryx2 joint IO")]
@@ -87,6 +94,33 @@ enum StrategyArg {
     Op,
     /// Time rescaling.
     Tr,
+}
+
+/// Forwards to `O`, and prints the hand-over as a JSON line.
+struct Announced<O>(O);
+
+impl<O: ExecObserver> ExecObserver for Announced<O> {
+    fn tick(&mut self, state: &JointState, command: &JointCommand) {
+        self.0.tick(state, command);
+    }
+    fn rejected(&mut self, error: &MessageError) {
+        self.0.rejected(error);
+    }
+    fn handing_over(&mut self, state: &JointState, cause: HandOverCause) {
+        self.0.handing_over(state, cause);
+        let cause = match cause {
+            HandOverCause::TaskDone => "task_done",
+            HandOverCause::Interrupted => "interrupted",
+        };
+        println!(
+            "{}",
+            serde_json::json!({"event": "hand_over", "cause": cause,
+                               "plant_time_s": state.plant_time_s})
+        );
+    }
+    fn finished(&mut self, outcome: &ExecOutcome) {
+        self.0.finished(outcome);
+    }
 }
 
 fn fail(message: &str) -> ExitCode {
@@ -157,7 +191,6 @@ fn main() -> ExitCode {
         late_limit: Duration::from_secs_f64(args.late_limit_ms * 1e-3),
         limits: device_limits(&model),
         fall: FallLimits::default(),
-        max_ticks: None,
     };
     let mut io = match IpcExecutive::connect(&args.namespace, "rehab-exec") {
         Ok(io) => io,
@@ -180,7 +213,7 @@ fn main() -> ExitCode {
                 Err(e) => return fail(&format!("{}: {e}", path.display())),
             };
             let mut observer = match LogObserver::new(&logger) {
-                Ok(o) => o,
+                Ok(o) => Announced(o),
                 Err(e) => return fail(&e.to_string()),
             };
             let result = run_executive(&mut io, &mut law, &model, &cfg, &interrupt, &mut observer);
@@ -190,7 +223,14 @@ fn main() -> ExitCode {
             }
             result
         }
-        None => run_executive(&mut io, &mut law, &model, &cfg, &interrupt, &mut Silent),
+        None => run_executive(
+            &mut io,
+            &mut law,
+            &model,
+            &cfg,
+            &interrupt,
+            &mut Announced(Silent),
+        ),
     };
     let silent_ms = match &outcome {
         ExecOutcome::PlantLost { silent_for } => silent_for.as_secs_f64() * 1e3,
@@ -216,6 +256,8 @@ fn main() -> ExitCode {
             "skipped_states": summary.skipped_states,
             "law_fault_ticks": law.fault_ticks(),
             "silent_for_ms": silent_ms,
+            "hand_over_at_s": summary.hand_over_at_s,
+            "supported_at_s": summary.supported_at_s,
         })
     );
     ExitCode::from(u8::try_from(outcome.exit_code()).unwrap_or(1))

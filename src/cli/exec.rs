@@ -153,7 +153,6 @@ pub fn run(a: &ExecArgs) -> Result<(), String> {
         late_limit: Duration::from_millis(500),
         limits: device_limits(&model),
         fall: FallLimits::default(),
-        max_ticks: None,
     };
     let started = std::time::Instant::now();
     let (outcome, summary) = match &a.log {

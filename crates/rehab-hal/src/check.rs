@@ -6,13 +6,20 @@
 //! 1. **states**: each state validates (finite, ranges, quaternion norm,
 //!    status bits), sequence numbers increase, plant time never goes back;
 //! 2. **answers**: `Hold` commands answering each state; the round trip
-//!    (command sent to next state received) is measured;
+//!    (command sent to next state received) is measured. A `DAMPING` state
+//!    after an answer is the plant's violation only if the plant took the
+//!    answer in time: when it refused that answer as late (its
+//!    `rejected_commands` grows within [`LATE_ANSWER_WINDOW`] states, and
+//!    the checker sends nothing else it could refuse), the miss is the
+//!    checker's own, counted in [`CheckReport::checker_late_answers`] with
+//!    the checker's own answer time, and not a violation: the verdict is
+//!    the plant's, whatever the load of the machine;
 //! 3. **refusals**: a command with a NaN torque, then a duplicate, must be
 //!    refused (`rejected_commands` grows, `COMMAND_REJECTED` set) and not
 //!    acted on;
 //! 4. **deadline**: the checker falls silent; the plant must report
-//!    `DAMPING` within its deadline plus 5 ms, then obey again
-//!    (`DAMPING` cleared) once answered.
+//!    `DAMPING` no earlier than its deadline and within the deadline plus
+//!    5 ms, then obey again (`DAMPING` cleared) once answered.
 
 use std::time::{Duration, Instant};
 
@@ -43,15 +50,27 @@ impl Default for CheckConfig {
     }
 }
 
+/// States after a `DAMPING` state within which the plant's refusal of the
+/// checker's answer as late must show in `rejected_commands`: the refusal
+/// happens while the plant waits for the next answer, and shows one state
+/// later.
+pub const LATE_ANSWER_WINDOW: u32 = 5;
+
 /// What a check found.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct CheckReport {
-    /// Every violation, in order.
+    /// Every violation of the plant, in order.
     pub violations: Vec<String>,
     /// States received.
     pub states: u64,
     /// Round trips measured (ns), sorted.
     pub round_trips_ns: Vec<u64>,
+    /// The checker's own answer times (ns, from receiving a state to
+    /// sending its answer), sorted.
+    pub answer_times_ns: Vec<u64>,
+    /// Damping states after an answer that the plant refused as late: the
+    /// checker's own misses (a loaded machine), not the plant's.
+    pub checker_late_answers: Vec<String>,
     /// Silence to the first `DAMPING` state (ms).
     pub damping_after_ms: Option<f64>,
 }
@@ -133,30 +152,55 @@ pub fn check_plant<I: ExecutiveIo>(io: &mut I, cfg: &CheckConfig) -> CheckReport
     };
     // Phase 2: answered states and round trips.
     let mut trips = Vec::with_capacity(cfg.answered_states as usize);
+    let mut answer_times = Vec::with_capacity(cfg.answered_states as usize);
+    let mut received_at = Instant::now();
+    // A `DAMPING` state after an answer, not yet told apart: (its sequence,
+    // the refusals counted before the answer, the answer's time, the states
+    // seen since).
+    let mut open: Option<(u64, u32, Duration, u32)> = None;
     for _ in 0..cfg.answered_states {
         let sent = Instant::now();
         s.send(&JointCommand::passive(state.sequence, Mode::Hold));
-        match s.next(step_timeout) {
-            Some(next) => {
-                trips.push(u64::try_from(sent.elapsed().as_nanos()).unwrap_or(u64::MAX));
-                if next.status & status::DAMPING != 0 {
-                    s.report.violations.push(format!(
-                        "state {}: damping although answered",
-                        next.sequence
-                    ));
-                }
-                state = next;
-            }
-            None => {
-                s.report
-                    .violations
-                    .push("plant stopped publishing while answered".into());
-                return s.report;
+        let answered_in = received_at.elapsed();
+        answer_times.push(u64::try_from(answered_in.as_nanos()).unwrap_or(u64::MAX));
+        let Some(next) = s.next(step_timeout) else {
+            s.report
+                .violations
+                .push("plant stopped publishing while answered".into());
+            return s.report;
+        };
+        received_at = Instant::now();
+        trips.push(u64::try_from(sent.elapsed().as_nanos()).unwrap_or(u64::MAX));
+        if let Some((damped, before, took, seen)) = open {
+            if next.rejected_commands > before {
+                s.report.checker_late_answers.push(format!(
+                    "state {damped}: the checker's answer came late (sent {:.2} ms after its state arrived) and the plant refused it",
+                    took.as_secs_f64() * 1e3
+                ));
+                open = None;
+            } else if seen + 1 >= LATE_ANSWER_WINDOW {
+                s.report.violations.push(format!(
+                    "state {damped}: damping although answered, and the answer was not refused as late"
+                ));
+                open = None;
+            } else {
+                open = Some((damped, before, took, seen + 1));
             }
         }
+        if next.status & status::DAMPING != 0 && open.is_none() {
+            open = Some((next.sequence, state.rejected_commands, answered_in, 0));
+        }
+        state = next;
+    }
+    if let Some((damped, ..)) = open {
+        s.report.violations.push(format!(
+            "state {damped}: damping although answered, and the answer was not refused as late"
+        ));
     }
     trips.sort_unstable();
+    answer_times.sort_unstable();
     s.report.round_trips_ns = trips;
+    s.report.answer_times_ns = answer_times;
 
     // Phase 3: a NaN command, then a duplicate of a good one.
     let rejected_before = state.rejected_commands;
@@ -212,6 +256,15 @@ pub fn check_plant<I: ExecutiveIo>(io: &mut I, cfg: &CheckConfig) -> CheckReport
             // The damping state is published after the step that damped,
             // one period after the deadline at most.
             let allowed = cfg.plant_deadline + cfg.damping_allowance + Duration::from_millis(1);
+            // The unanswered state was published after the silence began,
+            // so a plant that keeps its deadline damps after it.
+            if t < cfg.plant_deadline {
+                s.report.violations.push(format!(
+                    "DAMPING after {:.2} ms of silence, before the deadline of {:.2} ms",
+                    t.as_secs_f64() * 1e3,
+                    cfg.plant_deadline.as_secs_f64() * 1e3
+                ));
+            }
             if t > allowed {
                 s.report.violations.push(format!(
                     "DAMPING after {:.2} ms of silence (allowed {:.2} ms)",
@@ -239,4 +292,150 @@ pub fn check_plant<I: ExecutiveIo>(io: &mut I, cfg: &CheckConfig) -> CheckReport
             .push("plant still damping 50 answered states after the silence".into());
     }
     s.report
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::atomic::AtomicBool;
+    use std::sync::Arc;
+
+    use super::*;
+    use crate::clock::Clock;
+    use crate::io::local::local_link;
+    use crate::io::{PlantIo, ReceiveError, SendError};
+    use crate::msg::{CommandLimits, JointState, JOINTS};
+    use crate::plant_side::{serve, Actuated, ServerConfig};
+
+    /// A joint that does not move.
+    struct Still;
+
+    impl Actuated for Still {
+        fn measure(&self, _: &mut JointState) {}
+        fn step(&mut self, _: &[f64; JOINTS]) {}
+        fn fallen(&self) -> bool {
+            false
+        }
+    }
+
+    /// The checker's link, with one answer sent `delay` late: a checker
+    /// stalled by a loaded machine.
+    struct StalledOnce<I> {
+        inner: I,
+        sends: u32,
+        stall_at: u32,
+        delay: Duration,
+    }
+
+    impl<I: ExecutiveIo> ExecutiveIo for StalledOnce<I> {
+        fn receive_state(&mut self, timeout: Duration) -> Result<Option<JointState>, ReceiveError> {
+            self.inner.receive_state(timeout)
+        }
+        fn send_command(&mut self, command: &JointCommand) -> Result<(), SendError> {
+            self.sends += 1;
+            if self.sends == self.stall_at {
+                std::thread::sleep(self.delay);
+            }
+            self.inner.send_command(command)
+        }
+    }
+
+    fn server_config(deadline: Duration) -> ServerConfig {
+        ServerConfig {
+            clock: Clock::Lockstep,
+            command_deadline: deadline,
+            limits: CommandLimits {
+                position_min_rad: [-1.0; JOINTS],
+                position_max_rad: [1.0; JOINTS],
+                velocity_max_rad_s: [10.0; JOINTS],
+                kp_max_nm_rad: [1e5; JOINTS],
+                kd_max_nm_s_rad: [1e3; JOINTS],
+                effort_nm: [50.0; JOINTS],
+            },
+            damping_kd: [1.0; JOINTS],
+            hold_kp: [1.0; JOINTS],
+            hold_kd: [1.0; JOINTS],
+            max_steps: None,
+        }
+    }
+
+    fn check_config(deadline: Duration) -> CheckConfig {
+        CheckConfig {
+            connect_timeout: Duration::from_secs(5),
+            answered_states: 200,
+            plant_deadline: deadline,
+            // Generous: this test is about telling the checker's own miss
+            // from the plant's, on a machine shared with other tests.
+            damping_allowance: Duration::from_millis(50),
+        }
+    }
+
+    // A checker that stalls once past the plant's deadline sees the plant
+    // damp, and the plant refuse its late answer: the checker's own miss,
+    // reported as such, and the plant passes. (The checker used to call it
+    // "damping although answered", and failed a conforming plant under
+    // load.)
+    #[test]
+    fn the_checkers_own_late_answer_is_not_the_plants_violation() {
+        let deadline = Duration::from_millis(20);
+        let (exec, mut plant_io) = local_link();
+        let stop = Arc::new(AtomicBool::new(false));
+        let plant_stop = Arc::clone(&stop);
+        let cfg = server_config(deadline);
+        let server =
+            std::thread::spawn(move || serve(&mut plant_io, &mut Still, &cfg, &plant_stop, |_| {}));
+        let mut io = StalledOnce {
+            inner: exec,
+            sends: 0,
+            stall_at: 100,
+            delay: 3 * deadline,
+        };
+        let report = check_plant(&mut io, &check_config(deadline));
+        stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        drop(io);
+        let _ = server.join();
+        assert!(report.passed(), "{report:?}");
+        assert!(!report.checker_late_answers.is_empty(), "{report:?}");
+        let slowest = *report.answer_times_ns.last().expect("answer times");
+        assert!(
+            slowest as f64 >= 3.0 * deadline.as_nanos() as f64,
+            "{report:?}"
+        );
+    }
+
+    // A plant that damps although it took the answer in time (it never
+    // refuses anything) is in violation.
+    #[test]
+    fn damping_although_answered_in_time_is_a_violation() {
+        let (mut exec, mut plant_io) = local_link();
+        let plant = std::thread::spawn(move || {
+            for k in 1..=400u64 {
+                let state = JointState {
+                    sequence: k,
+                    plant_time_s: k as f64 * 1e-3,
+                    status: if k == 50 { status::DAMPING } else { 0 },
+                    ..JointState::default()
+                };
+                if plant_io.publish_state(&state).is_err() {
+                    break;
+                }
+                if plant_io
+                    .receive_command(Duration::from_millis(200))
+                    .is_err()
+                {
+                    break;
+                }
+            }
+        });
+        let report = check_plant(&mut exec, &check_config(Duration::from_millis(20)));
+        drop(exec);
+        let _ = plant.join();
+        assert!(
+            report
+                .violations
+                .iter()
+                .any(|v| v.starts_with("state 50: damping although answered")),
+            "{report:?}"
+        );
+        assert!(report.checker_late_answers.is_empty(), "{report:?}");
+    }
 }

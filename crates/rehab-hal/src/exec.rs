@@ -9,13 +9,22 @@
 //! | no valid state for `state_timeout`, the plant still there | waits, checking every 0.5 ms, up to `late_limit`; counts a late state | then [`ExecOutcome::PlantLost`], 3 |
 //! | state refused (non-finite, duplicate, out of order, bad ranges) | ignores it, counts it, logs a warning | - |
 //! | plant reports `FALLEN`, or pelvis tilt / CoM height past [`FallLimits`] | commands `Damp`, logs the fall | [`ExecOutcome::Fell`], 4 |
-//! | the law finishes | commands `Hold` | [`ExecOutcome::Finished`], 0 |
-//! | interrupt (SIGINT) | commands `Damp` | [`ExecOutcome::Interrupted`], 130 |
+//! | the law finishes, or the first interrupt (SIGINT, SIGTERM) of the run | the hand-over: the law keeps balancing (a walk finishes its steps first) and every command asks for the support ([`request::SUPPORT`]) | - |
+//! | handing over, the plant reports `SUPPORTED` | answers that state with `Hold` and stops | [`ExecOutcome::Finished`], 0 |
+//! | the second interrupt (the operator's emergency stop), or an interrupt before the first state | commands `Damp` (after the first state): an unsupported robot falls | [`ExecOutcome::Interrupted`], 130 |
 //! | transport error | stops | [`ExecOutcome::Io`], 5 |
 //!
 //! Before a command leaves, PD targets are clamped into the joint range and
 //! feed-forward torques into the effort limits, so the plant's own checks
 //! are a second line, not the only one.
+//!
+//! A safe end of run: joint PD does not balance this robot, and a plant
+//! whose executive has gone damps it, so an executive that stopped after
+//! its task would leave the robot to fall. It never does: it stops only on
+//! a state that reports the robot carried by an external support
+//! (`SUPPORTED`), on a fall, on a lost plant, or on the operator's second
+//! interrupt. A plant that cannot report a support keeps its executive
+//! balancing until the operator stops it.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -25,7 +34,7 @@ use rehab_core::kinematics::{Model, Side};
 
 use crate::io::ExecutiveIo;
 use crate::msg::{
-    status, validate_state, CommandLimits, JointCommand, JointState, MessageError, Mode,
+    request, status, validate_state, CommandLimits, JointCommand, JointState, MessageError, Mode,
     RejectCounters, SequenceCheck, JOINTS,
 };
 
@@ -40,6 +49,11 @@ pub enum LawStep {
 
 /// A control law run by the executive once per valid state. `step` writes
 /// into a preallocated command and must not allocate.
+///
+/// After `step` has returned [`LawStep::Finished`] the executive keeps
+/// calling it until the robot is supported: a law whose task is done keeps
+/// its robot where the task left it (the standing and balance laws their
+/// posture, the walk law its balance in double support).
 pub trait ControlLaw {
     /// Called once with the first valid state, before any `step`.
     fn start(&mut self, first: &JointState);
@@ -83,14 +97,13 @@ pub struct ExecConfig {
     pub limits: CommandLimits,
     /// Fall thresholds.
     pub fall: FallLimits,
-    /// Stop after this many ticks (`None`: when the law finishes).
-    pub max_ticks: Option<u64>,
 }
 
 /// How the executive's run ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ExecOutcome {
-    /// The law finished; the robot was told to hold.
+    /// The task is over and the plant reported the robot supported; the
+    /// state that said so was answered with `Hold`.
     Finished,
     /// No first state arrived.
     NeverConnected,
@@ -104,7 +117,8 @@ pub enum ExecOutcome {
         /// What tripped.
         reason: String,
     },
-    /// Interrupted by the operator.
+    /// Stopped by the operator's second interrupt (an emergency stop): the
+    /// robot was damped, supported or not.
     Interrupted,
     /// A transport error.
     Io(String),
@@ -123,10 +137,22 @@ impl ExecOutcome {
     }
 }
 
+/// Why the executive hands over.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HandOverCause {
+    /// The law finished its task.
+    TaskDone,
+    /// The operator interrupted the task (first SIGINT or SIGTERM).
+    Interrupted,
+}
+
 /// What the executive reports as it runs (to a log, a terminal).
 pub trait ExecObserver {
     /// A valid state and the command that answered it.
     fn tick(&mut self, state: &JointState, command: &JointCommand);
+    /// The hand-over began after `state` was answered: the law keeps
+    /// balancing and the commands ask for the support.
+    fn handing_over(&mut self, _state: &JointState, _cause: HandOverCause) {}
     /// A refused state.
     fn rejected(&mut self, error: &MessageError);
     /// The run ended.
@@ -143,7 +169,7 @@ impl ExecObserver for Silent {
 }
 
 /// Counts of a run.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ExecSummary {
     /// Commands sent.
     pub ticks: u64,
@@ -155,6 +181,25 @@ pub struct ExecSummary {
     pub late_states: u64,
     /// Valid states skipped because a newer one was already queued.
     pub skipped_states: u64,
+    /// Plant time (s) at which the hand-over began; NaN without one.
+    pub hand_over_at_s: f64,
+    /// Plant time (s) of the first state reporting the robot supported
+    /// during the hand-over; NaN if none came.
+    pub supported_at_s: f64,
+}
+
+impl Default for ExecSummary {
+    fn default() -> Self {
+        Self {
+            ticks: 0,
+            rejected: RejectCounters::default(),
+            max_state_gap_s: 0.0,
+            late_states: 0,
+            skipped_states: 0,
+            hand_over_at_s: f64::NAN,
+            supported_at_s: f64::NAN,
+        }
+    }
 }
 
 /// Fall test from a state: the plant's flag, the IMU tilt, and the CoM
@@ -221,8 +266,20 @@ fn accept_state<O: ExecObserver>(
     }
 }
 
-/// Runs `law` over `io` until it finishes, the plant is lost or falls, or
-/// `interrupt` is set.
+/// Where a run of the executive is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum RunPhase {
+    /// No valid state yet: the law has not started.
+    Connecting,
+    /// The law's task.
+    Task,
+    /// The task is over: the law keeps balancing, every command asks for
+    /// the support, and the run ends on the first state reporting it.
+    HandOver,
+}
+
+/// Runs `law` over `io` until the task is over and the robot supported,
+/// the plant is lost or falls, or the operator interrupts twice.
 pub fn run_executive<I: ExecutiveIo, L: ControlLaw, O: ExecObserver>(
     io: &mut I,
     law: &mut L,
@@ -234,15 +291,16 @@ pub fn run_executive<I: ExecutiveIo, L: ControlLaw, O: ExecObserver>(
     let mut summary = ExecSummary::default();
     let mut states = SequenceCheck::new();
     let mut command = JointCommand::default();
-    let mut started = false;
+    let mut phase = RunPhase::Connecting;
+    let mut interrupted_once = false;
     let mut last_valid = Instant::now();
     let outcome = loop {
-        if interrupt.load(Ordering::Relaxed) {
+        // Before the first state nothing was commanded: the plant still
+        // waits, holding, and an interrupt ends the run at once.
+        if phase == RunPhase::Connecting && interrupt.load(Ordering::Relaxed) {
             break ExecOutcome::Interrupted;
         }
-        if cfg.max_ticks.is_some_and(|m| summary.ticks >= m) {
-            break ExecOutcome::Finished;
-        }
+        let started = phase != RunPhase::Connecting;
         let silence = last_valid.elapsed();
         if !started && silence >= cfg.connect_timeout {
             break ExecOutcome::NeverConnected;
@@ -298,9 +356,9 @@ pub fn run_executive<I: ExecutiveIo, L: ControlLaw, O: ExecObserver>(
         }
         last_valid = Instant::now();
         let mut state = state;
-        if !started {
+        if phase == RunPhase::Connecting {
             law.start(&state);
-            started = true;
+            phase = RunPhase::Task;
             // A law's start may take longer than the plant's period (the
             // walk law builds its controller, over 1 ms): the state it
             // started from is stale by then, and so may be the states queued
@@ -333,6 +391,24 @@ pub fn run_executive<I: ExecutiveIo, L: ControlLaw, O: ExecObserver>(
             }
             last_valid = Instant::now();
         }
+        // Read just before the answer, so that the state answered is the
+        // first after the interrupt; cleared when read, so that a second
+        // one is seen.
+        if interrupt.swap(false, Ordering::Relaxed) {
+            if interrupted_once {
+                // The second interrupt: the operator's emergency stop.
+                let damp = JointCommand::passive(state.sequence, Mode::Damp);
+                let _ = io.send_command(&damp);
+                observer.tick(&state, &damp);
+                summary.ticks += 1;
+                break ExecOutcome::Interrupted;
+            }
+            // The first ends the task, not the balance.
+            interrupted_once = true;
+            if phase == RunPhase::Task {
+                phase = RunPhase::HandOver;
+            }
+        }
         if let Some(reason) = detect_fall(model, &state, &cfg.fall) {
             let damp = JointCommand::passive(state.sequence, Mode::Damp);
             let _ = io.send_command(&damp);
@@ -340,31 +416,45 @@ pub fn run_executive<I: ExecutiveIo, L: ControlLaw, O: ExecObserver>(
             summary.ticks += 1;
             break ExecOutcome::Fell { reason };
         }
+        if phase == RunPhase::HandOver {
+            if summary.hand_over_at_s.is_nan() {
+                summary.hand_over_at_s = state.plant_time_s;
+                observer.handing_over(&state, HandOverCause::Interrupted);
+            }
+            if state.status & status::SUPPORTED != 0 {
+                // Carried by the support: the plant's hold cannot drop the
+                // robot any more, and the request stays on.
+                summary.supported_at_s = state.plant_time_s;
+                let mut hold = JointCommand::passive(state.sequence, Mode::Hold);
+                hold.request = request::SUPPORT;
+                if let Err(e) = io.send_command(&hold) {
+                    break ExecOutcome::Io(e.to_string());
+                }
+                observer.tick(&state, &hold);
+                summary.ticks += 1;
+                break ExecOutcome::Finished;
+            }
+        }
+        // The law runs in every phase: after its task it keeps its robot
+        // balanced (see [`ControlLaw`]).
         let step = law.step(&state, &mut command);
         enforce_limits(&mut command, &cfg.limits);
         command.state_sequence = state.sequence;
+        command.request = match phase {
+            RunPhase::HandOver => request::SUPPORT,
+            RunPhase::Connecting | RunPhase::Task => 0,
+        };
         if let Err(e) = io.send_command(&command) {
             break ExecOutcome::Io(e.to_string());
         }
         observer.tick(&state, &command);
         summary.ticks += 1;
-        if step == LawStep::Finished {
-            break ExecOutcome::Finished;
+        if step == LawStep::Finished && phase == RunPhase::Task {
+            phase = RunPhase::HandOver;
+            summary.hand_over_at_s = state.plant_time_s;
+            observer.handing_over(&state, HandOverCause::TaskDone);
         }
     };
-    // Last words to a plant that is still there.
-    let last = match outcome {
-        ExecOutcome::Finished => Some(Mode::Hold),
-        ExecOutcome::Interrupted => Some(Mode::Damp),
-        _ => None,
-    };
-    if let (Some(mode), Some(seq)) = (last, states.last()) {
-        // Answer the next state if it comes quickly; else the plant's own
-        // deadline takes over (it damps).
-        if let Ok(Some(s)) = io.receive_state(Duration::from_millis(5)) {
-            let _ = io.send_command(&JointCommand::passive(s.sequence.max(seq), mode));
-        }
-    }
     observer.finished(&outcome);
     (outcome, summary)
 }

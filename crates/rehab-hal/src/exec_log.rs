@@ -190,9 +190,23 @@ impl ExecObserver for LogObserver {
         }
     }
 
+    fn handing_over(&mut self, _state: &JointState, cause: crate::exec::HandOverCause) {
+        let why = match cause {
+            crate::exec::HandOverCause::TaskDone => "task done",
+            crate::exec::HandOverCause::Interrupted => "interrupted",
+        };
+        self.event(
+            EventKind::Info,
+            &format!("hand-over ({why}): balancing until the plant reports SUPPORTED"),
+        );
+    }
+
     fn finished(&mut self, outcome: &ExecOutcome) {
         let (kind, text) = match outcome {
-            ExecOutcome::Finished => (EventKind::Info, "finished: holding".to_string()),
+            ExecOutcome::Finished => (
+                EventKind::Info,
+                "finished: the robot supported, holding".to_string(),
+            ),
             ExecOutcome::NeverConnected => (EventKind::Error, "no plant connected".to_string()),
             ExecOutcome::PlantLost { silent_for } => (
                 EventKind::Error,
@@ -202,7 +216,10 @@ impl ExecObserver for LogObserver {
                 ),
             ),
             ExecOutcome::Fell { reason } => (EventKind::Fall, format!("fall: {reason}")),
-            ExecOutcome::Interrupted => (EventKind::Info, "interrupted: damping".to_string()),
+            ExecOutcome::Interrupted => (
+                EventKind::Warning,
+                "emergency stop (second interrupt): damping".to_string(),
+            ),
             ExecOutcome::Io(e) => (EventKind::Error, format!("io: {e}")),
         };
         self.event(kind, &text);

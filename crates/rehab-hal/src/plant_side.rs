@@ -8,8 +8,9 @@
 //! | no executive yet | publishes its state every period without stepping (a simulator stays frozen; hardware keeps its brakes) | `HOLDING` |
 //! | valid command in time | applies it | - |
 //! | command refused (non-finite, duplicate, out of order, late) | ignores it, counts it | `COMMAND_REJECTED`, `rejected_commands` |
-//! | no valid command by the deadline | damps, `tau = -Kd_damp qdot`, at once; in lockstep the plant then steps in real time so an executive can reconnect | `DAMPING`, `DEADLINE_MISSED`, [`ServerEvent::Damping`] |
+//! | no valid command by the deadline | damps, `tau = -Kd_damp qdot`, at once; in lockstep the damped plant still waits up to the deadline for the answer to each state, so an executive that answers in time again resumes at its first answer; after [`GONE_EXECUTIVE`] without any command it steps in real time | `DAMPING`, `DEADLINE_MISSED`, [`ServerEvent::Damping`] |
 //! | `Hold` / `Stop` / `Damp` commanded | holds the position it had / motors off / damps | `HOLDING` / `STOPPED` / `DAMPING` |
+//! | the support requested ([`crate::msg::request::SUPPORT`]) | forwards the request to the plant ([`Actuated::request_support`]), kept until a valid command changes it | `SUPPORTED` once the plant's support carries the robot |
 //! | joint at a range limit | cuts the torque that pushes further out | `JOINT_LIMIT` |
 //! | torque beyond the effort limit | clamps it | `TORQUE_LIMIT` |
 //! | fall detected | damps, latched | `FALLEN`, [`ServerEvent::Fell`] |
@@ -38,6 +39,17 @@ pub trait Actuated {
     fn step(&mut self, torque_nm: &[f64; JOINTS]);
     /// Whether the robot has fallen.
     fn fallen(&self) -> bool;
+    /// The executive's request for the external support (hoist, frame,
+    /// seat), as the last valid command said it
+    /// ([`crate::msg::request::SUPPORT`]). A plant without a support of its
+    /// own forwards it to the operator, or ignores it.
+    fn request_support(&mut self, _requested: bool) {}
+    /// Whether an external support carries the robot, by the plant's own
+    /// sensor ([`status::SUPPORTED`]). A plant that cannot tell says `false`,
+    /// and an executive then never leaves it.
+    fn supported(&self) -> bool {
+        false
+    }
 }
 
 /// Settings of the plant server.
@@ -92,6 +104,20 @@ pub enum ServerEvent {
     Fell {
         /// Plant step count.
         step: u64,
+    },
+    /// A valid command changed the request for the support.
+    SupportRequest {
+        /// Plant step count.
+        step: u64,
+        /// Whether the support is now requested.
+        requested: bool,
+    },
+    /// The plant's support began (or ceased) to carry the robot.
+    Support {
+        /// Plant step count.
+        step: u64,
+        /// Whether it carries the robot now.
+        carries: bool,
     },
 }
 
@@ -209,6 +235,12 @@ fn torques(
     tau
 }
 
+/// In lockstep, a damping plant that has received no command at all (valid
+/// or refused) for this long takes its executive for gone and steps in real
+/// time, so that the robot's motion goes on at its own pace; the first
+/// command that comes back restores the lockstep wait.
+pub const GONE_EXECUTIVE: Duration = Duration::from_millis(100);
+
 /// Serves one plant over `io` until `max_steps`, an interrupt, or an IO
 /// failure. `on_event` sees every [`ServerEvent`] as it happens (it runs
 /// inside the loop: keep it short).
@@ -229,12 +261,15 @@ pub fn serve<P: PlantIo, A: Actuated>(
     let mut commands = SequenceCheck::new();
     let mut active = Active::Waiting;
     let mut last_valid = Instant::now();
+    let mut last_heard = Instant::now();
     let mut hold_q = [0.0; JOINTS];
     let mut sequence = 0u64;
     // The bits of the next state. The plant starts waiting, so the first
     // state already reports `HOLDING` (see the waiting branch below).
     let mut status_bits = status::HOLDING;
     let mut state = JointState::default();
+    let mut support_requested = false;
+    let mut supported = false;
     while !interrupt.load(Ordering::Relaxed) {
         if cfg.max_steps.is_some_and(|m| summary.steps >= m) {
             break;
@@ -243,15 +278,36 @@ pub fn serve<P: PlantIo, A: Actuated>(
         sequence += 1;
         state.sequence = sequence;
         state.status = status_bits;
+        if plant.supported() != supported {
+            supported = !supported;
+            on_event(&ServerEvent::Support {
+                step: summary.steps,
+                carries: supported,
+            });
+        }
+        if supported {
+            state.status |= status::SUPPORTED;
+        }
         state.rejected_commands = summary.rejected.total();
         state.missed_deadlines = u32::try_from(summary.missed_deadlines).unwrap_or(u32::MAX);
         io.publish_state(&state).map_err(ServerError::Send)?;
         summary.states += 1;
         status_bits = 0;
 
-        // Wait for the answer to this state.
+        // Wait for the answer to this state. In lockstep a damping plant
+        // waits too: stepping it in real time would refuse, as late, every
+        // answer slower than one period, and one missed deadline would
+        // cascade into damping for as long as the executive stays slower
+        // than the period.
+        // An executive from which no command at all (valid or refused) came
+        // for [`GONE_EXECUTIVE`] is gone: the plant then steps in real time.
+        let executive_heard = match active {
+            Active::Damping => last_heard.elapsed() < GONE_EXECUTIVE,
+            _ => true,
+        };
         let lockstep_wait = matches!(cfg.clock, Clock::Lockstep)
-            && !matches!(active, Active::Damping | Active::Waiting | Active::Fallen);
+            && executive_heard
+            && !matches!(active, Active::Waiting | Active::Fallen);
         let deadline = if lockstep_wait {
             Instant::now() + cfg.command_deadline
         } else {
@@ -263,6 +319,7 @@ pub fn serve<P: PlantIo, A: Actuated>(
             let Some(raw) = io.receive_command(left).map_err(ServerError::Receive)? else {
                 break;
             };
+            last_heard = Instant::now();
             match validate_command(&raw, sequence, &cfg.limits, &mut commands) {
                 Ok(valid) => {
                     answer = Some(valid);
@@ -296,6 +353,15 @@ pub fn serve<P: PlantIo, A: Actuated>(
                     && !matches!(active, Active::Command(c) if c.mode() == Mode::Hold);
                 if entering_hold {
                     hold_q = state.position_rad;
+                }
+                let requested = valid.command().requests_support();
+                plant.request_support(requested);
+                if requested != support_requested {
+                    support_requested = requested;
+                    on_event(&ServerEvent::SupportRequest {
+                        step: summary.steps,
+                        requested,
+                    });
                 }
                 if !matches!(active, Active::Fallen) {
                     active = Active::Command(valid);
@@ -347,7 +413,8 @@ pub fn serve<P: PlantIo, A: Actuated>(
             });
         }
         let real_time = matches!(cfg.clock, Clock::RealTime { .. })
-            || matches!(active, Active::Damping | Active::Fallen);
+            || matches!(active, Active::Fallen)
+            || !lockstep_wait;
         if real_time {
             pacer.wait();
             paced = true;
@@ -627,5 +694,184 @@ mod tests {
                 .any(|e| matches!(e, ServerEvent::Damping { .. })),
             "{events:?}"
         );
+    }
+
+    /// The newest queued state, waiting up to 2 s for one; `None` once the
+    /// plant has stopped.
+    fn newest_state(exec: &mut crate::io::local::LocalExecutive) -> Option<JointState> {
+        let mut newest = exec.receive_state(Duration::from_secs(2)).ok()??;
+        while let Ok(Some(s)) = exec.receive_state(Duration::ZERO) {
+            newest = s;
+        }
+        Some(newest)
+    }
+
+    // In lockstep, an executive slower than the period (5 ms answers, the
+    // period 1 ms) that misses one deadline resumes at its next answer: the
+    // damping plant waits for it. Stepping the damped plant in real time
+    // refused every later answer as late, and the damping never ended.
+    #[test]
+    fn in_lockstep_one_missed_deadline_is_one_damped_step() {
+        let (mut exec, mut plant_io) = local_link();
+        let cfg = ServerConfig {
+            command_deadline: Duration::from_millis(50),
+            max_steps: Some(30),
+            ..config()
+        };
+        let executive = std::thread::spawn(move || {
+            // Driven states seen (a waiting plant's states carry `HOLDING`,
+            // and are answered at once so that the plant connects).
+            let mut driven = 0;
+            while let Some(s) = newest_state(&mut exec) {
+                if s.status & status::HOLDING == 0 {
+                    driven += 1;
+                    // The third driven state is never answered: the plant
+                    // misses its deadline.
+                    if driven == 3 {
+                        continue;
+                    }
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+                if exec
+                    .send_command(&JointCommand::passive(s.sequence, Mode::Run))
+                    .is_err()
+                {
+                    break;
+                }
+            }
+        });
+        let mut toy = Toy {
+            q: [0.0; JOINTS],
+            qd: [0.0; JOINTS],
+            last_tau: [0.0; JOINTS],
+        };
+        let mut events = Vec::new();
+        let summary = serve(
+            &mut plant_io,
+            &mut toy,
+            &cfg,
+            &AtomicBool::new(false),
+            |e| events.push(*e),
+        )
+        .expect("server run");
+        drop(plant_io);
+        executive.join().expect("executive thread");
+        assert_eq!(summary.missed_deadlines, 1, "{summary:?}");
+        assert_eq!(summary.damping_episodes, 1, "{summary:?}");
+        // No answer of the connected plant was refused (a waiting plant may
+        // refuse a connecting answer as late: it publishes every 1 ms).
+        let refused: Vec<_> = events
+            .iter()
+            .filter(|e| matches!(e, ServerEvent::Rejected { step, .. } if *step > 0))
+            .collect();
+        assert!(refused.is_empty(), "{refused:?}");
+        // Every step but the damped one was driven by an answer.
+        assert_eq!(summary.commands, summary.steps - 1, "{summary:?}");
+        let resumed = events
+            .iter()
+            .filter(|e| matches!(e, ServerEvent::Resumed { .. }))
+            .count();
+        assert_eq!(resumed, 1, "{events:?}");
+    }
+
+    /// [`Toy`] with a support that carries it two steps after it is
+    /// requested.
+    struct Supported {
+        toy: Toy,
+        requested_at: Option<u64>,
+        steps: u64,
+    }
+
+    impl Actuated for Supported {
+        fn measure(&self, out: &mut JointState) {
+            self.toy.measure(out);
+        }
+        fn step(&mut self, tau: &[f64; JOINTS]) {
+            self.toy.step(tau);
+            self.steps += 1;
+        }
+        fn fallen(&self) -> bool {
+            false
+        }
+        fn request_support(&mut self, requested: bool) {
+            self.requested_at = match (requested, self.requested_at) {
+                (true, None) => Some(self.steps),
+                (true, at) => at,
+                (false, _) => None,
+            };
+        }
+        fn supported(&self) -> bool {
+            self.requested_at.is_some_and(|at| self.steps >= at + 2)
+        }
+    }
+
+    // The request bit of a valid command reaches the plant, is kept while
+    // the executive is silent (the damping steps), and the plant's support
+    // shows as `SUPPORTED` in the states; a command without the bit
+    // withdraws it.
+    #[test]
+    fn a_requested_support_is_forwarded_kept_and_reported() {
+        let (mut exec, mut plant_io) = local_link();
+        let cfg = ServerConfig {
+            command_deadline: Duration::from_millis(20),
+            max_steps: Some(12),
+            ..config()
+        };
+        let server = std::thread::spawn(move || {
+            let mut plant = Supported {
+                toy: Toy {
+                    q: [0.0; JOINTS],
+                    qd: [0.0; JOINTS],
+                    last_tau: [0.0; JOINTS],
+                },
+                requested_at: None,
+                steps: 0,
+            };
+            serve(
+                &mut plant_io,
+                &mut plant,
+                &cfg,
+                &AtomicBool::new(false),
+                |_| {},
+            )
+        });
+        // (driven state, SUPPORTED) of every driven state; a waiting
+        // plant's states carry `HOLDING` and are answered at once.
+        let mut supported = Vec::new();
+        let mut driven = 0u64;
+        while let Some(s) = newest_state(&mut exec) {
+            let mut c = JointCommand::passive(s.sequence, Mode::Run);
+            if s.status & status::HOLDING == 0 {
+                driven += 1;
+                supported.push((driven, s.status & status::SUPPORTED != 0));
+                // Requested in the answers to driven states 2 to 8, none
+                // to 6 and 7, withdrawn from 9 on.
+                if (2..9).contains(&driven) {
+                    c.request = crate::msg::request::SUPPORT;
+                }
+                if (6..8).contains(&driven) {
+                    continue;
+                }
+            }
+            if exec.send_command(&c).is_err() {
+                break;
+            }
+        }
+        server.join().expect("server thread").expect("server run");
+        let at = |k: u64| {
+            supported
+                .iter()
+                .find(|(seq, _)| *seq == k)
+                .map(|(_, s)| *s)
+                .unwrap_or_else(|| panic!("state {k} in {supported:?}"))
+        };
+        // Requested with the answer to driven state 2 (after step 2),
+        // carried from step 4 on: driven state 4 is the first measured after
+        // it; kept through the silence, withdrawn with the answer to 9.
+        assert!(!at(3), "{supported:?}");
+        for k in 4..=9 {
+            assert!(at(k), "state {k}: {supported:?}");
+        }
+        assert!(!at(10), "{supported:?}");
     }
 }

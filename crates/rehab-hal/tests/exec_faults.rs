@@ -3,7 +3,8 @@
 //! counted, never answered; a vanished plant ends the run as `PlantLost`;
 //! commands leave with their targets and torques inside the limits.
 
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 
 use rehab_hal::exec::{
@@ -11,7 +12,7 @@ use rehab_hal::exec::{
 };
 use rehab_hal::io::local::local_link;
 use rehab_hal::io::PlantIo;
-use rehab_hal::msg::{JointCommand, JointState, Mode};
+use rehab_hal::msg::{request, status, JointCommand, JointState, Mode};
 
 fn model() -> rehab_core::kinematics::Model {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/atalante.urdf");
@@ -69,7 +70,6 @@ fn config(model: &rehab_core::kinematics::Model) -> ExecConfig {
         late_limit: Duration::from_millis(200),
         limits: device_limits(model),
         fall: FallLimits::default(),
-        max_ticks: None,
     }
 }
 
@@ -109,6 +109,9 @@ fn bad_states_are_refused_counted_and_never_answered() {
         (good(2), true),
         (good(1), false), // out of order
         (good(5), true),
+        // The task is over after three good states: the run ends on the
+        // first state that reports the robot supported.
+        (supported(good(6)), true),
     ];
     let feeder = std::thread::spawn(move || {
         let mut answers = Vec::new();
@@ -164,6 +167,143 @@ fn bad_states_are_refused_counted_and_never_answered() {
             .count(),
         3
     );
+    let last = answers.last().expect("answers");
+    assert_eq!(
+        (last.state_sequence, last.mode, last.request),
+        (6, Mode::Hold.code(), request::SUPPORT)
+    );
+}
+
+/// `state` reporting the robot carried by an external support.
+fn supported(mut state: JointState) -> JointState {
+    state.status |= status::SUPPORTED;
+    state
+}
+
+/// Publishes each state once the previous one is answered (or after
+/// 200 ms), setting `interrupt` after the answer to the states listed in
+/// `interrupt_after`; every command received, in order.
+fn feed(
+    mut plant: rehab_hal::io::local::LocalPlant,
+    states: Vec<JointState>,
+    interrupt: Arc<AtomicBool>,
+    interrupt_after: &'static [u64],
+) -> std::thread::JoinHandle<Vec<JointCommand>> {
+    std::thread::spawn(move || {
+        let mut answers = Vec::new();
+        for s in states {
+            if plant.publish_state(&s).is_err() {
+                break;
+            }
+            if let Ok(Some(c)) = plant.receive_command(Duration::from_millis(200)) {
+                answers.push(c);
+            }
+            if interrupt_after.contains(&s.sequence) {
+                interrupt.store(true, Ordering::SeqCst);
+            }
+        }
+        std::thread::sleep(Duration::from_millis(20));
+        while let Ok(Some(c)) = plant.receive_command(Duration::ZERO) {
+            answers.push(c);
+        }
+        answers
+    })
+}
+
+// A finished task does not end the run: the executive keeps its law
+// running and asks for the support in every command, and stops only on the
+// first state that reports the robot supported, answered with `Hold`.
+// (Before the safe end of run it held and exited after its task, and the
+// plant's watchdog then damped the robot into a fall.)
+#[test]
+fn a_finished_task_hands_over_and_the_run_ends_only_on_a_supported_state() {
+    let model = model();
+    let (mut exec, plant) = local_link();
+    let mut states: Vec<_> = (1..=10).map(|k| standing_state(&model, k)).collect();
+    states.push(supported(standing_state(&model, 11)));
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let feeder = feed(plant, states, Arc::clone(&interrupt), &[]);
+    let mut law = Greedy {
+        ticks: 3,
+        seen: Vec::new(),
+    };
+    let (outcome, summary) = run_executive(
+        &mut exec,
+        &mut law,
+        &model,
+        &config(&model),
+        &interrupt,
+        &mut Silent,
+    );
+    let answers = feeder.join().unwrap();
+    assert_eq!(outcome, ExecOutcome::Finished);
+    assert_eq!(outcome.exit_code(), 0);
+    // The law ran on every state but the supported one.
+    assert_eq!(law.seen, (1..=10).collect::<Vec<_>>());
+    let requests: Vec<_> = answers
+        .iter()
+        .map(|c| (c.state_sequence, c.request))
+        .collect();
+    let expected: Vec<_> = (1..=11)
+        .map(|k| (k, if k > 3 { request::SUPPORT } else { 0 }))
+        .collect();
+    assert_eq!(requests, expected);
+    assert!(answers[..10].iter().all(|c| c.mode == Mode::Run.code()));
+    assert_eq!(answers[10].mode, Mode::Hold.code());
+    assert_eq!(
+        summary.hand_over_at_s,
+        standing_state(&model, 3).plant_time_s
+    );
+    assert_eq!(
+        summary.supported_at_s,
+        standing_state(&model, 11).plant_time_s
+    );
+}
+
+// The operator's first interrupt ends the task, not the balance: the law
+// keeps running with the support requested. The second is the emergency
+// stop: the next state is answered with `Damp`, exit 130.
+#[test]
+fn a_first_interrupt_hands_over_and_a_second_one_damps() {
+    let model = model();
+    let (mut exec, plant) = local_link();
+    let states: Vec<_> = (1..=12).map(|k| standing_state(&model, k)).collect();
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let feeder = feed(plant, states, Arc::clone(&interrupt), &[3, 7]);
+    let mut law = Greedy {
+        ticks: 1000,
+        seen: Vec::new(),
+    };
+    let (outcome, summary) = run_executive(
+        &mut exec,
+        &mut law,
+        &model,
+        &config(&model),
+        &interrupt,
+        &mut Silent,
+    );
+    let answers = feeder.join().unwrap();
+    assert_eq!(outcome, ExecOutcome::Interrupted);
+    assert_eq!(outcome.exit_code(), 130);
+    // Each interrupt is seen before the next state is answered: 4 to 7 are
+    // answered by the law with the support requested, 8 with `Damp`.
+    let seen: Vec<_> = answers
+        .iter()
+        .map(|c| (c.state_sequence, c.mode, c.request))
+        .collect();
+    let mut expected: Vec<_> = (1..=7)
+        .map(|k| {
+            let r = if k > 3 { request::SUPPORT } else { 0 };
+            (k, Mode::Run.code(), r)
+        })
+        .collect();
+    expected.push((8, Mode::Damp.code(), 0));
+    assert_eq!(seen, expected);
+    assert_eq!(
+        summary.hand_over_at_s,
+        standing_state(&model, 4).plant_time_s
+    );
+    assert!(summary.supported_at_s.is_nan());
 }
 
 #[test]

@@ -324,6 +324,7 @@ fn status_bit(name: &str, at: &str) -> u32 {
         "JOINT_LIMIT" => status::JOINT_LIMIT,
         "TORQUE_LIMIT" => status::TORQUE_LIMIT,
         "COMMAND_REJECTED" => status::COMMAND_REJECTED,
+        "SUPPORTED" => status::SUPPORTED,
         other => panic!("{at}: `{other}` is not a bit of rehab_hal::msg::status"),
     }
 }
@@ -363,6 +364,7 @@ fn status_bits_are_the_status_module() {
 enum CommandRule {
     Mode,
     Control,
+    Request,
     NonFinite,
     Range(String),
     Duplicate,
@@ -383,6 +385,7 @@ fn command_rule(cell: &str, at: &str) -> CommandRule {
     match spans(cell).as_slice() {
         ["UnknownMode"] => CommandRule::Mode,
         ["UnknownControl"] => CommandRule::Control,
+        ["UnknownRequest"] => CommandRule::Request,
         ["NonFinite"] => CommandRule::NonFinite,
         ["OutOfRange", field] if COMMAND_RANGES.contains(field) => {
             CommandRule::Range((*field).to_string())
@@ -399,6 +402,7 @@ fn command_rule_of(e: &MessageError) -> CommandRule {
     match e {
         MessageError::UnknownMode { .. } => CommandRule::Mode,
         MessageError::UnknownControl { .. } => CommandRule::Control,
+        MessageError::UnknownRequest { .. } => CommandRule::Request,
         MessageError::NonFinite { .. } => CommandRule::NonFinite,
         MessageError::OutOfRange { field, .. } => CommandRule::Range((*field).to_string()),
         MessageError::Duplicate { .. } => CommandRule::Duplicate,
@@ -442,6 +446,7 @@ fn break_command(rule: &CommandRule, c: &mut JointCommand, limits: &CommandLimit
     match rule {
         CommandRule::Mode => c.mode = 9,
         CommandRule::Control => c.control = 7,
+        CommandRule::Request => c.request = 1 << 5,
         CommandRule::NonFinite => c.kd_nm_s_rad[JOINTS - 1] = f64::NAN,
         CommandRule::Range(field) => match field.as_str() {
             "position_rad" => c.position_rad[0] = limits.position_max_rad[0] + 0.1,
@@ -586,6 +591,7 @@ fn command_validation_runs_in_the_documented_order_and_scope() {
     let mut expected = vec![
         CommandRule::Mode,
         CommandRule::Control,
+        CommandRule::Request,
         CommandRule::NonFinite,
         CommandRule::Duplicate,
         CommandRule::OutOfOrder,
@@ -689,7 +695,7 @@ fn break_state(rule: &StateRule, s: &mut JointState) {
             "velocity_rad_s" => s.velocity_rad_s[0] = 200.0,
             "foot_force_n" => s.foot_force_n[1] = -1.0,
             "imu_quaternion_wxyz" => s.imu_quaternion_wxyz = [0.5, 0.0, 0.0, 0.0],
-            "status" => s.status = 1 << 8,
+            "status" => s.status = status::ALL + 1,
             // Set by `state_sequence`.
             "sequence" => {}
             other => panic!("no way to break the range of `{other}`"),

@@ -10,7 +10,10 @@
 //! `check` runs the conformance checker (`rehab_hal::check`) against the
 //! plant process serving `namespace`, prints a JSON report, and exits 0
 //! when the plant conforms, 1 when it does not, 2 on bad arguments or when
-//! the services cannot be opened.
+//! the services cannot be opened. The report tells the plant's violations
+//! (`violations`) from the checker's own late answers on a loaded machine
+//! (`checker_late_answers`, with `checker_answer_ns`), which do not fail
+//! the plant.
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -123,22 +126,25 @@ fn main() -> ExitCode {
         ..CheckConfig::default()
     };
     let report = check_plant(&mut io, &cfg);
-    let q = |f: f64| -> u64 {
-        let v = &report.round_trips_ns;
+    let q = |v: &[u64], f: f64| -> u64 {
         if v.is_empty() {
             0
         } else {
             v[((v.len() - 1) as f64 * f).round() as usize]
         }
     };
+    let (trips, answers) = (&report.round_trips_ns, &report.answer_times_ns);
     println!(
         "{}",
         serde_json::json!({
             "passed": report.passed(),
             "violations": report.violations,
             "states": report.states,
-            "round_trip_ns": {"n": report.round_trips_ns.len(), "min": q(0.0), "median": q(0.5),
-                              "p99": q(0.99), "max": q(1.0)},
+            "round_trip_ns": {"n": trips.len(), "min": q(trips, 0.0), "median": q(trips, 0.5),
+                              "p99": q(trips, 0.99), "max": q(trips, 1.0)},
+            "checker_answer_ns": {"n": answers.len(), "median": q(answers, 0.5),
+                                  "p99": q(answers, 0.99), "max": q(answers, 1.0)},
+            "checker_late_answers": report.checker_late_answers,
             "damping_after_ms": report.damping_after_ms,
         })
     );

@@ -44,8 +44,27 @@ pub mod status {
     pub const TORQUE_LIMIT: u32 = 1 << 6;
     /// The last command was rejected (non-finite, stale, out of order...).
     pub const COMMAND_REJECTED: u32 = 1 << 7;
+    /// An external support carries the robot (a hoist, a frame, a seat),
+    /// by the plant's own sensor. It is the only state in which the
+    /// plant's `Hold`, `Damp` or `Stop` cannot drop the patient: the
+    /// executive ends a run on it ([`super::request::SUPPORT`]).
+    pub const SUPPORTED: u32 = 1 << 8;
     /// Every bit a plant may set.
-    pub const ALL: u32 = (1 << 8) - 1;
+    pub const ALL: u32 = (1 << 9) - 1;
+}
+
+/// Bits of [`JointCommand::request`]: what the executive asks of the
+/// device beyond the joints. A plant keeps the last request of a valid
+/// command until a valid command changes it, also while it damps.
+pub mod request {
+    /// Engage the external support (hoist, frame, seat): the executive's
+    /// task is over and it balances until the plant reports
+    /// [`super::status::SUPPORTED`]. On a device the request reaches the
+    /// operator's panel or the hoist; `rehab-sim` engages its simulated
+    /// hoist.
+    pub const SUPPORT: u32 = 1 << 0;
+    /// Every bit an executive may set.
+    pub const ALL: u32 = (1 << 1) - 1;
 }
 
 /// The plant's measurements after one step, published once per tick.
@@ -165,7 +184,7 @@ impl ControlKind {
 
 /// The executive's answer to one [`JointState`].
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("rehab::JointCommand/1")]
+#[type_name("rehab::JointCommand/2")]
 #[repr(C)]
 pub struct JointCommand {
     /// The [`JointState::sequence`] this command answers.
@@ -184,6 +203,10 @@ pub struct JointCommand {
     pub kd_nm_s_rad: [f64; JOINTS],
     /// Feed-forward torque (N m).
     pub feedforward_nm: [f64; JOINTS],
+    /// Bits of [`request`].
+    pub request: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
 }
 
 impl JointCommand {
@@ -198,7 +221,14 @@ impl JointCommand {
             kp_nm_rad: [0.0; JOINTS],
             kd_nm_s_rad: [0.0; JOINTS],
             feedforward_nm: [0.0; JOINTS],
+            request: 0,
+            reserved: 0,
         }
+    }
+
+    /// Whether the command asks for the external support.
+    pub fn requests_support(&self) -> bool {
+        self.request & request::SUPPORT != 0
     }
 
     /// A PD command in [`Mode::Run`].
@@ -219,6 +249,8 @@ impl JointCommand {
             kp_nm_rad,
             kd_nm_s_rad,
             feedforward_nm,
+            request: 0,
+            reserved: 0,
         }
     }
 }
@@ -238,7 +270,7 @@ mod tests {
         // 2 x u64/f64 + 3 x 12 f64 + 4 + 3 + 3 + 2 + 4 f64 + 4 u32.
         assert_eq!(core::mem::size_of::<JointState>(), 8 * (2 + 36 + 16) + 16);
         assert_eq!(core::mem::align_of::<JointState>(), 8);
-        assert_eq!(core::mem::size_of::<JointCommand>(), 8 + 8 + 8 * 60);
+        assert_eq!(core::mem::size_of::<JointCommand>(), 8 + 8 + 8 * 60 + 8);
     }
 
     #[test]
@@ -260,6 +292,6 @@ mod tests {
         let state = unsafe { <JointState as ZeroCopySend>::type_name() };
         let command = unsafe { <JointCommand as ZeroCopySend>::type_name() };
         assert_eq!(state, "rehab::JointState/1");
-        assert_eq!(command, "rehab::JointCommand/1");
+        assert_eq!(command, "rehab::JointCommand/2");
     }
 }

@@ -36,6 +36,12 @@ pub enum MessageError {
         /// The code received.
         code: u32,
     },
+    /// [`JointCommand::request`] has a bit outside
+    /// [`super::request::ALL`].
+    UnknownRequest {
+        /// The bits received.
+        bits: u32,
+    },
     /// The same sequence number was already accepted.
     Duplicate {
         /// The repeated sequence number.
@@ -76,6 +82,7 @@ impl fmt::Display for MessageError {
             } => write!(f, "`{field}[{index}]` = {value} is out of range"),
             MessageError::UnknownMode { code } => write!(f, "unknown mode code {code}"),
             MessageError::UnknownControl { code } => write!(f, "unknown control code {code}"),
+            MessageError::UnknownRequest { bits } => write!(f, "unknown request bits {bits:#x}"),
             MessageError::Duplicate { sequence } => write!(f, "duplicate sequence {sequence}"),
             MessageError::OutOfOrder { last, received } => {
                 write!(f, "sequence {received} after {last}: out of order")
@@ -99,7 +106,8 @@ impl std::error::Error for MessageError {}
 pub struct RejectCounters {
     /// [`MessageError::NonFinite`].
     pub non_finite: u32,
-    /// [`MessageError::OutOfRange`], unknown codes included.
+    /// [`MessageError::OutOfRange`], unknown codes and request bits
+    /// included.
     pub out_of_range: u32,
     /// [`MessageError::Duplicate`].
     pub duplicate: u32,
@@ -116,7 +124,8 @@ impl RejectCounters {
             MessageError::NonFinite { .. } => &mut self.non_finite,
             MessageError::OutOfRange { .. }
             | MessageError::UnknownMode { .. }
-            | MessageError::UnknownControl { .. } => &mut self.out_of_range,
+            | MessageError::UnknownControl { .. }
+            | MessageError::UnknownRequest { .. } => &mut self.out_of_range,
             MessageError::Duplicate { .. } => &mut self.duplicate,
             MessageError::OutOfOrder { .. } => &mut self.out_of_order,
             MessageError::Stale { .. } | MessageError::Unsolicited { .. } => &mut self.late,
@@ -329,6 +338,11 @@ pub fn validate_command(
     let control = ControlKind::from_code(command.control).ok_or(MessageError::UnknownControl {
         code: command.control,
     })?;
+    if command.request & !super::request::ALL != 0 {
+        return Err(MessageError::UnknownRequest {
+            bits: command.request,
+        });
+    }
     finite("position_rad", &command.position_rad)?;
     finite("velocity_rad_s", &command.velocity_rad_s)?;
     finite("kp_nm_rad", &command.kp_nm_rad)?;

@@ -2,15 +2,20 @@
 //! the project's URDF, standing, and serves it over iceoryx2 (the plant
 //! side of `rehab-hal`: deadlines, damping fallback, limits). Prints one
 //! JSON line per event on stdout (`connected`, `damping` with the delay
-//! after the missed deadline, `resumed`, `rejected`, `fell`) and a
-//! `summary` line at the end.
+//! after the missed deadline, `resumed`, `rejected`, `fell`,
+//! `support_request`, `support`) and a `summary` line at the end.
 //!
 //! ```text
 //! rehab-sim [--namespace atalante] [--clock lockstep|realtime]
 //!           [--deadline-ms 2] [--duration-s 10] [--push-n FX,FY,FZ --push-at-s T --push-s D]
 //!           [--noise Q,QD,GYRO,ACC,FORCE,COP --noise-seed S] [--delay-ticks N]
 //!           [--stance standing|staggered [--gait assets/gait/nominal.csv]]
+//!           [--support hoist|none --support-delay-s 1]
 //! ```
+//! The hoist answers the executive's request for a support at the end of
+//! its run (`rehab_sim::rapier::Hoist`): it grips the pelvis
+//! `--support-delay-s` after the request and carries the robot 0.5 s later,
+//! when the states report `SUPPORTED`.
 //! `--stance staggered` starts the robot in the nominal gait's staggered
 //! stance, the one `rehab-exec --law walk` walks from.
 use std::path::PathBuf;
@@ -23,7 +28,7 @@ use rehab_hal::io::ipc::{IpcPlant, DEFAULT_NAMESPACE};
 use rehab_hal::log::install_interrupt_flag;
 use rehab_hal::plant_side::{serve, ServerEvent};
 use rehab_sim::rapier::{
-    device_server_config, stance_config, standing_posture, FullBodyPlant, PlantConfig,
+    device_server_config, stance_config, standing_posture, FullBodyPlant, HoistConfig, PlantConfig,
     ScheduledPush, SensorNoise, ServedPlant, STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M,
 };
 use serde_json::json;
@@ -82,10 +87,27 @@ struct Args {
     /// The initial posture.
     #[arg(long, value_enum, default_value = "standing")]
     stance: StanceArg,
+    /// The external support that answers the executive's request at the
+    /// end of a run.
+    #[arg(long, value_enum, default_value = "hoist")]
+    support: SupportArg,
+    /// From the request to the hoist's grip (s); its wrench then ramps in
+    /// over 0.5 s, after which the plant reports `SUPPORTED`.
+    #[arg(long, default_value_t = 1.0)]
+    support_delay_s: f64,
     /// The nominal gait whose stance `--stance staggered` takes.
     /// (Default: the committed gait, built in.)
     #[arg(long)]
     gait: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum SupportArg {
+    /// A hoist takes the robot's weight at the pelvis when asked.
+    Hoist,
+    /// No support: the plant never reports one, and an executive that
+    /// keeps the contract never leaves it.
+    None,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -174,7 +196,17 @@ fn main() -> ExitCode {
             duration_s: args.push_s,
         });
     }
-    let mut served = ServedPlant::new(plant, pushes);
+    if !(args.support_delay_s.is_finite() && args.support_delay_s >= 0.0) {
+        return fail("--support-delay-s must be finite and >= 0");
+    }
+    let support = match args.support {
+        SupportArg::Hoist => Some(HoistConfig {
+            engage_delay_s: args.support_delay_s,
+            ..HoistConfig::default()
+        }),
+        SupportArg::None => None,
+    };
+    let mut served = ServedPlant::with_support(plant, pushes, support);
     let interrupt = match install_interrupt_flag() {
         Ok(f) => f,
         Err(e) => return fail(&e.to_string()),
@@ -216,6 +248,12 @@ fn main() -> ExitCode {
                 json!({"event": "rejected", "step": step, "error": error.to_string()})
             }
             ServerEvent::Fell { step } => json!({"event": "fell", "step": step}),
+            ServerEvent::SupportRequest { step, requested } => {
+                json!({"event": "support_request", "step": step, "requested": requested})
+            }
+            ServerEvent::Support { step, carries } => {
+                json!({"event": "support", "step": step, "carries": carries})
+            }
         };
         println!("{line}");
     });
@@ -238,6 +276,7 @@ fn main() -> ExitCode {
                     "rejected_late": s.rejected.late,
                     "rejected_out_of_range": s.rejected.out_of_range,
                     "fallen": s.fallen || state.fallen,
+                    "supported": rehab_hal::plant_side::Actuated::supported(&served),
                     "pelvis_height_m": state.pelvis_position_m[2],
                     "pelvis_tilt_rad": state.pelvis_tilt_rad(),
                     "period_mean_ms": s.period.mean_s() * 1e3,

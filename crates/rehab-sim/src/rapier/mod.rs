@@ -19,6 +19,7 @@ mod plant;
 mod posture;
 mod served;
 mod state;
+mod support;
 mod walk;
 
 pub use config::{
@@ -33,6 +34,7 @@ pub use plant::FullBodyPlant;
 pub use posture::{standing_posture, STANDING_PELVIS_FORWARD_M, STANDING_PELVIS_LOWERING_M};
 pub use served::{device_server_config, stance_config, standing_plant, ScheduledPush, ServedPlant};
 pub use state::{is_fallen, Imu, PlantState, FALL_PELVIS_HEIGHT_M, FALL_TILT_RAD};
+pub use support::{Hoist, HoistConfig};
 pub use walk::{
     command_torque, run_full_body_walk, run_full_body_walk_with, run_full_body_walk_with_gains,
     STAND_AFTER_S,

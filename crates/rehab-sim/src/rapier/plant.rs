@@ -26,6 +26,7 @@ pub struct FullBodyPlant {
     tick: u64,
     push_force_n: Vector3<f64>,
     push_ticks_left: u64,
+    pelvis_wrench: Option<(Vector3<f64>, Vector3<f64>)>,
     truth: PlantState,
     measured: VecDeque<PlantState>,
     rng: Gaussian,
@@ -49,6 +50,7 @@ impl FullBodyPlant {
             tick: 0,
             push_force_n: Vector3::zeros(),
             push_ticks_left: 0,
+            pelvis_wrench: None,
             truth: placeholder_state(),
             measured: VecDeque::with_capacity(config.sensor_delay_ticks + 1),
             rng: Gaussian::new(config.noise_seed),
@@ -99,6 +101,12 @@ impl FullBodyPlant {
             }
             self.push_ticks_left -= 1;
         }
+        if let Some((force, torque)) = self.pelvis_wrench.take() {
+            if let Some(rb) = world.bodies.get_mut(self.built.bodies[0]) {
+                rb.add_force(vec_to_glam(&force), false);
+                rb.add_torque(vec_to_glam(&torque), false);
+            }
+        }
         world.step();
         self.tick += 1;
         self.time_s = self.tick as f64 * self.config.dt_s;
@@ -146,6 +154,23 @@ impl FullBodyPlant {
         }
         self.push_force_n = Vector3::from(force_world_n);
         self.push_ticks_left = (duration_s / self.config.dt_s).round() as u64;
+        Ok(())
+    }
+
+    /// A wrench on the pelvis (N and N m, world) for the next step only,
+    /// added to any push: an external support's. Non-finite values are
+    /// refused.
+    pub fn apply_pelvis_wrench(
+        &mut self,
+        force_world_n: Vector3<f64>,
+        torque_world_nm: Vector3<f64>,
+    ) -> Result<(), PlantError> {
+        if !(force_world_n.iter().chain(torque_world_nm.iter())).all(|v| v.is_finite()) {
+            return Err(PlantError::InvalidInput {
+                what: "pelvis wrench",
+            });
+        }
+        self.pelvis_wrench = Some((force_world_n, torque_world_nm));
         Ok(())
     }
 

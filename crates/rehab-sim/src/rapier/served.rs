@@ -1,10 +1,14 @@
 //! The full-body plant as a served plant ([`Actuated`]): its measured
 //! state copied into the wire message, its steps driven by the plant
-//! server of `rehab-hal`, and pushes scheduled by plant step.
+//! server of `rehab-hal`, pushes scheduled by plant step, and the hoist
+//! ([`Hoist`]) that answers the executive's request for a support.
 
 use rehab_hal::msg::JointState;
 use rehab_hal::plant_side::Actuated;
 
+use nalgebra::Vector3;
+
+use super::support::{Hoist, HoistConfig};
 use super::FullBodyPlant;
 
 /// A push of the pelvis at a given plant step.
@@ -23,15 +27,29 @@ pub struct ServedPlant {
     plant: FullBodyPlant,
     steps: u64,
     pushes: Vec<ScheduledPush>,
+    hoist: Option<Hoist>,
 }
 
 impl ServedPlant {
-    /// Serves `plant`, applying `pushes` when their step comes.
+    /// Serves `plant`, applying `pushes` when their step comes, with the
+    /// default hoist.
     pub fn new(plant: FullBodyPlant, pushes: Vec<ScheduledPush>) -> Self {
+        Self::with_support(plant, pushes, Some(HoistConfig::default()))
+    }
+
+    /// [`ServedPlant::new`] with the hoist `support` (`None`: a plant with
+    /// no support, which never reports one).
+    pub fn with_support(
+        plant: FullBodyPlant,
+        pushes: Vec<ScheduledPush>,
+        support: Option<HoistConfig>,
+    ) -> Self {
+        let mass_kg = plant.total_mass_kg();
         Self {
             plant,
             steps: 0,
             pushes,
+            hoist: support.map(|c| Hoist::new(c, mass_kg)),
         }
     }
 
@@ -68,12 +86,38 @@ impl Actuated for ServedPlant {
                 let _ = self.plant.apply_push(p.force_n, p.duration_s);
             }
         }
+        if let Some(hoist) = &mut self.hoist {
+            let truth = self.plant.true_state();
+            let (force, torque) = hoist.wrench(
+                truth.time_s,
+                &truth.pelvis_pose(),
+                &Vector3::from(truth.pelvis_linear_velocity_m_s),
+                &Vector3::from(truth.pelvis_angular_velocity_rad_s),
+            );
+            if force != Vector3::zeros() || torque != Vector3::zeros() {
+                // Finite by construction from a finite state; a refusal
+                // leaves the step without the hoist.
+                let _ = self.plant.apply_pelvis_wrench(force, torque);
+            }
+        }
         self.plant.step(torque_nm);
         self.steps += 1;
     }
 
     fn fallen(&self) -> bool {
         self.plant.true_state().fallen
+    }
+
+    fn request_support(&mut self, requested: bool) {
+        let now = self.plant.true_state().time_s;
+        if let Some(h) = &mut self.hoist {
+            h.request(requested, now);
+        }
+    }
+
+    fn supported(&self) -> bool {
+        let now = self.plant.true_state().time_s;
+        self.hoist.as_ref().is_some_and(|h| h.carries(now))
     }
 }
 
