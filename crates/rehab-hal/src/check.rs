@@ -10,8 +10,9 @@
 //!    after an answer is the plant's violation only if the plant took the
 //!    answer in time: when it refused that answer as late (its
 //!    `rejected_commands` grows within [`LATE_ANSWER_WINDOW`] states, and
-//!    the checker sends nothing else it could refuse), the miss is the
-//!    checker's own, counted in [`CheckReport::checker_late_answers`] with
+//!    the checker sends nothing else it could refuse), or when the checker
+//!    found states queued behind a newer one (it read them too late to
+//!    answer them), the miss is the checker's own, counted in [`CheckReport::checker_late_answers`] with
 //!    the checker's own answer time, and not a violation: the verdict is
 //!    the plant's, whatever the load of the machine;
 //! 3. **refusals**: a command with a NaN torque, then a duplicate, must be
@@ -87,6 +88,9 @@ struct Session<'a, I: ExecutiveIo> {
     sequence: SequenceCheck,
     last_time: f64,
     report: CheckReport,
+    /// Valid states that the last [`Session::next`] found queued behind a
+    /// newer one: states the checker read too late to answer.
+    skipped: u32,
 }
 
 impl<I: ExecutiveIo> Session<'_, I> {
@@ -107,6 +111,7 @@ impl<I: ExecutiveIo> Session<'_, I> {
             // would (rightly) be refused by the plant as late.
             let mut newest = None;
             let mut next = Some(s);
+            self.skipped = 0;
             while let Some(s) = next {
                 self.report.states += 1;
                 match validate_state(&s, &mut self.sequence) {
@@ -118,6 +123,9 @@ impl<I: ExecutiveIo> Session<'_, I> {
                             ));
                         }
                         self.last_time = s.plant_time_s;
+                        if newest.is_some() {
+                            self.skipped += 1;
+                        }
                         newest = Some(s);
                     }
                     Err(e) => self.report.violations.push(format!("state refused: {e}")),
@@ -144,6 +152,7 @@ pub fn check_plant<I: ExecutiveIo>(io: &mut I, cfg: &CheckConfig) -> CheckReport
         sequence: SequenceCheck::new(),
         last_time: f64::NEG_INFINITY,
         report: CheckReport::default(),
+        skipped: 0,
     };
     let step_timeout = cfg.plant_deadline + Duration::from_millis(50);
     let Some(mut state) = s.next(cfg.connect_timeout) else {
@@ -188,7 +197,16 @@ pub fn check_plant<I: ExecutiveIo>(io: &mut I, cfg: &CheckConfig) -> CheckReport
             }
         }
         if next.status & status::DAMPING != 0 && open.is_none() {
-            open = Some((next.sequence, state.rejected_commands, answered_in, 0));
+            if s.skipped > 0 {
+                // States came that the checker read only after a newer one:
+                // it never answered them, and the plant rightly damped.
+                s.report.checker_late_answers.push(format!(
+                    "state {}: the checker read {} state(s) too late to answer them",
+                    next.sequence, s.skipped
+                ));
+            } else {
+                open = Some((next.sequence, state.rejected_commands, answered_in, 0));
+            }
         }
         state = next;
     }
@@ -265,7 +283,15 @@ pub fn check_plant<I: ExecutiveIo>(io: &mut I, cfg: &CheckConfig) -> CheckReport
                     cfg.plant_deadline.as_secs_f64() * 1e3
                 ));
             }
-            if t > allowed {
+            if t > allowed && s.skipped > 0 {
+                // The damping state came with older ones queued: the checker
+                // read it late, and `t` includes its own delay.
+                s.report.checker_late_answers.push(format!(
+                    "DAMPING seen after {:.2} ms of silence, read with {} older state(s) queued: the delay is the checker's too, not judged",
+                    t.as_secs_f64() * 1e3,
+                    s.skipped
+                ));
+            } else if t > allowed {
                 s.report.violations.push(format!(
                     "DAMPING after {:.2} ms of silence (allowed {:.2} ms)",
                     t.as_secs_f64() * 1e3,
