@@ -214,3 +214,24 @@ def test_rehab_stability_with_seeds_is_a_campaign(rehab_bin, tmp_path):
     assert len(cells) == 3, cells
     lip = subprocess.run(args[:3] + ["lip"] + args[4:], capture_output=True, text=True, env=env)
     assert lip.returncode == 2 and "needs --plant rapier" in lip.stderr
+
+
+def test_labelled_rows_on_the_map_share_one_heat_map_per_other_factor(tmp_path):
+    from rehab.campaign.report import Cell, heat_maps
+
+    def cell(label, level, length, margin):
+        key = {"label": label, "profile.level": level, "profile.length": length,
+               "settings.planner.replan_lateral_margin_m": margin, "strategy": "op"}
+        return Cell(key=key, walks=4, stood=2, failed=0, low=0.15, high=0.85,
+                    landing_median_m=0.0, landing_max_m=0.0, cop_excess_median_m=0.0,
+                    cop_excess_max_m=0.0, duration_min_s=1.0, duration_max_s=1.0)
+
+    factors = ["label", "profile.level", "profile.length",
+               "settings.planner.replan_lateral_margin_m", "strategy"]
+    cs = [cell(f"cell {k}", level, length, m)
+          for m in (0.0, 0.02)
+          for k, (level, length) in enumerate([(0.8, 0.3), (0.6, 0.5), (0.9, 0.5)])]
+    written = heat_maps(cs, factors, tmp_path, "labelled")
+    # One figure per margin, each with the three labelled cells.
+    assert len(written) == 2
+    assert all(p.is_file() and p.stat().st_size > 0 for p in written)

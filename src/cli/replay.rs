@@ -140,6 +140,7 @@ pub fn replay(path: &std::path::Path) -> Result<ReplayReport, String> {
                 rate_bounds: cfg.controller.rate_bounds,
                 reading_filter_s: cfg.controller.reading_filter_s,
                 replan_margin_m: cfg.planner.replan_margin_m,
+                replan_lateral_margin_m: cfg.planner.replan_lateral_margin_m,
                 ..Default::default()
             };
             rehab_control::walk_law::walk_controller(&gait, &plan).map_err(|e| e.to_string())?

@@ -103,12 +103,11 @@ pub fn section(dir: &Path) -> String {
             let parts: Vec<String> = t
                 .iter()
                 .map(|(s, n, k)| {
-                    let who = if s.is_empty() {
-                        "all".to_string()
+                    if s.is_empty() {
+                        format!("{k} of {n} walks stood")
                     } else {
-                        s.to_uppercase()
-                    };
-                    format!("{who} stood in {k} of {n} walks")
+                        format!("{} stood in {k} of {n} walks", s.to_uppercase())
+                    }
                 })
                 .collect();
             let _ = writeln!(md, "Over every cell: {}.\n", parts.join("; "));

@@ -22,4 +22,4 @@ pub mod settings;
 pub mod step_rates;
 pub mod walk_law;
 
-pub use settings::{PlannerSettings, PlantSettings, Settings, SettingsError};
+pub use settings::{NoiseSettings, PlannerSettings, PlantSettings, Settings, SettingsError};

@@ -102,6 +102,9 @@ pub struct WalkPlan {
     /// OP: Problem 1's polygon shrunk by this while it replans (m;
     /// [`ControllerParams::replan_margin_m`]).
     pub replan_margin_m: f64,
+    /// OP: the lateral sides shrunk by this more (m;
+    /// [`ControllerParams::replan_lateral_margin_m`]).
+    pub replan_lateral_margin_m: f64,
 }
 
 impl Default for WalkPlan {
@@ -114,6 +117,7 @@ impl Default for WalkPlan {
             reading_filter_s: ControllerParams::default().reading_filter_s,
             hold_s: 1.0,
             replan_margin_m: ControllerParams::default().replan_margin_m,
+            replan_lateral_margin_m: ControllerParams::default().replan_lateral_margin_m,
         }
     }
 }
@@ -209,6 +213,7 @@ pub fn walk_controller(gait: &NominalGait, plan: &WalkPlan) -> Result<Controller
         rate_bounds: plan.rate_bounds,
         reading_filter_s: plan.reading_filter_s,
         replan_margin_m: plan.replan_margin_m,
+        replan_lateral_margin_m: plan.replan_lateral_margin_m,
         ..ControllerParams::default()
     };
     let path = left_path(gait);

@@ -50,6 +50,17 @@ impl SupportPolygon {
         s.is_valid().then_some(s)
     }
 
+    /// The rectangle shrunk by `margin_x_m` on its two sides along `x` and
+    /// by `margin_y_m` on its two sides along `y`; `None` if nothing is
+    /// left.
+    pub fn shrunk_xy(&self, margin_x_m: f64, margin_y_m: f64) -> Option<Self> {
+        let s = Self::new(
+            [self.min[0] + margin_x_m, self.min[1] + margin_y_m],
+            [self.max[0] - margin_x_m, self.max[1] - margin_y_m],
+        );
+        s.is_valid().then_some(s)
+    }
+
     /// The rectangle moved by `offset` (m).
     pub fn translated(&self, offset: [f64; 2]) -> Self {
         Self::new(

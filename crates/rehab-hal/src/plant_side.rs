@@ -460,6 +460,24 @@ mod tests {
         }
     }
 
+    /// Serves a [`Toy`] at rest over `plant_io`: the run's result, its
+    /// events and the toy.
+    fn serve_toy(
+        plant_io: &mut crate::io::local::LocalPlant,
+        cfg: &ServerConfig,
+    ) -> (Result<ServerSummary, ServerError>, Vec<ServerEvent>, Toy) {
+        let mut toy = Toy {
+            q: [0.0; JOINTS],
+            qd: [0.0; JOINTS],
+            last_tau: [0.0; JOINTS],
+        };
+        let mut events = Vec::new();
+        let summary = serve(plant_io, &mut toy, cfg, &AtomicBool::new(false), |e| {
+            events.push(*e)
+        });
+        (summary, events, toy)
+    }
+
     fn config() -> ServerConfig {
         ServerConfig {
             clock: Clock::Lockstep,
@@ -505,20 +523,8 @@ mod tests {
             std::thread::sleep(Duration::from_millis(100));
             exec
         });
-        let mut toy = Toy {
-            q: [0.0; JOINTS],
-            qd: [0.0; JOINTS],
-            last_tau: [0.0; JOINTS],
-        };
-        let mut events = Vec::new();
-        let summary = serve(
-            &mut plant_io,
-            &mut toy,
-            &cfg,
-            &AtomicBool::new(false),
-            |e| events.push(*e),
-        )
-        .unwrap();
+        let (summary, events, toy) = serve_toy(&mut plant_io, &cfg);
+        let summary = summary.unwrap();
         let _ = handle.join();
         assert_eq!(summary.commands, 10);
         assert_eq!(summary.steps, 20);
@@ -740,20 +746,8 @@ mod tests {
                 }
             }
         });
-        let mut toy = Toy {
-            q: [0.0; JOINTS],
-            qd: [0.0; JOINTS],
-            last_tau: [0.0; JOINTS],
-        };
-        let mut events = Vec::new();
-        let summary = serve(
-            &mut plant_io,
-            &mut toy,
-            &cfg,
-            &AtomicBool::new(false),
-            |e| events.push(*e),
-        )
-        .expect("server run");
+        let (summary, events, _) = serve_toy(&mut plant_io, &cfg);
+        let summary = summary.expect("server run");
         drop(plant_io);
         executive.join().expect("executive thread");
         assert_eq!(summary.missed_deadlines, 1, "{summary:?}");

@@ -79,14 +79,17 @@ fn run(
     law: &mut Greedy,
     model: &rehab_core::kinematics::Model,
 ) -> (ExecOutcome, rehab_hal::exec::ExecSummary) {
-    run_executive(
-        exec,
-        law,
-        model,
-        &config(model),
-        &AtomicBool::new(false),
-        &mut Silent,
-    )
+    run_interruptible(exec, law, model, &AtomicBool::new(false))
+}
+
+/// [`run`] with the operator's `interrupt` flag.
+fn run_interruptible(
+    exec: &mut rehab_hal::io::local::LocalExecutive,
+    law: &mut Greedy,
+    model: &rehab_core::kinematics::Model,
+    interrupt: &AtomicBool,
+) -> (ExecOutcome, rehab_hal::exec::ExecSummary) {
+    run_executive(exec, law, model, &config(model), interrupt, &mut Silent)
 }
 
 #[test]
@@ -227,14 +230,7 @@ fn a_finished_task_hands_over_and_the_run_ends_only_on_a_supported_state() {
         ticks: 3,
         seen: Vec::new(),
     };
-    let (outcome, summary) = run_executive(
-        &mut exec,
-        &mut law,
-        &model,
-        &config(&model),
-        &interrupt,
-        &mut Silent,
-    );
+    let (outcome, summary) = run_interruptible(&mut exec, &mut law, &model, &interrupt);
     let answers = feeder.join().unwrap();
     assert_eq!(outcome, ExecOutcome::Finished);
     assert_eq!(outcome.exit_code(), 0);
@@ -274,14 +270,7 @@ fn a_first_interrupt_hands_over_and_a_second_one_damps() {
         ticks: 1000,
         seen: Vec::new(),
     };
-    let (outcome, summary) = run_executive(
-        &mut exec,
-        &mut law,
-        &model,
-        &config(&model),
-        &interrupt,
-        &mut Silent,
-    );
+    let (outcome, summary) = run_interruptible(&mut exec, &mut law, &model, &interrupt);
     let answers = feeder.join().unwrap();
     assert_eq!(outcome, ExecOutcome::Interrupted);
     assert_eq!(outcome.exit_code(), 130);

@@ -133,7 +133,8 @@ def write_tables(cs: List[Cell], factors: Sequence[str], out: Path) -> None:
 
 def heat_maps(cs: List[Cell], factors: Sequence[str], out: Path, title: str) -> List[Path]:
     """The Fig. 6 heat maps (probability of standing over level and length),
-    one figure per combination of the other factors, a panel per strategy."""
+    one figure per combination of the other factors (row labels aside), a
+    panel per strategy; the cells not run are left white."""
     if "profile.level" not in factors or "profile.length" not in factors:
         return []
     import matplotlib
@@ -142,7 +143,10 @@ def heat_maps(cs: List[Cell], factors: Sequence[str], out: Path, title: str) -> 
     import matplotlib.pyplot as plt
     import numpy as np
 
-    others = [f for f in factors if f not in ("profile.level", "profile.length", "strategy")]
+    # A row's label only names it: rows that place one cell each on the map
+    # share a figure.
+    others = [f for f in factors
+              if f not in ("profile.level", "profile.length", "strategy", "label")]
     figures: Dict[Tuple, List[Cell]] = {}
     for c in cs:
         figures.setdefault(tuple(c.key[f] for f in others), []).append(c)

@@ -62,12 +62,18 @@ pub struct PlannerSettings {
     /// plans over the sole less the gait's margin; larger asks less of
     /// the sole's edges and takes longer steps where the patient slows.
     pub replan_margin_m: f64,
+    /// OP: the same polygon shrunk by this more on its two lateral sides
+    /// only while it replans (m; 0: no more than `replan_margin_m`).
+    /// Keeps the replanned CoP off the sole's inner and outer edges
+    /// without shortening its forward reach.
+    pub replan_lateral_margin_m: f64,
 }
 
 impl Default for PlannerSettings {
     fn default() -> Self {
         Self {
             replan_margin_m: 0.0,
+            replan_lateral_margin_m: 0.0,
         }
     }
 }
@@ -80,13 +86,58 @@ pub struct PlantSettings {
     /// 16). The plant's cost is about linear in it; see
     /// docs/decisions.md, "Solver iterations of the full-body plant".
     pub solver_iterations: u32,
+    /// The simulated sensors' noise, on a walk with a noise seed.
+    pub noise: NoiseSettings,
 }
 
 impl Default for PlantSettings {
     fn default() -> Self {
         Self {
             solver_iterations: 4,
+            noise: NoiseSettings::DEVICE,
         }
+    }
+}
+
+/// Standard deviations of the simulated sensors' white noise, drawn every
+/// 1 ms tick, on a walk given a noise seed (`rehab walk --noise-seed`);
+/// without a seed the sensors are exact. The defaults are of the order of
+/// the device's sensors ([`NoiseSettings::DEVICE`]); 0 turns one channel
+/// off.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct NoiseSettings {
+    /// Joint encoders (rad).
+    pub joint_position_rad: f64,
+    /// Joint rates (rad/s).
+    pub joint_velocity_rad_s: f64,
+    /// IMU gyroscope, per axis (rad/s).
+    pub gyro_rad_s: f64,
+    /// IMU accelerometer, per axis (m/s^2).
+    pub accelerometer_m_s2: f64,
+    /// Each foot's normal force (N).
+    pub foot_force_n: f64,
+    /// Each foot's measured CoP, per horizontal axis (m).
+    pub cop_m: f64,
+}
+
+impl NoiseSettings {
+    /// The device's sensors: encoders 1e-4 rad, joint rates 0.01 rad/s,
+    /// gyroscope 0.005 rad/s, accelerometer 0.05 m/s^2, foot force 5 N,
+    /// CoP 2 mm.
+    pub const DEVICE: NoiseSettings = NoiseSettings {
+        joint_position_rad: 1e-4,
+        joint_velocity_rad_s: 0.01,
+        gyro_rad_s: 0.005,
+        accelerometer_m_s2: 0.05,
+        foot_force_n: 5.0,
+        cop_m: 0.002,
+    };
+}
+
+impl Default for NoiseSettings {
+    fn default() -> Self {
+        Self::DEVICE
     }
 }
 

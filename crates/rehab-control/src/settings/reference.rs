@@ -34,11 +34,13 @@ struct GroupDoc {
 /// The unit that a setting's name ends with, as the project spells it:
 /// the longest matching suffix wins (`_m_per_n_s` before `_s`).
 pub fn unit_of(name: &str) -> &'static str {
-    const SUFFIXES: [(&str, &str); 12] = [
+    const SUFFIXES: [(&str, &str); 14] = [
         ("_rad_per_m_s", "rad/(m s)"),
         ("_m_per_n_s", "m/(N s)"),
         ("_m_per_s2", "m/s^2"),
         ("_kg_m2", "kg m^2"),
+        ("_m_s2", "m/s^2"),
+        ("_rad_s", "rad/s"),
         ("_m_s", "m/s"),
         ("_rad", "rad"),
         ("_deg", "deg"),

@@ -13,6 +13,7 @@
 //! | `stance` | | side by side | how the feet stand at the start and the end of the walk (`gait::Stance`) |
 //! | `blend_window_fraction`, `blend_lead_s` | 1, s | 0.5, 0.05 | the continuous CoP's windows (fraction of the phase, at least the nominal double support) and how early it reaches the next support |
 //! | `replan_margin_m` | m | 0 | OP: Problem 1's polygon shrunk by this on every side while it replans a single support (the nominal cycle keeps the gait's): the CoP the robot can put under a rolling sole is smaller than the sole; larger picks longer steps that ask less of the sole's edges |
+//! | `replan_lateral_margin_m` | m | 0 | OP: the same on the two lateral sides only, added to `replan_margin_m`: keeps the replanned CoP off the sole's inner and outer edges without shortening the forward reach |
 //! | `double_support_cop` | | planned | the double support's `u*`: Problem 1's plan, or that plan made continuous with the phases around it (`blend`); the whole-body walk needs the latter |
 
 use crate::admittance::{AdmittanceError, AdmittanceGains};
@@ -62,6 +63,10 @@ pub struct ControllerParams {
     /// OP: Problem 1's single-support polygon shrunk by this while it
     /// replans (m, on every side; 0: the phase's polygon as it is).
     pub replan_margin_m: f64,
+    /// OP: Problem 1's single-support polygon shrunk by this more on its
+    /// two lateral sides while it replans (m; 0: no more than
+    /// `replan_margin_m`).
+    pub replan_lateral_margin_m: f64,
 }
 
 /// The reference CoP `u*` of a double support.
@@ -102,6 +107,7 @@ impl Default for ControllerParams {
             blend_window_fraction: 0.5,
             blend_lead_s: 0.05,
             replan_margin_m: 0.0,
+            replan_lateral_margin_m: 0.0,
         }
     }
 }
@@ -120,7 +126,8 @@ pub enum ControllerError {
     /// `blend_window_fraction` not in `(0, 1]` or `blend_lead_s` not finite
     /// and >= 0.
     InvalidBlend,
-    /// `replan_margin_m` not finite or not in `[0, 0.05]`.
+    /// `replan_margin_m` or `replan_lateral_margin_m` not finite or not
+    /// in `[0, 0.05]`.
     InvalidReplanMargin,
     /// The Virtual-Guide gains are invalid.
     Guide(GuideError),
@@ -155,7 +162,10 @@ impl core::fmt::Display for ControllerError {
                 "blend_window_fraction must be in (0, 1] and blend_lead_s finite and >= 0"
             ),
             Self::InvalidReplanMargin => {
-                write!(f, "replan_margin_m must be finite and in [0, 0.05] m")
+                write!(
+                    f,
+                    "replan_margin_m and replan_lateral_margin_m must be finite and in [0, 0.05] m"
+                )
             }
             Self::Guide(e) => write!(f, "virtual guide: {e}"),
             Self::Admittance(e) => write!(f, "admittance: {e}"),
@@ -195,9 +205,10 @@ impl ControllerParams {
         if !(w.is_finite() && w > 0.0 && w <= 1.0 && lead.is_finite() && lead >= 0.0) {
             return Err(ControllerError::InvalidBlend);
         }
-        let m = self.replan_margin_m;
-        if !(m.is_finite() && (0.0..=0.05).contains(&m)) {
-            return Err(ControllerError::InvalidReplanMargin);
+        for m in [self.replan_margin_m, self.replan_lateral_margin_m] {
+            if !(m.is_finite() && (0.0..=0.05).contains(&m)) {
+                return Err(ControllerError::InvalidReplanMargin);
+            }
         }
         self.guide.validate().map_err(ControllerError::Guide)?;
         self.admittance

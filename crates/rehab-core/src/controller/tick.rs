@@ -399,8 +399,12 @@ impl Controller {
             target.min(planner::LIMIT),
             [0.0, f64::INFINITY],
         );
-        if self.params.replan_margin_m > 0.0 {
-            if let Some(p) = problem.polygon.shrunk(self.params.replan_margin_m) {
+        let (all, lateral) = (
+            self.params.replan_margin_m,
+            self.params.replan_lateral_margin_m,
+        );
+        if all > 0.0 || lateral > 0.0 {
+            if let Some(p) = problem.polygon.shrunk_xy(all, all + lateral) {
                 problem.polygon = p;
             }
         }

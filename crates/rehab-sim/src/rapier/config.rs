@@ -47,14 +47,19 @@ impl SensorNoise {
     /// accelerometer 0.05 m/s^2, foot force 5 N, CoP 2 mm. The standing
     /// balance survives 50 N pushes with it (`tests/balance_standing.rs`);
     /// `rehab walk --noise-seed` walks with it.
-    pub const DEVICE: SensorNoise = SensorNoise {
-        joint_position_rad: 1e-4,
-        joint_velocity_rad_s: 0.01,
-        gyro_rad_s: 0.005,
-        accelerometer_m_s2: 0.05,
-        foot_force_n: 5.0,
-        cop_m: 0.002,
-    };
+    pub const DEVICE: SensorNoise = SensorNoise::of(&rehab_control::NoiseSettings::DEVICE);
+
+    /// The noise of the settings tree's `plant.noise`.
+    pub const fn of(n: &rehab_control::NoiseSettings) -> SensorNoise {
+        SensorNoise {
+            joint_position_rad: n.joint_position_rad,
+            joint_velocity_rad_s: n.joint_velocity_rad_s,
+            gyro_rad_s: n.gyro_rad_s,
+            accelerometer_m_s2: n.accelerometer_m_s2,
+            foot_force_n: n.foot_force_n,
+            cop_m: n.cop_m,
+        }
+    }
 
     fn values(&self) -> [f64; 6] {
         [

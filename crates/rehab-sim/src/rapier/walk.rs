@@ -15,7 +15,8 @@
 //! tick: the true CoM state (m, m/s), the measured CoP (m), the bounding
 //! box of the soles in contact (m), each sole's normal force (N). With
 //! [`WalkConfig::sensor_noise_seed`] the controller's sensors carry the
-//! device's noise ([`SensorNoise::DEVICE`]); the figures stay the truth.
+//! noise of the settings' `plant.noise` (by default the device's,
+//! [`SensorNoise::DEVICE`]); the figures stay the truth.
 
 use std::time::Instant;
 
@@ -86,6 +87,7 @@ fn plan_of(cfg: &WalkConfig) -> Result<WalkPlan, String> {
         reading_filter_s: cfg.controller.reading_filter_s,
         hold_s: STAND_AFTER_S,
         replan_margin_m: cfg.planner.replan_margin_m,
+        replan_lateral_margin_m: cfg.planner.replan_lateral_margin_m,
     })
 }
 
@@ -163,7 +165,7 @@ pub fn run_full_body_walk_with_gains(
     let mut plant_config = stance_config(law.stance());
     plant_config.solver_iterations = cfg.plant.solver_iterations as usize;
     if let Some(seed) = cfg.sensor_noise_seed {
-        plant_config.noise = SensorNoise::DEVICE;
+        plant_config.noise = SensorNoise::of(&cfg.plant.noise);
         plant_config.noise_seed = seed;
     }
     let plant = FullBodyPlant::new(model, &plant_config).map_err(|e| e.to_string())?;
