@@ -9,22 +9,47 @@ use std::path::Path;
 /// Walks and walks that stood per strategy, from a report's `cells.csv`
 /// (the `strategy`, `walks` and `stood` columns; all walks under `""`
 /// when the campaign does not vary the strategy).
+/// The fields of one CSV line: commas inside double quotes (a push
+/// `"50,90,1.5"`) belong to the field, and `""` inside quotes is a quote.
+fn fields(line: &str) -> Vec<String> {
+    let mut out = vec![String::new()];
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                chars.next();
+                if let Some(f) = out.last_mut() {
+                    f.push('"');
+                }
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(String::new()),
+            (c, _) => {
+                if let Some(f) = out.last_mut() {
+                    f.push(c);
+                }
+            }
+        }
+    }
+    out
+}
+
 fn totals(csv: &str) -> Vec<(String, u64, u64)> {
     let mut lines = csv.lines();
     let Some(head) = lines.next() else {
         return Vec::new();
     };
-    let cols: Vec<&str> = head.split(',').collect();
-    let at = |name: &str| cols.iter().position(|c| *c == name);
+    let cols = fields(head);
+    let at = |name: &str| cols.iter().position(|c| c == name);
     let (Some(walks), Some(stood)) = (at("walks"), at("stood")) else {
         return Vec::new();
     };
     let strategy = at("strategy");
     let mut out: Vec<(String, u64, u64)> = Vec::new();
     for line in lines {
-        // Cells are numbers and names: no quoted commas.
-        let f: Vec<&str> = line.split(',').collect();
-        let key = strategy.and_then(|i| f.get(i)).unwrap_or(&"").to_string();
+        let f = fields(line);
+        let key = strategy.and_then(|i| f.get(i)).cloned().unwrap_or_default();
         let n = f
             .get(walks)
             .and_then(|x| x.parse::<u64>().ok())
@@ -146,6 +171,12 @@ mod tests {
             vec![(String::new(), 6, 2)]
         );
         assert!(totals("").is_empty());
+        // A push is quoted: its commas are not columns.
+        assert_eq!(
+            totals("strategy,push,walks,stood\nop,\"50,0,1.5\",3,2\nop,\"50,90,1.5\",3,1\n"),
+            vec![("op".to_string(), 6, 3)]
+        );
+        assert_eq!(fields("a,\"b,\"\"c\"\"\",d"), ["a", "b,\"c\"", "d"]);
         assert_eq!(name_of("[campaign]\nname = \"x\"\n").as_deref(), Some("x"));
     }
 
