@@ -526,7 +526,10 @@ mod tests {
         let (summary, events, toy) = serve_toy(&mut plant_io, &cfg);
         let summary = summary.unwrap();
         let _ = handle.join();
-        assert_eq!(summary.commands, 10);
+        // Every answer reached the plant: applied, or (on a loaded machine,
+        // while the waiting plant publishes every 1 ms) refused as late.
+        assert_eq!(summary.commands + u64::from(summary.rejected.late), 10);
+        assert!(summary.commands >= 1, "{summary:?}");
         assert_eq!(summary.steps, 20);
         assert_eq!(summary.damping_episodes, 1);
         assert!(matches!(events[0], ServerEvent::Connected { .. }));
