@@ -9,7 +9,7 @@
 //! | no valid state for `state_timeout`, the plant still there | waits, checking every 0.5 ms, up to `late_limit`; counts a late state | then [`ExecOutcome::PlantLost`], 3 |
 //! | state refused (non-finite, duplicate, out of order, bad ranges) | ignores it, counts it, logs a warning | - |
 //! | plant reports `FALLEN`, or pelvis tilt / CoM height past [`FallLimits`] | commands `Damp`, logs the fall | [`ExecOutcome::Fell`], 4 |
-//! | the law finishes, or the first interrupt (SIGINT, SIGTERM) of the run | the hand-over: the law keeps balancing (a walk finishes its steps first) and every command asks for the support ([`request::SUPPORT`]) | - |
+//! | the law finishes, or the first interrupt (SIGINT, SIGTERM) of the run | the hand-over: the law goes on (a walk keeps to its schedule, then balances) and every command asks for the support ([`request::SUPPORT`]) | - |
 //! | handing over, the plant reports `SUPPORTED` | answers that state with `Hold` and stops | [`ExecOutcome::Finished`], 0 |
 //! | the second interrupt (the operator's emergency stop), or an interrupt before the first state | commands `Damp` (after the first state): an unsupported robot falls | [`ExecOutcome::Interrupted`], 130 |
 //! | transport error | stops | [`ExecOutcome::Io`], 5 |
