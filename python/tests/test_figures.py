@@ -121,7 +121,8 @@ def test_figure_functions_are_exported_lazily() -> None:
 def test_the_executive_log_of_a_full_body_run_reads_as_arrays(tmp_path: Path, rehab_bin: Path) -> None:
     """`rehab exec --plant rapier` (executive + rapier plant in one process)
     logs /joint_state and /joint_command; they read back as (n, 12) arrays,
-    one command per state, the robot standing."""
+    one command per state, the robot standing on its feet through the task,
+    then handed over to the plant's hoist."""
     import rehab
 
     exe = rehab_bin
@@ -138,10 +139,20 @@ def test_the_executive_log_of_a_full_body_run_reads_as_arrays(tmp_path: Path, re
     n = len(state["sequence"])
     assert n > 400
     np.testing.assert_array_equal(state["sequence"], command["state_sequence"])
-    # Standing: both feet carry the weight (about 150 kg), the pelvis level.
-    total = state["foot_force_n"].sum(axis=1)[-100:]
+    # Standing through the 0.5 s task: both feet carry the weight (about
+    # 150 kg), the pelvis level.
+    t = state["time_ns"] * 1e-9
+    task = (t > 0.4) & (t <= 0.5)
+    assert task.sum() >= 90
+    total = state["foot_force_n"].sum(axis=1)[task]
     assert np.all(np.abs(total / (150.0 * 9.81) - 1.0) < 0.1)
-    assert np.all(np.abs(state["imu_quaternion_wxyz"][-100:, 0]) > 0.99)
+    assert np.all(np.abs(state["imu_quaternion_wxyz"][:, 0]) > 0.99)
+    # Then the hand-over: the run ends on the first state that reports the
+    # hoist carrying the robot (status SUPPORTED, 256), answered with Hold
+    # (mode 2); none before it.
+    supported = (state["status"] & 256) != 0
+    assert supported[-1] and not supported[:-1].any()
+    assert command["mode"][-1] == 2 and np.all(command["mode"][:-1] == 0)
 
 
 def test_a_full_body_log_draws_the_feet_loads(tmp_path: Path, rehab_bin: Path) -> None:
